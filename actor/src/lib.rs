@@ -1,0 +1,1 @@
+//! Rollout actor: steps a vector of envs and publishes trajectories. Filled in by the bus issue.

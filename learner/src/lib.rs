@@ -1,0 +1,1 @@
+//! Learner: PPO and the DARL reward learner. Filled in by later issues.

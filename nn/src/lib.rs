@@ -1,0 +1,1 @@
+//! Neural-network core (MLPs, optimizers, policy heads). Filled in by the NN/PPO issue.

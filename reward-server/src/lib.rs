@@ -1,0 +1,1 @@
+//! Reward server: hosts a frozen discriminator ensemble. Filled in by the reward-server issue.
