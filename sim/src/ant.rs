@@ -77,7 +77,11 @@ impl AntRobot {
             ColliderBuilder::halfspace(rapier3d::na::Unit::new_unchecked(Vector::Z))
                 .friction(friction)
                 .friction_combine_rule(CoefficientCombineRule::Max)
-                .collision_groups(InteractionGroups::new(FLOOR_GROUP, ROBOT_GROUP, InteractionTestMode::And)),
+                .collision_groups(InteractionGroups::new(
+                    FLOOR_GROUP,
+                    ROBOT_GROUP,
+                    InteractionTestMode::And,
+                )),
         );
         let density = DENSITY * params.mass_scale;
         let collider = |shape: ColliderBuilder| {
@@ -85,7 +89,11 @@ impl AntRobot {
                 .density(density)
                 .friction(friction)
                 .friction_combine_rule(CoefficientCombineRule::Max)
-                .collision_groups(InteractionGroups::new(ROBOT_GROUP, FLOOR_GROUP, InteractionTestMode::And))
+                .collision_groups(InteractionGroups::new(
+                    ROBOT_GROUP,
+                    FLOOR_GROUP,
+                    InteractionTestMode::And,
+                ))
         };
         let torso = world.insert_body(
             RigidBodyBuilder::dynamic()
@@ -101,18 +109,43 @@ impl AntRobot {
             let scale = if crippled { 0.5 } else { 1.0 };
             let dir = Vector::new(d[0], d[1], 0.0);
             let aux = dir * 0.2;
-            world.insert_collider(collider(ColliderBuilder::capsule_from_endpoints(Vector::ZERO, aux, RADIUS)), Some(torso));
+            world.insert_collider(
+                collider(ColliderBuilder::capsule_from_endpoints(
+                    Vector::ZERO,
+                    aux,
+                    RADIUS,
+                )),
+                Some(torso),
+            );
             let hip_pos = Vector::new(aux.x, aux.y, TORSO_Z);
-            let hip = world.insert_body(RigidBodyBuilder::dynamic().translation(hip_pos).can_sleep(false));
+            let hip = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .translation(hip_pos)
+                    .can_sleep(false),
+            );
             let thigh = dir * 0.2 * scale;
-            world.insert_collider(collider(ColliderBuilder::capsule_from_endpoints(Vector::ZERO, thigh, RADIUS)), Some(hip));
+            world.insert_collider(
+                collider(ColliderBuilder::capsule_from_endpoints(
+                    Vector::ZERO,
+                    thigh,
+                    RADIUS,
+                )),
+                Some(hip),
+            );
             let ankle = world.insert_body(
                 RigidBodyBuilder::dynamic()
                     .translation(hip_pos + thigh)
                     .can_sleep(false),
             );
             let shin = dir * 0.4 * scale;
-            world.insert_collider(collider(ColliderBuilder::capsule_from_endpoints(Vector::ZERO, shin, RADIUS)), Some(ankle));
+            world.insert_collider(
+                collider(ColliderBuilder::capsule_from_endpoints(
+                    Vector::ZERO,
+                    shin,
+                    RADIUS,
+                )),
+                Some(ankle),
+            );
 
             let hip_axis = Vector::Z;
             let ankle_axis = Vector::new(ankle_axis[0], ankle_axis[1], ankle_axis[2]).normalize();
@@ -149,18 +182,32 @@ impl AntRobot {
 
         let mut dof = [0; 8];
         let mut link_ids = [0; 8];
-        let root = world.multibody_joints.rigid_body_link(torso).copied().expect("torso is the root");
+        let root = world
+            .multibody_joints
+            .rigid_body_link(torso)
+            .copied()
+            .expect("torso is the root");
         for j in 0..8 {
-            let l = world.multibody_joints.rigid_body_link(bodies[j + 1]).copied().expect("jointed");
-            let mb = world.multibody_joints.get_multibody(l.multibody).expect("live");
+            let l = world
+                .multibody_joints
+                .rigid_body_link(bodies[j + 1])
+                .copied()
+                .expect("jointed");
+            let mb = world
+                .multibody_joints
+                .get_multibody(l.multibody)
+                .expect("live");
             dof[j] = mb.link(l.id).expect("link").assembly_id();
             link_ids[j] = l.id;
         }
-        let mb = world.multibody_joints.get_multibody_mut(root.multibody).expect("live");
+        let mb = world
+            .multibody_joints
+            .get_multibody_mut(root.multibody)
+            .expect("live");
         mb.damping_mut().fill(0.0);
         mb.armature_mut().fill(0.0);
-        for j in 0..8 {
-            let actuator = ACTUATOR_TO_JOINT.iter().position(|&k| k == j).unwrap_or(j);
+        // Per-dof damping scales are indexed in actuator order.
+        for (actuator, &j) in ACTUATOR_TO_JOINT.iter().enumerate() {
             mb.damping_mut()[dof[j]] = DAMPING * params.damping_scale.get(actuator);
             mb.armature_mut()[dof[j]] = ARMATURE;
         }
@@ -232,7 +279,11 @@ impl AntRobot {
         }
         for j in 0..8 {
             let child = self.bodies[j + 1];
-            let parent = if j % 2 == 0 { self.bodies[0] } else { self.bodies[j] };
+            let parent = if j % 2 == 0 {
+                self.bodies[0]
+            } else {
+                self.bodies[j]
+            };
             let axis = *self.world.bodies[parent].rotation() * self.axes[j];
             let t = axis * self.torques[j];
             self.world.bodies[child].add_torque(t, false);
@@ -260,8 +311,17 @@ impl AntRobot {
         self.qvel[3] = w_body.x;
         self.qvel[4] = w_body.y;
         self.qvel[5] = w_body.z;
-        let l = self.world.multibody_joints.rigid_body_link(self.bodies[0]).copied().expect("root");
-        let mb = self.world.multibody_joints.get_multibody(l.multibody).expect("live");
+        let l = self
+            .world
+            .multibody_joints
+            .rigid_body_link(self.bodies[0])
+            .copied()
+            .expect("root");
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody(l.multibody)
+            .expect("live");
         let gv = mb.generalized_velocity();
         for j in 0..8 {
             // Axis 3 is the angular dof of a 3D revolute joint.
@@ -283,9 +343,12 @@ impl AntRobot {
     pub fn capsules(&self) -> Vec<([f32; 3], [f32; 3], f32)> {
         let mut out = Vec::new();
         for &b in &self.bodies {
-            for &c in self.world.bodies[b].colliders() {
+            let rb = &self.world.bodies[b];
+            for &c in rb.colliders() {
                 let col = &self.world.colliders[c];
-                let p = col.position();
+                // Collider poses follow their body only at the next step: compose by hand
+                // so that a freshly reset robot draws where it is.
+                let p = &(*rb.position() * col.position_wrt_parent().copied().unwrap_or_default());
                 if let Some(cap) = col.shape().as_capsule() {
                     let a = p.transform_point(cap.segment.a);
                     let e = p.transform_point(cap.segment.b);

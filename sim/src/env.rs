@@ -94,7 +94,9 @@ impl EnvBuilder {
     pub fn build(self) -> Result<Env, SimError> {
         self.dynamics.validate(self.task.n_joints())?;
         if self.max_episode_steps == 0 {
-            return Err(SimError::InvalidParam("max_episode_steps must be > 0".into()));
+            return Err(SimError::InvalidParam(
+                "max_episode_steps must be > 0".into(),
+            ));
         }
         let planar = match self.task.robot {
             Robot::Hopper => Some(models::hopper()),
@@ -117,8 +119,8 @@ impl EnvBuilder {
 }
 
 enum Body {
-    Planar(PlanarRobot),
-    Ant(AntRobot),
+    Planar(Box<PlanarRobot>),
+    Ant(Box<AntRobot>),
 }
 
 impl Body {
@@ -187,7 +189,9 @@ impl Env {
             (Some(m), _) => (3 + m.n_hinges(), 3 + m.n_hinges()),
             (None, _) => (15, 14),
         };
-        let dq: Vec<f32> = (0..nq).map(|_| self.rng.random_range(-pos_noise..=pos_noise)).collect();
+        let dq: Vec<f32> = (0..nq)
+            .map(|_| self.rng.random_range(-pos_noise..=pos_noise))
+            .collect();
         let v: Vec<f32> = (0..nv)
             .map(|_| {
                 if uniform_vel {
@@ -198,13 +202,13 @@ impl Env {
             })
             .collect();
         self.body = Some(match &self.planar {
-            Some(m) => Body::Planar(PlanarRobot::build(m, &self.dynamics, &dq, &v)),
-            None => Body::Ant(AntRobot::build(
+            Some(m) => Body::Planar(Box::new(PlanarRobot::build(m, &self.dynamics, &dq, &v))),
+            None => Body::Ant(Box::new(AntRobot::build(
                 &self.dynamics,
                 self.task.variant == Variant::Disabled,
                 &dq,
                 &v,
-            )),
+            ))),
         });
         self.t = 0;
         self.done = false;
@@ -333,7 +337,10 @@ impl Env {
     pub fn actuator_gears(&self) -> Vec<f32> {
         match (&self.planar, &self.body) {
             (_, Some(Body::Ant(r))) => r.actuator_gears().to_vec(),
-            (Some(m), _) => m.links[1..].iter().filter_map(|l| l.hinge.as_ref().map(|h| h.gear)).collect(),
+            (Some(m), _) => m.links[1..]
+                .iter()
+                .filter_map(|l| l.hinge.as_ref().map(|h| h.gear))
+                .collect(),
             _ => Vec::new(),
         }
     }

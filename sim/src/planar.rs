@@ -21,7 +21,13 @@ pub(crate) struct Geom {
 
 /// A MuJoCo capsule given by centre, rotation about y (`axisangle="0 1 0 angle"`) and
 /// half-length, the way the HalfCheetah model writes them.
-pub(crate) fn geom_axisangle(centre: [f32; 2], angle: f32, half_len: f32, radius: f32, friction: f32) -> Geom {
+pub(crate) fn geom_axisangle(
+    centre: [f32; 2],
+    angle: f32,
+    half_len: f32,
+    radius: f32,
+    friction: f32,
+) -> Geom {
     // Rotating MuJoCo's default capsule axis (z) about y by `angle` gives (sin, cos) in (x, z).
     let d = [angle.sin() * half_len, angle.cos() * half_len];
     Geom {
@@ -103,11 +109,13 @@ impl PlanarModel {
     }
 
     /// Total mass in kg (before any mass scale).
+    #[cfg(test)]
     pub fn total_mass(&self) -> f32 {
         self.geom_masses().iter().flatten().sum()
     }
 
     /// Mass of each link in kg (before any mass scale).
+    #[cfg(test)]
     pub fn link_masses(&self) -> Vec<f32> {
         self.geom_masses().iter().map(|l| l.iter().sum()).collect()
     }
@@ -154,7 +162,11 @@ impl PlanarRobot {
             ColliderBuilder::halfspace(rapier2d::na::Unit::new_unchecked(Vector::Y))
                 .friction(model.floor_friction * params.friction_scale)
                 .friction_combine_rule(CoefficientCombineRule::Max)
-                .collision_groups(InteractionGroups::new(FLOOR_GROUP, ROBOT_GROUP, InteractionTestMode::And)),
+                .collision_groups(InteractionGroups::new(
+                    FLOOR_GROUP,
+                    ROBOT_GROUP,
+                    InteractionTestMode::And,
+                )),
         );
 
         let masses = model.geom_masses();
@@ -181,7 +193,11 @@ impl PlanarRobot {
                         .mass_properties(mprops)
                         .friction(g.friction * params.friction_scale)
                         .friction_combine_rule(CoefficientCombineRule::Max)
-                        .collision_groups(InteractionGroups::new(ROBOT_GROUP, FLOOR_GROUP, InteractionTestMode::And)),
+                        .collision_groups(InteractionGroups::new(
+                            ROBOT_GROUP,
+                            FLOOR_GROUP,
+                            InteractionTestMode::And,
+                        )),
                     Some(body),
                 );
             }
@@ -205,7 +221,10 @@ impl PlanarRobot {
                 (-h.range[1], -h.range[0])
             };
             let joint = RevoluteJointBuilder::new()
-                .local_anchor1(Vector::new(h.anchor[0] - p_origin[0], h.anchor[1] - p_origin[1]))
+                .local_anchor1(Vector::new(
+                    h.anchor[0] - p_origin[0],
+                    h.anchor[1] - p_origin[1],
+                ))
                 .local_anchor2(Vector::ZERO)
                 .limits([lo, hi])
                 .contacts_enabled(false);
@@ -223,8 +242,15 @@ impl PlanarRobot {
             .copied()
             .expect("the torso is the multibody root");
         for &b in &bodies[1..] {
-            let l = world.multibody_joints.rigid_body_link(b).copied().expect("every link is jointed");
-            let mb = world.multibody_joints.get_multibody(l.multibody).expect("live multibody");
+            let l = world
+                .multibody_joints
+                .rigid_body_link(b)
+                .copied()
+                .expect("every link is jointed");
+            let mb = world
+                .multibody_joints
+                .get_multibody(l.multibody)
+                .expect("live multibody");
             dof.push(mb.link(l.id).expect("link id").assembly_id());
             link_ids.push(l.id);
         }
@@ -241,7 +267,10 @@ impl PlanarRobot {
             mb.armature_mut()[dof[i]] = h.armature;
             if h.stiffness != 0.0 {
                 // Axis 2 is the angular dof of a 2D joint.
-                mb.link_mut(link_ids[i]).expect("link").joint.set_spring(2, h.stiffness, 0.0);
+                mb.link_mut(link_ids[i])
+                    .expect("link")
+                    .joint
+                    .set_spring(2, h.stiffness, 0.0);
             }
         }
         let mut robot = Self {
@@ -319,8 +348,17 @@ impl PlanarRobot {
         // MuJoCo's slide joints move the torso frame origin; rapier's linvel is at the COM.
         let r = origin - com;
         let v_origin = torso.linvel() + Vector::new(-w * r.y, w * r.x);
-        let l = self.world.multibody_joints.rigid_body_link(self.bodies[0]).copied().expect("root");
-        let mb = self.world.multibody_joints.get_multibody(l.multibody).expect("live");
+        let l = self
+            .world
+            .multibody_joints
+            .rigid_body_link(self.bodies[0])
+            .copied()
+            .expect("root");
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody(l.multibody)
+            .expect("live");
         let gv = mb.generalized_velocity();
         self.qpos[0] = origin.x;
         self.qpos[1] = origin.y;
@@ -329,7 +367,12 @@ impl PlanarRobot {
         self.qvel[1] = v_origin.y;
         self.qvel[2] = self.root_sign * w;
         for (i, &b) in self.bodies[1..].iter().enumerate() {
-            let lk = self.world.multibody_joints.rigid_body_link(b).copied().expect("jointed");
+            let lk = self
+                .world
+                .multibody_joints
+                .rigid_body_link(b)
+                .copied()
+                .expect("jointed");
             let link = mb.link(lk.id).expect("link");
             self.qpos[3 + i] = self.signs[i] * link.joint().coords()[2];
             self.qvel[3 + i] = self.signs[i] * gv[self.dof[i]];
@@ -343,8 +386,10 @@ impl PlanarRobot {
             let rb = &self.world.bodies[b];
             for &c in rb.colliders() {
                 let col = &self.world.colliders[c];
+                // Collider poses follow their body only at the next step: compose by hand
+                // so that a freshly reset robot draws where it is.
+                let p = &(*rb.position() * col.position_wrt_parent().copied().unwrap_or_default());
                 if let Some(cap) = col.shape().as_capsule() {
-                    let p = col.position();
                     let a = p.transform_point(cap.segment.a);
                     let bb = p.transform_point(cap.segment.b);
                     out.push(([a.x, a.y], [bb.x, bb.y], cap.radius));

@@ -106,10 +106,15 @@ impl TransferTask {
             rng.set_stream(k);
             rng
         };
-        let (mut g_rng, mut d_rng, mut m_rng, mut f_rng) = (stream(1), stream(2), stream(3), stream(4));
+        let (mut g_rng, mut d_rng, mut m_rng, mut f_rng) =
+            (stream(1), stream(2), stream(3), stream(4));
         let xi = self.xi;
         let factor = move |rng: &mut ChaCha8Rng| {
-            let u: f32 = if xi > 0.0 { rng.random_range(-xi..=xi) } else { 0.0 };
+            let u: f32 = if xi > 0.0 {
+                rng.random_range(-xi..=xi)
+            } else {
+                0.0
+            };
             PERTURB_BASE.powf(u)
         };
         let n = self.task.n_joints();

@@ -34,7 +34,9 @@ impl VecEnv {
     /// Wraps built envs; they must all run the same task.
     pub fn new(envs: Vec<Env>) -> Result<Self, SimError> {
         let Some(first) = envs.first() else {
-            return Err(SimError::InvalidParam("a vector env needs at least one env".into()));
+            return Err(SimError::InvalidParam(
+                "a vector env needs at least one env".into(),
+            ));
         };
         let task = first.task();
         if let Some(e) = envs.iter().find(|e| e.task() != task) {
@@ -96,7 +98,12 @@ impl VecEnv {
     /// Resets every env; env `i` is seeded with a value derived from `(seed, i)`.
     pub fn reset(&mut self, seed: u64) -> Result<(), SimError> {
         let od = self.task.obs_dim();
-        for (i, (env, obs)) in self.envs.iter_mut().zip(self.obs.chunks_mut(od)).enumerate() {
+        for (i, (env, obs)) in self
+            .envs
+            .iter_mut()
+            .zip(self.obs.chunks_mut(od))
+            .enumerate()
+        {
             env.reset(env_seed(seed, i), obs)?;
         }
         self.ep_return.fill(0.0);
@@ -175,7 +182,8 @@ impl VecEnv {
     }
     /// Return and length of the episode env `i` finished in the last step (if `done(i)`).
     pub fn finished_episode(&self, i: usize) -> Option<(f32, u32)> {
-        self.done(i).then(|| (self.finished_return[i], self.finished_len[i]))
+        self.done(i)
+            .then(|| (self.finished_return[i], self.finished_len[i]))
     }
     /// `[n, flat_len(n_joints)]` dynamics parameters, `[gravity, mass, friction, damping..]`.
     pub fn params_flat(&self) -> &[f32] {
@@ -189,7 +197,10 @@ impl VecEnv {
 
 /// SplitMix64 of `(seed, i)`: well-spread, independent per-env seeds.
 pub fn env_seed(seed: u64, i: usize) -> u64 {
-    let mut z = seed ^ (i as u64).wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    let mut z = seed
+        ^ (i as u64)
+            .wrapping_add(1)
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)

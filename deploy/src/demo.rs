@@ -1,0 +1,170 @@
+//! `darl demo`: the main job on defaults, as far as the system goes today.
+//!
+//! Samples the task's 20-env gravity transfer task, measures how long a zero-torque
+//! robot stays up in each env (a plot of fall time against gravity), renders the
+//! robot, benchmarks the vector env, and writes everything to the run folder.
+//! Reward learning and transfer will extend this job as they land.
+
+use crate::policy::BuiltinPolicy;
+use crate::{bench, render, rollout};
+use anyhow::{Context, Result, anyhow};
+use darl_sim::{Perturb, Task, TransferTask};
+use plotters::prelude::*;
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// One env of the transfer task and how its zero-action episode went.
+#[derive(Debug, Clone, Serialize)]
+pub struct EnvResult {
+    /// Index in the transfer task.
+    pub env: usize,
+    /// Gravity multiplier of the env.
+    pub gravity_scale: f32,
+    /// Mean length of its zero-action episodes.
+    pub mean_length: f64,
+    /// Their mean return.
+    pub mean_return: f64,
+}
+
+/// Zero-action episodes per env (each from its own reset noise).
+const EPISODES: usize = 5;
+
+/// What `demo` prints last.
+#[derive(Debug, Clone, Serialize)]
+pub struct DemoSummary {
+    /// Task.
+    pub task: String,
+    /// The run folder.
+    pub out: String,
+    /// Correlation between gravity scale and mean zero-action episode length over the 20 envs.
+    pub gravity_length_correlation: f64,
+    /// Vector-env throughput of the bench step.
+    pub steps_per_sec: f64,
+    /// Files written.
+    pub files: Vec<String>,
+}
+
+/// Runs the demo for `task` into `out`.
+pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let transfer = TransferTask::new(
+        task,
+        Perturb {
+            gravity: true,
+            ..Perturb::NONE
+        },
+        seed,
+    );
+    let params = transfer.sample()?;
+    let mut results = Vec::new();
+    let bar = indicatif::ProgressBar::new(params.len() as u64).with_message("zero-action episodes");
+    for (i, p) in params.iter().enumerate() {
+        let s = rollout::run(&rollout::RolloutConfig {
+            task,
+            policy: BuiltinPolicy::Zero,
+            episodes: EPISODES,
+            seed,
+            dynamics: p.clone(),
+        })?;
+        results.push(EnvResult {
+            env: i,
+            gravity_scale: p.gravity_scale,
+            mean_length: s.mean_length,
+            mean_return: s.mean_return,
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let mut files = Vec::new();
+    let mut push = |p: PathBuf| files.push(p.display().to_string());
+
+    let jsonl = out.join("transfer_zero_action.jsonl");
+    let mut f =
+        std::fs::File::create(&jsonl).with_context(|| format!("creating {}", jsonl.display()))?;
+    for r in &results {
+        writeln!(f, "{}", serde_json::to_string(r)?)?;
+    }
+    push(jsonl);
+    let plot = out.join("fall_length_vs_gravity.png");
+    plot_lengths(task, &results, &plot)?;
+    push(plot);
+    let picture = out.join("robot.png");
+    render::render(task, seed, 120, BuiltinPolicy::Random, &picture)?;
+    push(picture);
+    let b = bench::sim(task, 20, 100_000, seed)?;
+    let bench_file = out.join("bench_sim.json");
+    std::fs::write(&bench_file, serde_json::to_string(&b)?)?;
+    push(bench_file);
+
+    let xs: Vec<f64> = results.iter().map(|r| r.gravity_scale as f64).collect();
+    let ys: Vec<f64> = results.iter().map(|r| r.mean_length).collect();
+    Ok(DemoSummary {
+        task: task.name().into(),
+        out: out.display().to_string(),
+        gravity_length_correlation: correlation(&xs, &ys),
+        steps_per_sec: b.steps_per_sec,
+        files,
+    })
+}
+
+/// Pearson correlation (0 when either side is constant).
+pub fn correlation(xs: &[f64], ys: &[f64]) -> f64 {
+    let n = xs.len() as f64;
+    let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
+    let cov: f64 = xs.iter().zip(ys).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let vx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    let vy: f64 = ys.iter().map(|y| (y - my).powi(2)).sum();
+    if vx == 0.0 || vy == 0.0 {
+        0.0
+    } else {
+        cov / (vx * vy).sqrt()
+    }
+}
+
+fn plot_lengths(task: Task, results: &[EnvResult], path: &Path) -> Result<()> {
+    crate::fonts::register()?;
+    let e = |err: DrawingAreaErrorKind<_>| anyhow!("drawing {}: {err:?}", path.display());
+    let root = BitMapBackend::new(path, (640, 420)).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let gmax = results
+        .iter()
+        .map(|r| r.gravity_scale)
+        .fold(1.0f32, f32::max)
+        * 1.05;
+    let gmin = results
+        .iter()
+        .map(|r| r.gravity_scale)
+        .fold(1.0f32, f32::min)
+        * 0.95;
+    let lmax = results
+        .iter()
+        .map(|r| r.mean_length as f32)
+        .fold(1.0, f32::max)
+        * 1.1;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{task}: zero-torque episode length (mean of 5) in 20 gravity envs"),
+            ("sans-serif", 18),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(56)
+        .build_cartesian_2d(gmin..gmax, 0f32..lmax)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("gravity scale")
+        .y_desc("steps until termination")
+        .draw()
+        .map_err(e)?;
+    chart
+        .draw_series(
+            results
+                .iter()
+                .map(|r| Circle::new((r.gravity_scale, r.mean_length as f32), 5, BLUE.filled())),
+        )
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}

@@ -1,0 +1,9 @@
+//! The `darl` command's library: each subcommand is a module with a `run`-style entry
+//! point that `main.rs` calls after parsing arguments.
+
+pub mod bench;
+pub mod demo;
+pub mod fonts;
+pub mod policy;
+pub mod render;
+pub mod rollout;

@@ -1,0 +1,108 @@
+//! `darl rollout`: run episodes of a built-in policy and summarize their returns.
+
+use crate::policy::{ActionSource, BuiltinPolicy};
+use anyhow::{Context, Result};
+use darl_sim::{DampingScale, DynamicsParams, EnvBuilder, Task, env_seed};
+use serde::Serialize;
+
+/// What to roll out.
+#[derive(Debug, Clone)]
+pub struct RolloutConfig {
+    /// Task name.
+    pub task: Task,
+    /// Action source.
+    pub policy: BuiltinPolicy,
+    /// Number of episodes.
+    pub episodes: usize,
+    /// Seed of episode `i` is derived from `(seed, i)`.
+    pub seed: u64,
+    /// Dynamics of the env.
+    pub dynamics: DynamicsParams,
+}
+
+/// The summary `rollout` prints as its last line.
+#[derive(Debug, Clone, Serialize)]
+pub struct RolloutSummary {
+    /// Task name.
+    pub task: String,
+    /// Policy name.
+    pub policy: String,
+    /// Episodes run.
+    pub episodes: usize,
+    /// Seed.
+    pub seed: u64,
+    /// Gravity multiplier used.
+    pub gravity_scale: f32,
+    /// Damping multiplier used.
+    pub damping_scale: DampingScale,
+    /// Mean episode return.
+    pub mean_return: f64,
+    /// Standard deviation of the episode return.
+    pub std_return: f64,
+    /// Mean episode length.
+    pub mean_length: f64,
+    /// Episodes that ended in a terminal state.
+    pub terminated: usize,
+    /// Episodes that hit the step limit.
+    pub truncated: usize,
+    /// Per-episode returns.
+    pub returns: Vec<f64>,
+    /// Per-episode lengths.
+    pub lengths: Vec<u32>,
+}
+
+/// Runs the episodes one after another.
+pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
+    anyhow::ensure!(cfg.episodes > 0, "--episodes must be at least 1");
+    let mut env = EnvBuilder::new(cfg.task)
+        .dynamics(cfg.dynamics.clone())
+        .build()
+        .context("building the env")?;
+    let mut actions = ActionSource::new(cfg.policy, cfg.seed);
+    let mut obs = vec![0.0; cfg.task.obs_dim()];
+    let mut act = vec![0.0; cfg.task.act_dim()];
+    let (mut returns, mut lengths) = (Vec::new(), Vec::new());
+    let (mut terminated, mut truncated) = (0, 0);
+    for ep in 0..cfg.episodes {
+        env.reset(env_seed(cfg.seed, ep), &mut obs)?;
+        let (mut ret, mut len) = (0.0f64, 0u32);
+        loop {
+            actions.fill(&mut act);
+            let out = env.step(&act, &mut obs)?;
+            ret += out.reward as f64;
+            len += 1;
+            if out.terminated || out.truncated {
+                terminated += out.terminated as usize;
+                truncated += out.truncated as usize;
+                break;
+            }
+        }
+        tracing::debug!(episode = ep, ret, len, "episode done");
+        returns.push(ret);
+        lengths.push(len);
+    }
+    let (mean, std) = mean_std(&returns);
+    Ok(RolloutSummary {
+        task: cfg.task.name().into(),
+        policy: format!("{:?}", cfg.policy).to_lowercase(),
+        episodes: cfg.episodes,
+        seed: cfg.seed,
+        gravity_scale: cfg.dynamics.gravity_scale,
+        damping_scale: cfg.dynamics.damping_scale.clone(),
+        mean_return: mean,
+        std_return: std,
+        mean_length: lengths.iter().map(|&l| l as f64).sum::<f64>() / lengths.len() as f64,
+        terminated,
+        truncated,
+        returns,
+        lengths,
+    })
+}
+
+/// Mean and population standard deviation.
+pub fn mean_std(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len().max(1) as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    (mean, var.sqrt())
+}
