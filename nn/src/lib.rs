@@ -1,1 +1,32 @@
-//! Neural-network core (MLPs, optimizers, policy heads). Filled in by the NN/PPO issue.
+//! Small-MLP math with explicit forward and backward passes over one GEMM shim.
+//!
+//! - [`Mlp`]: configurable widths and [`Activation`]s, gradients with respect to the
+//!   parameters and to the input (DARL back-propagates through the transition net
+//!   into the encoders).
+//! - [`Adam`], [`RmsProp`], [`clip_grad_norm`].
+//! - [`RunningNorm`]: running mean/std observation normalizer, saved with policies.
+//! - [`GaussianPolicy`]: diagonal Gaussian with a state-independent log-std.
+//!
+//! Row-major `[batch, features]` buffers everywhere; the hot products go through
+//! [`matmul`] (the `gemm` crate, single-threaded: use the two cores for independent
+//! networks instead).
+
+mod activation;
+mod adam;
+mod error;
+mod gaussian;
+mod gemm;
+mod grad;
+mod mlp;
+mod normalizer;
+mod rmsprop;
+
+pub use activation::Activation;
+pub use adam::Adam;
+pub use error::NnError;
+pub use gaussian::GaussianPolicy;
+pub use gemm::{Trans, matmul};
+pub use grad::clip_grad_norm;
+pub use mlp::{Mlp, MlpCache};
+pub use normalizer::RunningNorm;
+pub use rmsprop::RmsProp;

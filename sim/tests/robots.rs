@@ -81,7 +81,7 @@ fn zero_action_hopper_falls_and_terminates() {
         lengths.push(n);
     }
     let mean = lengths.iter().sum::<u32>() as f32 / lengths.len() as f32;
-    // Gymnasium's Hopper-v4 falls in ~149 steps; ours in ~190-230 (README).
+    // Gymnasium's Hopper-v4 falls in ~149 steps on average, ours in ~147 (README).
     assert!(
         (80.0..400.0).contains(&mean),
         "mean fall length {mean}: {lengths:?}"

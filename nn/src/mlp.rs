@@ -1,0 +1,334 @@
+//! A multi-layer perceptron with explicit forward and backward passes.
+
+use crate::{Activation, NnError, Trans, matmul};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// A fully connected network `x → act_0(x W_0 + b_0) → ... → act_L(h W_L + b_L)`.
+///
+/// Parameters live in one flat vector, layer by layer: `W_l` (`[in_l, out_l]`,
+/// row-major) then `b_l` (`[out_l]`), so optimizers and files treat them as one slice.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Mlp {
+    /// Layer widths, input first: `[in, h_1, ..., out]`.
+    sizes: Vec<usize>,
+    /// One activation per layer (`sizes.len() - 1` of them).
+    activations: Vec<Activation>,
+    /// All weights and biases.
+    params: Vec<f32>,
+}
+
+/// Per-batch scratch space of an [`Mlp`]: layer outputs kept for the backward pass.
+/// Reused across calls, so a training loop allocates only on its first batch.
+#[derive(Debug, Default, Clone)]
+pub struct MlpCache {
+    /// `outs[l]`: `[batch, sizes[l + 1]]`, the output of layer `l` after its activation.
+    outs: Vec<Vec<f32>>,
+    /// Gradient buffers for the backward pass, one per layer output.
+    grads: Vec<Vec<f32>>,
+    batch: usize,
+}
+
+impl Mlp {
+    /// A network with `hidden` layer widths; `activations` has one entry per layer
+    /// (`hidden.len() + 1`). Weights and biases start `U(-1/√in, 1/√in)` (PyTorch's
+    /// default), the last layer's scaled by `last_layer_scale`.
+    pub fn new(
+        input: usize,
+        hidden: &[usize],
+        output: usize,
+        activations: &[Activation],
+        last_layer_scale: f32,
+        rng: &mut impl Rng,
+    ) -> Result<Self, NnError> {
+        let mut sizes = vec![input];
+        sizes.extend_from_slice(hidden);
+        sizes.push(output);
+        if activations.len() != sizes.len() - 1 {
+            return Err(NnError::Shape(format!(
+                "{} layers need {} activations, got {}",
+                sizes.len() - 1,
+                sizes.len() - 1,
+                activations.len()
+            )));
+        }
+        if sizes.contains(&0) {
+            return Err(NnError::Shape(format!(
+                "layer widths must be positive: {sizes:?}"
+            )));
+        }
+        let n_layers = sizes.len() - 1;
+        let mut params = Vec::new();
+        for l in 0..n_layers {
+            let (i, o) = (sizes[l], sizes[l + 1]);
+            let bound = 1.0 / (i as f32).sqrt()
+                * if l + 1 == n_layers {
+                    last_layer_scale
+                } else {
+                    1.0
+                };
+            params.extend((0..i * o + o).map(|_| rng.random_range(-bound..=bound)));
+        }
+        Ok(Self {
+            sizes,
+            activations: activations.to_vec(),
+            params,
+        })
+    }
+
+    /// Input width.
+    pub fn input_dim(&self) -> usize {
+        self.sizes[0]
+    }
+
+    /// Output width.
+    pub fn output_dim(&self) -> usize {
+        self.sizes[self.sizes.len() - 1]
+    }
+
+    /// Layer widths, input first.
+    pub fn sizes(&self) -> &[usize] {
+        &self.sizes
+    }
+
+    /// The activations, one per layer.
+    pub fn activations(&self) -> &[Activation] {
+        &self.activations
+    }
+
+    /// The flat parameter vector.
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+
+    /// The flat parameter vector, mutable (for optimizers).
+    pub fn params_mut(&mut self) -> &mut [f32] {
+        &mut self.params
+    }
+
+    /// Number of parameters.
+    pub fn n_params(&self) -> usize {
+        self.params.len()
+    }
+
+    /// Multiply-adds of one forward pass for one input row.
+    pub fn flops_per_row(&self) -> usize {
+        self.sizes.windows(2).map(|w| 2 * w[0] * w[1]).sum()
+    }
+
+    /// Offsets of `W_l` and `b_l` in the flat parameter vector.
+    fn layer(&self, l: usize) -> (usize, usize) {
+        let mut off = 0;
+        for k in 0..l {
+            off += self.sizes[k] * self.sizes[k + 1] + self.sizes[k + 1];
+        }
+        (off, off + self.sizes[l] * self.sizes[l + 1])
+    }
+
+    /// Forward pass of `x` (`[batch, in]`); returns the output (`[batch, out]`), which
+    /// stays in `cache` for [`Mlp::backward`].
+    pub fn forward<'c>(&self, x: &[f32], batch: usize, cache: &'c mut MlpCache) -> &'c [f32] {
+        assert_eq!(
+            x.len(),
+            batch * self.input_dim(),
+            "Mlp::forward: input shape"
+        );
+        let n_layers = self.sizes.len() - 1;
+        cache.outs.resize_with(n_layers, Vec::new);
+        cache.grads.resize_with(n_layers, Vec::new);
+        cache.batch = batch;
+        for l in 0..n_layers {
+            let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+            let (w_off, b_off) = self.layer(l);
+            let (prev, rest) = cache.outs.split_at_mut(l);
+            let out = &mut rest[0];
+            out.resize(batch * o, 0.0);
+            let input: &[f32] = if l == 0 { x } else { &prev[l - 1] };
+            matmul(
+                out,
+                input,
+                Trans::No,
+                &self.params[w_off..b_off],
+                Trans::No,
+                batch,
+                i,
+                o,
+                false,
+            );
+            let bias = &self.params[b_off..b_off + o];
+            for row in out.chunks_exact_mut(o) {
+                row.iter_mut().zip(bias).for_each(|(v, b)| *v += b);
+            }
+            self.activations[l].forward(out);
+        }
+        &cache.outs[n_layers - 1]
+    }
+
+    /// Backward pass for the batch last given to [`Mlp::forward`] with input `x`.
+    ///
+    /// `grad_out` is dL/d(output) (`[batch, out]`). Parameter gradients are **added**
+    /// to `grads` (flat, same layout as the parameters), so several losses can
+    /// accumulate; dL/dx is written to `grad_input` (`[batch, in]`) when given.
+    pub fn backward(
+        &self,
+        x: &[f32],
+        cache: &mut MlpCache,
+        grad_out: &[f32],
+        grads: &mut [f32],
+        grad_input: Option<&mut [f32]>,
+    ) {
+        let batch = cache.batch;
+        let n_layers = self.sizes.len() - 1;
+        assert_eq!(grads.len(), self.params.len(), "Mlp::backward: grads shape");
+        assert_eq!(
+            grad_out.len(),
+            batch * self.output_dim(),
+            "Mlp::backward: grad_out shape"
+        );
+        cache.grads[n_layers - 1].clear();
+        cache.grads[n_layers - 1].extend_from_slice(grad_out);
+        let mut grad_input = grad_input;
+        for l in (0..n_layers).rev() {
+            let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+            let (w_off, b_off) = self.layer(l);
+            let (lower, upper) = cache.grads.split_at_mut(l);
+            let g = &mut upper[0];
+            // dL/d(pre-activation).
+            self.activations[l].backward(&cache.outs[l], g);
+            let input: &[f32] = if l == 0 { x } else { &cache.outs[l - 1] };
+            // dW += inputᵀ g ; db += Σ_rows g.
+            let (gw, gb) = grads[w_off..b_off + o].split_at_mut(b_off - w_off);
+            matmul(gw, input, Trans::Yes, g, Trans::No, i, batch, o, true);
+            for row in g.chunks_exact(o) {
+                gb.iter_mut().zip(row).for_each(|(b, v)| *b += v);
+            }
+            // dL/d(input) = g Wᵀ.
+            let w = &self.params[w_off..b_off];
+            if l > 0 {
+                let prev = &mut lower[l - 1];
+                prev.resize(batch * i, 0.0);
+                matmul(prev, g, Trans::No, w, Trans::Yes, batch, o, i, false);
+            } else if let Some(gi) = grad_input.as_deref_mut() {
+                assert_eq!(gi.len(), batch * i, "Mlp::backward: grad_input shape");
+                matmul(gi, g, Trans::No, w, Trans::Yes, batch, o, i, false);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// Loss = Σ y ⊙ r for a fixed random r, so dL/dy = r.
+    fn loss(net: &Mlp, x: &[f32], batch: usize, r: &[f32]) -> f64 {
+        let mut c = MlpCache::default();
+        net.forward(x, batch, &mut c)
+            .iter()
+            .zip(r)
+            .map(|(y, r)| (*y as f64) * (*r as f64))
+            .sum()
+    }
+
+    fn check(acts: &[Activation]) {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (input, batch) = (4, 3);
+        let hidden: Vec<usize> = (0..acts.len() - 1).map(|k| 5 + k).collect();
+        let mut net = Mlp::new(input, &hidden, 2, acts, 1.0, &mut rng).expect("valid");
+        let x: Vec<f32> = (0..batch * input)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        let r: Vec<f32> = (0..batch * 2)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        let mut cache = MlpCache::default();
+        net.forward(&x, batch, &mut cache);
+        let mut grads = vec![0.0; net.n_params()];
+        let mut gx = vec![0.0; x.len()];
+        net.backward(&x, &mut cache, &r, &mut grads, Some(&mut gx));
+        let eps = 1e-3;
+        for k in 0..net.n_params() {
+            let p = net.params[k];
+            net.params[k] = p + eps;
+            let up = loss(&net, &x, batch, &r);
+            net.params[k] = p - eps;
+            let down = loss(&net, &x, batch, &r);
+            net.params[k] = p;
+            let fd = (up - down) / (2.0 * eps as f64);
+            assert!(
+                (fd - grads[k] as f64).abs() < 2e-3 * (1.0 + fd.abs()),
+                "{acts:?} param {k}: fd {fd} vs {}",
+                grads[k]
+            );
+        }
+        let mut xp = x.clone();
+        for k in 0..x.len() {
+            xp[k] = x[k] + eps;
+            let up = loss(&net, &xp, batch, &r);
+            xp[k] = x[k] - eps;
+            let down = loss(&net, &xp, batch, &r);
+            xp[k] = x[k];
+            let fd = (up - down) / (2.0 * eps as f64);
+            assert!(
+                (fd - gx[k] as f64).abs() < 2e-3 * (1.0 + fd.abs()),
+                "{acts:?} input {k}: fd {fd} vs {}",
+                gx[k]
+            );
+        }
+    }
+
+    #[test]
+    fn gradients_match_finite_differences_for_every_activation() {
+        use Activation::*;
+        check(&[Tanh, Tanh]);
+        check(&[Sigmoid, Linear]);
+        check(&[Relu, Relu, Tanh]);
+        check(&[Linear, Sigmoid]);
+    }
+
+    #[test]
+    fn backward_accumulates() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let net = Mlp::new(
+            3,
+            &[4],
+            1,
+            &[Activation::Tanh, Activation::Linear],
+            1.0,
+            &mut rng,
+        )
+        .expect("valid");
+        let x = [0.1, -0.2, 0.3];
+        let mut c = MlpCache::default();
+        let mut once = vec![0.0; net.n_params()];
+        net.forward(&x, 1, &mut c);
+        net.backward(&x, &mut c, &[1.0], &mut once, None);
+        let mut twice = vec![0.0; net.n_params()];
+        for _ in 0..2 {
+            net.forward(&x, 1, &mut c);
+            net.backward(&x, &mut c, &[1.0], &mut twice, None);
+        }
+        for (a, b) in once.iter().zip(&twice) {
+            assert!((2.0 * a - b).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn bad_shapes_are_refused() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        assert!(Mlp::new(3, &[4], 1, &[Activation::Tanh], 1.0, &mut rng).is_err());
+        assert!(
+            Mlp::new(
+                3,
+                &[0],
+                1,
+                &[Activation::Tanh, Activation::Linear],
+                1.0,
+                &mut rng
+            )
+            .is_err()
+        );
+    }
+}

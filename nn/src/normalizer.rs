@@ -1,0 +1,98 @@
+//! Running mean / standard deviation of observations, saved with the policy.
+
+use serde::{Deserialize, Serialize};
+
+/// Per-dimension running mean and variance (parallel-update formula, f64 sums).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunningNorm {
+    mean: Vec<f64>,
+    var: Vec<f64>,
+    count: f64,
+    /// Normalized values are clipped to `±clip`.
+    pub clip: f32,
+}
+
+impl RunningNorm {
+    /// A normalizer for `dim`-wide rows (mean 0, variance 1, a tiny prior count).
+    pub fn new(dim: usize) -> Self {
+        Self {
+            mean: vec![0.0; dim],
+            var: vec![1.0; dim],
+            count: 1e-4,
+            clip: 10.0,
+        }
+    }
+
+    /// Width of a row.
+    pub fn dim(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// Folds the rows of `x` (`[n, dim]`) into the statistics.
+    pub fn update(&mut self, x: &[f32]) {
+        let d = self.dim();
+        let n = (x.len() / d) as f64;
+        if n == 0.0 {
+            return;
+        }
+        for j in 0..d {
+            let col = x.iter().skip(j).step_by(d).map(|&v| v as f64);
+            let bm = col.clone().sum::<f64>() / n;
+            let bv = col.map(|v| (v - bm).powi(2)).sum::<f64>() / n;
+            let delta = bm - self.mean[j];
+            let tot = self.count + n;
+            self.mean[j] += delta * n / tot;
+            let m2 = self.var[j] * self.count + bv * n + delta * delta * self.count * n / tot;
+            self.var[j] = m2 / tot;
+        }
+        self.count += n;
+    }
+
+    /// Writes `clip((x - mean) / √(var + 1e-8))` into `out` (both `[n, dim]`).
+    pub fn normalize(&self, x: &[f32], out: &mut [f32]) {
+        let d = self.dim();
+        for (xr, or) in x.chunks_exact(d).zip(out.chunks_exact_mut(d)) {
+            for j in 0..d {
+                let z = (xr[j] as f64 - self.mean[j]) / (self.var[j] + 1e-8).sqrt();
+                or[j] = (z as f32).clamp(-self.clip, self.clip);
+            }
+        }
+    }
+
+    /// Current mean.
+    pub fn mean(&self) -> &[f64] {
+        &self.mean
+    }
+
+    /// Current variance.
+    pub fn var(&self) -> &[f64] {
+        &self.var
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn batched_updates_match_the_full_data_moments() {
+        let data: Vec<f32> = (0..200)
+            .map(|i| ((i * 37 % 101) as f32) * 0.1 - 3.0)
+            .collect();
+        let mut n = RunningNorm::new(2);
+        for chunk in data.chunks(14) {
+            n.update(chunk);
+        }
+        for j in 0..2 {
+            let col: Vec<f64> = data.iter().skip(j).step_by(2).map(|&v| v as f64).collect();
+            let m = col.iter().sum::<f64>() / col.len() as f64;
+            let v = col.iter().map(|x| (x - m).powi(2)).sum::<f64>() / col.len() as f64;
+            assert!((n.mean()[j] - m).abs() < 1e-4, "mean {j}");
+            assert!((n.var()[j] - v).abs() < 1e-3 * v, "var {j}");
+        }
+        let mut out = vec![0.0; data.len()];
+        n.normalize(&data, &mut out);
+        let z: f64 = out.iter().step_by(2).map(|&v| v as f64).sum::<f64>() / 100.0;
+        assert!(z.abs() < 1e-3, "normalized mean {z}");
+    }
+}
