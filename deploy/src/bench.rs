@@ -1,6 +1,6 @@
 //! `darl bench sim`: single-threaded vector-env throughput with random actions.
 
-use crate::policy::{ActionSource, BuiltinPolicy};
+use crate::policy::{Actor, PolicySpec};
 use anyhow::Result;
 use darl_sim::{EnvBuilder, Task, VecEnv};
 use serde::Serialize;
@@ -31,13 +31,13 @@ pub fn sim(task: Task, envs: usize, steps: u64, seed: u64) -> Result<SimBench> {
         .collect::<Result<Vec<_>, _>>()?;
     let mut venv = VecEnv::new(list)?;
     venv.reset(seed)?;
-    let mut source = ActionSource::new(BuiltinPolicy::Random, seed);
+    let mut actor = Actor::new(&PolicySpec::Random, task, seed)?;
     let mut actions = vec![0.0; envs * task.act_dim()];
     let iters = steps.div_ceil(envs as u64);
     let mut episodes = 0;
     let t0 = Instant::now();
     for _ in 0..iters {
-        source.fill(&mut actions);
+        actor.act(venv.obs(), &mut actions);
         venv.step(&actions)?;
         episodes += (0..envs).filter(|&i| venv.done(i)).count() as u64;
     }

@@ -5,7 +5,7 @@
 //! robot, benchmarks the vector env, and writes everything to the run folder.
 //! Reward learning and transfer will extend this job as they land.
 
-use crate::policy::BuiltinPolicy;
+use crate::policy::PolicySpec;
 use crate::{bench, render, rollout};
 use anyhow::{Context, Result, anyhow};
 use darl_sim::{Perturb, Task, TransferTask};
@@ -62,7 +62,7 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
     for (i, p) in params.iter().enumerate() {
         let s = rollout::run(&rollout::RolloutConfig {
             task,
-            policy: BuiltinPolicy::Zero,
+            policy: PolicySpec::Zero,
             episodes: EPISODES,
             seed,
             dynamics: p.clone(),
@@ -90,7 +90,7 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
     plot_lengths(task, &results, &plot)?;
     push(plot);
     let picture = out.join("robot.png");
-    render::render(task, seed, 120, BuiltinPolicy::Random, &picture)?;
+    render::render(task, seed, 120, &PolicySpec::Random, &picture)?;
     push(picture);
     let b = bench::sim(task, 20, 100_000, seed)?;
     let bench_file = out.join("bench_sim.json");

@@ -3,7 +3,12 @@
 
 pub mod bench;
 pub mod demo;
+pub mod demos;
+pub mod eval;
+pub mod expert;
 pub mod fonts;
+pub mod npz;
+pub mod plot;
 pub mod policy;
 pub mod render;
 pub mod rollout;

@@ -2,7 +2,8 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use darl_deploy::{bench, demo, policy::BuiltinPolicy, render, rollout};
+use darl_deploy::{bench, demo, demos, eval, expert, policy::PolicySpec, render, rollout};
+use darl_learner::expert::ExpertConfig;
 use darl_sim::{DampingScale, DynamicsParams, Task};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,13 +32,12 @@ enum Command {
         #[arg(long, default_value = "runs/demo")]
         out: PathBuf,
     },
-    /// Run episodes of a built-in policy; the last line is a JSON summary.
+    /// Run episodes of a policy (zero, random or a policy file); the last line is a JSON summary.
     Rollout {
         #[arg(long, default_value = "hopper")]
         task: Task,
-        /// zero or random.
         #[arg(long, default_value = "random")]
-        policy: BuiltinPolicy,
+        policy: PolicySpec,
         #[arg(long, default_value_t = 10)]
         episodes: usize,
         #[arg(long, default_value_t = 0)]
@@ -48,6 +48,54 @@ enum Command {
         /// Multiplier on every hinge's damping.
         #[arg(long, default_value_t = 1.0)]
         damping_scale: f32,
+    },
+    /// Train an expert with PPO on the true reward (in one process).
+    Expert {
+        #[arg(long)]
+        task: Task,
+        /// PPO iterations of 10,000 env steps.
+        #[arg(long, default_value_t = 100)]
+        iterations: u32,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Run folder (default runs/expert-<task>-s<seed>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Evaluate a policy file with its deterministic actions; last line is JSON.
+    EvalPolicy {
+        #[arg(long)]
+        task: Task,
+        #[arg(long)]
+        policy: PolicySpec,
+        #[arg(long, default_value_t = 5)]
+        episodes: usize,
+        /// Evaluate over the 20 envs of a transfer task: gravity, dof_damping, gravity+dof_damping.
+        #[arg(long)]
+        perturb: Option<String>,
+        /// ξ of the transfer task (default: the task's).
+        #[arg(long)]
+        xi: Option<f32>,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+    /// Record deterministic expert episodes into a demo file.
+    Demos {
+        #[arg(long)]
+        task: Task,
+        /// Policy file (default data/experts/<task>/policy.bin).
+        #[arg(long)]
+        policy: Option<PathBuf>,
+        #[arg(long, default_value_t = 8)]
+        episodes: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Demo file (default data/experts/<task>/demos.bin).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also export to this .npz file for Python users.
+        #[arg(long)]
+        npz: Option<PathBuf>,
     },
     /// Benchmarks; each prints JSON lines, the last a summary.
     Bench {
@@ -62,9 +110,9 @@ enum Command {
         seed: u64,
         #[arg(long, default_value_t = 100)]
         steps: u32,
-        /// zero or random.
+        /// zero, random or a policy file.
         #[arg(long, default_value = "random")]
-        policy: BuiltinPolicy,
+        policy: PolicySpec,
         #[arg(long)]
         out: PathBuf,
     },
@@ -86,12 +134,14 @@ enum BenchCommand {
     },
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn print_json(v: &impl serde::Serialize) -> Result<()> {
+    println!("{}", serde_json::to_string(v)?);
+    Ok(())
+}
+
+fn run(cli: Cli, command_line: String) -> Result<()> {
     match cli.command {
-        Command::Demo { task, seed, out } => {
-            let s = demo::run(task, seed, &out)?;
-            println!("{}", serde_json::to_string(&s)?);
-        }
+        Command::Demo { task, seed, out } => print_json(&demo::run(task, seed, &out)?),
         Command::Rollout {
             task,
             policy,
@@ -105,14 +155,62 @@ fn run(cli: Cli) -> Result<()> {
                 damping_scale: DampingScale::Scalar(damping_scale),
                 ..Default::default()
             };
-            let summary = rollout::run(&rollout::RolloutConfig {
+            print_json(&rollout::run(&rollout::RolloutConfig {
                 task,
                 policy,
                 episodes,
                 seed,
                 dynamics,
-            })?;
-            println!("{}", serde_json::to_string(&summary)?);
+            })?)
+        }
+        Command::Expert {
+            task,
+            iterations,
+            seed,
+            out,
+        } => {
+            let out = out.unwrap_or_else(|| expert::default_out(task.name(), seed));
+            print_json(&expert::run(
+                &ExpertConfig::new(task, iterations, seed),
+                &out,
+                &command_line,
+            )?)
+        }
+        Command::EvalPolicy {
+            task,
+            policy,
+            episodes,
+            perturb,
+            xi,
+            seed,
+        } => print_json(&eval::run(
+            task,
+            &policy,
+            episodes,
+            perturb.as_deref(),
+            xi,
+            seed,
+        )?),
+        Command::Demos {
+            task,
+            policy,
+            episodes,
+            seed,
+            out,
+            npz,
+        } => {
+            let dir = PathBuf::from(format!("data/experts/{task}"));
+            let policy = policy.unwrap_or_else(|| dir.join("policy.bin"));
+            let out = out.unwrap_or_else(|| dir.join("demos.bin"));
+            print_json(&demos::run(
+                task,
+                &policy,
+                episodes,
+                seed,
+                &out,
+                npz.as_deref(),
+                &command_line,
+            )?)
         }
         Command::Bench {
             what:
@@ -122,10 +220,7 @@ fn run(cli: Cli) -> Result<()> {
                     steps,
                     seed,
                 },
-        } => {
-            let b = bench::sim(task, envs, steps, seed)?;
-            println!("{}", serde_json::to_string(&b)?);
-        }
+        } => print_json(&bench::sim(task, envs, steps, seed)?),
         Command::Render {
             task,
             seed,
@@ -137,11 +232,9 @@ fn run(cli: Cli) -> Result<()> {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
             }
-            let s = render::render(task, seed, steps, policy, &out)?;
-            println!("{}", serde_json::to_string(&s)?);
+            print_json(&render::render(task, seed, steps, &policy, &out)?)
         }
     }
-    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -149,7 +242,8 @@ fn main() -> ExitCode {
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
         .init();
-    match run(Cli::parse()) {
+    let command_line = std::env::args().collect::<Vec<_>>().join(" ");
+    match run(Cli::parse(), command_line) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("darl: error: {e:#}");

@@ -1,6 +1,6 @@
 //! `darl render`: a grid of frames of one episode, drawn with plotters.
 
-use crate::policy::{ActionSource, BuiltinPolicy};
+use crate::policy::{Actor, PolicySpec};
 use anyhow::{Context, Result, anyhow};
 use darl_sim::{EnvBuilder, Robot, Task};
 use plotters::prelude::*;
@@ -37,14 +37,14 @@ pub fn render(
     task: Task,
     seed: u64,
     steps: u32,
-    policy: BuiltinPolicy,
+    policy: &PolicySpec,
     out: &Path,
 ) -> Result<RenderSummary> {
     anyhow::ensure!(steps > 0, "--steps must be at least 1");
     let mut env = EnvBuilder::new(task).build()?;
     let mut obs = vec![0.0; task.obs_dim()];
     let mut act = vec![0.0; task.act_dim()];
-    let mut source = ActionSource::new(policy, seed);
+    let mut actor = Actor::new(policy, task, seed)?;
     env.reset(seed, &mut obs)?;
     let snap = |env: &darl_sim::Env, step| Frame {
         step,
@@ -54,7 +54,7 @@ pub fn render(
     let mut frames = vec![snap(&env, 0)];
     let (mut ret, mut terminated, mut t) = (0.0f64, false, 0u32);
     while t < steps {
-        source.fill(&mut act);
+        actor.act(&obs, &mut act);
         let o = env.step(&act, &mut obs)?;
         ret += o.reward as f64;
         t += 1;
@@ -94,7 +94,7 @@ fn project(task: Task, p: [f32; 3]) -> (f32, f32) {
     }
 }
 
-fn draw(task: Task, seed: u64, policy: BuiltinPolicy, frames: &[&Frame], out: &Path) -> Result<()> {
+fn draw(task: Task, seed: u64, policy: &PolicySpec, frames: &[&Frame], out: &Path) -> Result<()> {
     crate::fonts::register()?;
     let rows = FRAMES.div_ceil(COLS);
     let title_h = 36;
@@ -104,7 +104,7 @@ fn draw(task: Task, seed: u64, policy: BuiltinPolicy, frames: &[&Frame], out: &P
     let (title, grid) = root.split_vertically(title_h);
     title
         .draw(&Text::new(
-            format!("{task}: {:?} actions, seed {seed}", policy).to_lowercase(),
+            format!("{task}: {} actions, seed {seed}", policy.name()),
             (10, 8),
             ("sans-serif", 20).into_font().color(&BLACK),
         ))

@@ -1,6 +1,6 @@
 //! `darl rollout`: run episodes of a built-in policy and summarize their returns.
 
-use crate::policy::{ActionSource, BuiltinPolicy};
+use crate::policy::{Actor, PolicySpec};
 use anyhow::{Context, Result};
 use darl_sim::{DampingScale, DynamicsParams, EnvBuilder, Task, env_seed};
 use serde::Serialize;
@@ -11,7 +11,7 @@ pub struct RolloutConfig {
     /// Task name.
     pub task: Task,
     /// Action source.
-    pub policy: BuiltinPolicy,
+    pub policy: PolicySpec,
     /// Number of episodes.
     pub episodes: usize,
     /// Seed of episode `i` is derived from `(seed, i)`.
@@ -58,7 +58,7 @@ pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
         .dynamics(cfg.dynamics.clone())
         .build()
         .context("building the env")?;
-    let mut actions = ActionSource::new(cfg.policy, cfg.seed);
+    let mut actor = Actor::new(&cfg.policy, cfg.task, cfg.seed)?;
     let mut obs = vec![0.0; cfg.task.obs_dim()];
     let mut act = vec![0.0; cfg.task.act_dim()];
     let (mut returns, mut lengths) = (Vec::new(), Vec::new());
@@ -67,7 +67,7 @@ pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
         env.reset(env_seed(cfg.seed, ep), &mut obs)?;
         let (mut ret, mut len) = (0.0f64, 0u32);
         loop {
-            actions.fill(&mut act);
+            actor.act(&obs, &mut act);
             let out = env.step(&act, &mut obs)?;
             ret += out.reward as f64;
             len += 1;
@@ -84,7 +84,7 @@ pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
     let (mean, std) = mean_std(&returns);
     Ok(RolloutSummary {
         task: cfg.task.name().into(),
-        policy: format!("{:?}", cfg.policy).to_lowercase(),
+        policy: cfg.policy.name(),
         episodes: cfg.episodes,
         seed: cfg.seed,
         gravity_scale: cfg.dynamics.gravity_scale,

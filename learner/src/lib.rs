@@ -1,1 +1,21 @@
-//! Learner: PPO and the DARL reward learner. Filled in by later issues.
+//! The learner's algorithms, free of any bus code so that they run in one process
+//! for tests and across processes for real.
+//!
+//! - [`gae`]: generalized advantage estimation.
+//! - [`Ppo`]: the clipped-surrogate update (policy and value on two threads).
+//! - [`Collector`] / [`Rollout`]: in-process on-policy collection from a `VecEnv`.
+//! - [`Agent`] / [`PolicyFile`]: what is trained and what is saved.
+//! - [`expert`]: PPO on the true reward, evaluation, demonstrations.
+
+pub mod agent;
+pub mod error;
+pub mod expert;
+pub mod gae;
+pub mod ppo;
+pub mod rollout;
+
+pub use agent::{Agent, PolicyFile, Provenance};
+pub use error::LearnerError;
+pub use gae::gae;
+pub use ppo::{Ppo, PpoConfig, PpoStats};
+pub use rollout::{Collector, EpisodeStats, Rollout};

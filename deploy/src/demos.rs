@@ -1,0 +1,65 @@
+//! `darl demos`: record a policy's deterministic episodes into a demo file (and .npz).
+
+use crate::expert::git_commit;
+use anyhow::{Context, Result};
+use darl_learner::PolicyFile;
+use darl_learner::expert::collect_demos;
+use darl_sim::Task;
+use serde::Serialize;
+use std::path::Path;
+
+/// What `demos` prints last.
+#[derive(Debug, Serialize)]
+pub struct DemosSummary {
+    /// Task.
+    pub task: String,
+    /// Episodes recorded.
+    pub episodes: usize,
+    /// Transitions recorded.
+    pub transitions: usize,
+    /// Mean episode return.
+    pub mean_return: f64,
+    /// Per-episode returns.
+    pub returns: Vec<f64>,
+    /// Per-episode lengths.
+    pub lengths: Vec<u32>,
+    /// The demo file.
+    pub out: String,
+}
+
+/// Records `episodes` episodes of `policy` on `task` into `out` (and `npz`).
+pub fn run(
+    task: Task,
+    policy: &Path,
+    episodes: usize,
+    seed: u64,
+    out: &Path,
+    npz: Option<&Path>,
+    command: &str,
+) -> Result<DemosSummary> {
+    anyhow::ensure!(episodes > 0, "--episodes must be at least 1");
+    let file = PolicyFile::load(policy).with_context(|| format!("loading {}", policy.display()))?;
+    anyhow::ensure!(
+        file.obs_dim == task.obs_dim() && file.act_dim == task.act_dim(),
+        "{} was trained on {}, not {task}",
+        policy.display(),
+        file.task
+    );
+    let demos = collect_demos(&file.agent, task, episodes, seed, &git_commit(), command)?;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    demos.save(out)?;
+    if let Some(path) = npz {
+        crate::npz::write_demos(path, &demos)?;
+    }
+    Ok(DemosSummary {
+        task: task.name().into(),
+        episodes,
+        transitions: demos.len(),
+        mean_return: demos.episode_returns.iter().sum::<f64>() / episodes as f64,
+        returns: demos.episode_returns.clone(),
+        lengths: demos.episode_lengths.clone(),
+        out: out.display().to_string(),
+    })
+}

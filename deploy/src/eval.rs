@@ -1,0 +1,76 @@
+//! `darl eval-policy`: deterministic episodes of a policy file, optionally over the
+//! 20 envs of a transfer task (the paper's "transferred policy" baseline).
+
+use crate::policy::PolicySpec;
+use anyhow::{Context, Result, bail};
+use darl_learner::PolicyFile;
+use darl_learner::expert::evaluate;
+use darl_sim::{DynamicsParams, Perturb, Task, TransferTask};
+use serde::Serialize;
+
+/// What `eval-policy` prints last.
+#[derive(Debug, Serialize)]
+pub struct EvalSummary {
+    /// Task.
+    pub task: String,
+    /// Policy file.
+    pub policy: String,
+    /// Perturbation (`none` without --perturb).
+    pub perturb: String,
+    /// ξ of the transfer task.
+    pub xi: Option<f32>,
+    /// Episodes.
+    pub episodes: usize,
+    /// Mean return.
+    pub mean_return: f64,
+    /// Standard deviation of the return.
+    pub std_return: f64,
+    /// Mean episode length.
+    pub mean_length: f64,
+    /// Per-episode returns.
+    pub returns: Vec<f64>,
+}
+
+/// Evaluates `policy` on `task`; with `perturb`, episode `i` runs in env `i % 20` of the transfer task.
+pub fn run(
+    task: Task,
+    policy: &PolicySpec,
+    episodes: usize,
+    perturb: Option<&str>,
+    xi: Option<f32>,
+    seed: u64,
+) -> Result<EvalSummary> {
+    let PolicySpec::File(path) = policy else {
+        bail!("--policy must be a policy file")
+    };
+    anyhow::ensure!(episodes > 0, "--episodes must be at least 1");
+    let file = PolicyFile::load(path).with_context(|| format!("loading {}", path.display()))?;
+    anyhow::ensure!(
+        file.obs_dim == task.obs_dim() && file.act_dim == task.act_dim(),
+        "{} was trained on {}, not {task}",
+        path.display(),
+        file.task
+    );
+    let (params, xi_used) = match perturb {
+        None | Some("none") => (vec![DynamicsParams::default()], None),
+        Some(p) => {
+            let mut tt = TransferTask::new(task, p.parse::<Perturb>()?, seed);
+            if let Some(x) = xi {
+                tt.xi = x;
+            }
+            (tt.sample()?, Some(tt.xi))
+        }
+    };
+    let r = evaluate(&file.agent, task, &params, episodes, seed)?;
+    Ok(EvalSummary {
+        task: task.name().into(),
+        policy: path.display().to_string(),
+        perturb: perturb.unwrap_or("none").into(),
+        xi: xi_used,
+        episodes,
+        mean_return: r.mean_return(),
+        std_return: r.std_return(),
+        mean_length: r.mean_length(),
+        returns: r.returns,
+    })
+}

@@ -1,0 +1,132 @@
+//! `darl expert`: PPO on the true reward, in one process; writes the policy, the
+//! per-iteration metrics and a learning curve into the run folder.
+
+use crate::plot::{Series, lines};
+use anyhow::{Context, Result};
+use darl_learner::expert::{ExpertConfig, IterLog, train};
+use darl_learner::{PolicyFile, Provenance};
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// What `expert` prints last.
+#[derive(Debug, Serialize)]
+pub struct ExpertSummary {
+    /// Task.
+    pub task: String,
+    /// Iterations trained.
+    pub iterations: u32,
+    /// Env steps trained.
+    pub env_steps: u64,
+    /// Best deterministic evaluation return (the saved policy's).
+    pub best_eval_return: f64,
+    /// Last deterministic evaluation return.
+    pub last_eval_return: Option<f64>,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+    /// The saved policy.
+    pub policy: String,
+}
+
+/// Trains and writes `policy.bin`, `metrics.jsonl`, `config.json`, `learning_curve.png` to `out`.
+pub fn run(cfg: &ExpertConfig, out: &Path, command: &str) -> Result<ExpertSummary> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::write(out.join("config.json"), serde_json::to_string_pretty(cfg)?)?;
+    let metrics_path = out.join("metrics.jsonl");
+    let mut metrics = std::fs::File::create(&metrics_path)
+        .with_context(|| format!("creating {}", metrics_path.display()))?;
+    let bar = indicatif::ProgressBar::new(cfg.iterations as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} it  {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let t0 = std::time::Instant::now();
+    let mut write_err = None;
+    let (agent, best, logs) = train(cfg, |l: &IterLog| {
+        if let Err(e) = serde_json::to_string(l)
+            .map_err(anyhow::Error::from)
+            .and_then(|s| Ok(writeln!(metrics, "{s}")?))
+        {
+            write_err.get_or_insert(e);
+        }
+        let sps = l.env_steps as f64 / t0.elapsed().as_secs_f64();
+        bar.set_message(format!(
+            "return {:.0}  eval {}  {:.0} steps/s",
+            l.train_return.unwrap_or(f64::NAN),
+            l.eval_return.map_or("-".into(), |r| format!("{r:.0}")),
+            sps
+        ));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    if let Some(e) = write_err {
+        return Err(e.context("writing metrics.jsonl"));
+    }
+    let last = logs.last();
+    let env_steps = last.map_or(0, |l| l.env_steps);
+    let policy_path = out.join("policy.bin");
+    PolicyFile {
+        task: cfg.task.name().into(),
+        obs_dim: cfg.task.obs_dim(),
+        act_dim: cfg.task.act_dim(),
+        agent,
+        provenance: Provenance {
+            command: command.into(),
+            seed: cfg.seed,
+            iterations: cfg.iterations,
+            env_steps,
+            commit: git_commit(),
+        },
+    }
+    .save(&policy_path)?;
+    let steps = |l: &IterLog| l.env_steps as f64;
+    lines(
+        &out.join("learning_curve.png"),
+        &format!("{}: PPO on the true reward (seed {})", cfg.task, cfg.seed),
+        "env steps",
+        "episode return",
+        &[
+            Series {
+                label: "stochastic policy (training episodes)",
+                points: logs
+                    .iter()
+                    .filter_map(|l| l.train_return.map(|r| (steps(l), r)))
+                    .collect(),
+            },
+            Series {
+                label: "deterministic policy (evaluation)",
+                points: logs
+                    .iter()
+                    .filter_map(|l| l.eval_return.map(|r| (steps(l), r)))
+                    .collect(),
+            },
+        ],
+    )?;
+    Ok(ExpertSummary {
+        task: cfg.task.name().into(),
+        iterations: cfg.iterations,
+        env_steps,
+        best_eval_return: best,
+        last_eval_return: last.and_then(|l| l.eval_return),
+        seconds: t0.elapsed().as_secs_f64(),
+        policy: policy_path.display().to_string(),
+    })
+}
+
+/// The current git commit, or "unknown" outside a checkout.
+pub fn git_commit() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The default run folder of an expert run.
+pub fn default_out(task: &str, seed: u64) -> PathBuf {
+    PathBuf::from(format!("runs/expert-{task}-s{seed}"))
+}

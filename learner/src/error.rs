@@ -1,0 +1,28 @@
+//! Errors of the learner library.
+
+use thiserror::Error;
+
+/// Everything the learner's algorithms can fail with.
+#[derive(Debug, Error)]
+pub enum LearnerError {
+    /// From the simulator.
+    #[error(transparent)]
+    Sim(#[from] darl_sim::SimError),
+    /// From a file codec.
+    #[error(transparent)]
+    Codec(#[from] darl_protocol::CodecError),
+    /// From network construction.
+    #[error(transparent)]
+    Nn(#[from] darl_nn::NnError),
+    /// A file does not fit what it is used for.
+    #[error("{0}")]
+    Mismatch(String),
+    /// Filesystem error.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}

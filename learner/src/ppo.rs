@@ -1,0 +1,517 @@
+//! PPO (clipped surrogate) with the paper's shared hyper-parameters.
+//!
+//! Order of work in one update, as in the code below: advantages by GAE → for each
+//! epoch, a fresh permutation into `minibatches` slices → policy step (clipped
+//! ratio loss, per-minibatch advantage normalization) and value step (MSE to the
+//! GAE returns). Policy and value updates are independent, so they run on two
+//! threads, each network's GEMMs single-threaded.
+
+use crate::agent::Agent;
+use crate::gae::gae;
+use crate::rollout::Rollout;
+use darl_nn::{Adam, GaussianPolicy, Mlp, MlpCache, clip_grad_norm};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// PPO hyper-parameters (defaults: the paper's shared table).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoConfig {
+    /// Discount γ.
+    pub gamma: f32,
+    /// GAE λ.
+    pub lambda: f32,
+    /// Ratio clip ε.
+    pub clip: f32,
+    /// Passes over each rollout.
+    pub epochs: usize,
+    /// Minibatches per pass.
+    pub minibatches: usize,
+    /// Transitions per iteration (over all envs).
+    pub samples_per_iter: usize,
+    /// Policy Adam learning rate.
+    pub policy_lr: f32,
+    /// Value Adam learning rate.
+    pub value_lr: f32,
+    /// Global gradient-norm clip of each network.
+    pub max_grad_norm: f32,
+    /// Entropy bonus weight.
+    pub ent_coef: f32,
+    /// Hidden widths of policy and value networks.
+    pub hidden: Vec<usize>,
+    /// Initial log-std of the policy.
+    pub init_log_std: f32,
+    /// Divide rewards by the running std of the discounted return before GAE, so that
+    /// value targets stay O(1) whatever the reward's scale (CleanRL's NormalizeReward).
+    pub normalize_reward: bool,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            gamma: 0.99,
+            lambda: 0.95,
+            clip: 0.2,
+            epochs: 10,
+            minibatches: 5,
+            samples_per_iter: 10_000,
+            policy_lr: 3e-4,
+            value_lr: 1.5e-4,
+            max_grad_norm: 0.5,
+            ent_coef: 0.0,
+            hidden: vec![256, 128],
+            init_log_std: -0.5,
+            normalize_reward: true,
+        }
+    }
+}
+
+/// What one update did.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct PpoStats {
+    /// Mean clipped-surrogate loss over minibatches.
+    pub policy_loss: f32,
+    /// Mean value loss.
+    pub value_loss: f32,
+    /// Mean approximate KL(π_old ‖ π).
+    pub approx_kl: f32,
+    /// Fraction of samples whose ratio was clipped.
+    pub clip_frac: f32,
+    /// Policy entropy after the update.
+    pub entropy: f32,
+    /// Fraction of return variance the value function explains (before the update).
+    pub explained_variance: f32,
+}
+
+/// PPO: the agent and its optimizers.
+pub struct Ppo {
+    /// Hyper-parameters.
+    pub config: PpoConfig,
+    /// The agent being trained.
+    pub agent: Agent,
+    policy_opt: Adam,
+    log_std_opt: Adam,
+    value_opt: Adam,
+    rng: ChaCha8Rng,
+    reward_scale: RewardScaler,
+    rewards: Vec<f32>,
+    advantages: Vec<f32>,
+    returns: Vec<f32>,
+}
+
+/// Running std of each env's discounted return; rewards are divided by it.
+#[derive(Debug, Clone)]
+struct RewardScaler {
+    ret: Vec<f64>,
+    stats: darl_nn::RunningNorm,
+}
+
+impl RewardScaler {
+    fn new() -> Self {
+        Self {
+            ret: Vec::new(),
+            stats: darl_nn::RunningNorm::new(1),
+        }
+    }
+
+    /// Writes `rewards / std(discounted return)` into `out` (time-major `[T, N]`).
+    fn scale(
+        &mut self,
+        rewards: &[f32],
+        done: &[bool],
+        n_envs: usize,
+        gamma: f32,
+        out: &mut Vec<f32>,
+    ) {
+        self.ret.resize(n_envs, 0.0);
+        let mut rets = Vec::with_capacity(rewards.len());
+        for (k, &r) in rewards.iter().enumerate() {
+            let i = k % n_envs;
+            self.ret[i] = self.ret[i] * gamma as f64 + r as f64;
+            rets.push(self.ret[i] as f32);
+            if done[k] {
+                self.ret[i] = 0.0;
+            }
+        }
+        self.stats.update(&rets);
+        let std = (self.stats.var()[0] + 1e-8).sqrt() as f32;
+        out.clear();
+        out.extend(rewards.iter().map(|r| r / std));
+    }
+}
+
+/// Scratch of one network's minibatch step.
+#[derive(Default)]
+struct Scratch {
+    cache: MlpCache,
+    obs: Vec<f32>,
+    actions: Vec<f32>,
+    logp: Vec<f32>,
+    adv: Vec<f32>,
+    target: Vec<f32>,
+    d_out: Vec<f32>,
+    grads: Vec<f32>,
+    d_log_std: Vec<f32>,
+}
+
+impl Ppo {
+    /// A fresh agent for `obs_dim` → `act_dim`, seeded.
+    pub fn new(
+        config: PpoConfig,
+        obs_dim: usize,
+        act_dim: usize,
+        seed: u64,
+    ) -> Result<Self, darl_nn::NnError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let agent = Agent::new(
+            obs_dim,
+            act_dim,
+            &config.hidden,
+            config.init_log_std,
+            &mut rng,
+        )?;
+        Ok(Self::from_agent(config, agent, rng))
+    }
+
+    /// PPO around an existing agent.
+    pub fn from_agent(config: PpoConfig, agent: Agent, rng: ChaCha8Rng) -> Self {
+        Self {
+            policy_opt: Adam::new(agent.policy.net.n_params(), config.policy_lr),
+            log_std_opt: Adam::new(agent.policy.act_dim(), config.policy_lr),
+            value_opt: Adam::new(agent.value.n_params(), config.value_lr),
+            config,
+            agent,
+            rng,
+            reward_scale: RewardScaler::new(),
+            rewards: Vec::new(),
+            advantages: Vec::new(),
+            returns: Vec::new(),
+        }
+    }
+
+    /// One PPO update on a rollout whose `rewards` are the ones to maximize.
+    pub fn update(&mut self, ro: &Rollout) -> PpoStats {
+        let c = &self.config;
+        let total = ro.len();
+        self.advantages.resize(total, 0.0);
+        self.returns.resize(total, 0.0);
+        if c.normalize_reward {
+            self.reward_scale
+                .scale(&ro.rewards, &ro.done, ro.n_envs, c.gamma, &mut self.rewards);
+        } else {
+            self.rewards.clear();
+            self.rewards.extend_from_slice(&ro.rewards);
+        }
+        gae(
+            &self.rewards,
+            &ro.values,
+            &ro.next_values,
+            &ro.terminated,
+            &ro.done,
+            ro.n_envs,
+            c.gamma,
+            c.lambda,
+            &mut self.advantages,
+            &mut self.returns,
+        );
+        let explained_variance = explained_variance(&ro.values, &self.returns);
+        let mb = (total / c.minibatches.max(1)).max(1);
+        let seeds: (u64, u64) = (self.rng.random(), self.rng.random());
+        let (adv, ret) = (&self.advantages, &self.returns);
+        let (pol, pol_opt, ls_opt) = (
+            &mut self.agent.policy,
+            &mut self.policy_opt,
+            &mut self.log_std_opt,
+        );
+        let (val, val_opt) = (&mut self.agent.value, &mut self.value_opt);
+        let cfg = c.clone();
+        let (pstats, vloss) = std::thread::scope(|s| {
+            let value = s.spawn(|| {
+                let mut rng = ChaCha8Rng::seed_from_u64(seeds.1);
+                let mut sc = Scratch::default();
+                let mut idx: Vec<usize> = (0..total).collect();
+                let mut loss = 0.0;
+                let mut n = 0;
+                for _ in 0..cfg.epochs {
+                    idx.shuffle(&mut rng);
+                    for chunk in idx.chunks(mb) {
+                        gather(&ro.obs_norm, chunk, val.input_dim(), &mut sc.obs);
+                        sc.target.clear();
+                        sc.target.extend(chunk.iter().map(|&k| ret[k]));
+                        sc.grads.clear();
+                        sc.grads.resize(val.n_params(), 0.0);
+                        loss += value_loss_and_grad(val, &mut sc);
+                        clip_grad_norm(&mut sc.grads, cfg.max_grad_norm);
+                        val_opt.step(val.params_mut(), &sc.grads);
+                        n += 1;
+                    }
+                }
+                loss / n.max(1) as f32
+            });
+            let mut rng = ChaCha8Rng::seed_from_u64(seeds.0);
+            let mut sc = Scratch::default();
+            let mut idx: Vec<usize> = (0..total).collect();
+            let mut acc = PolicyStats::default();
+            let mut n = 0;
+            let (od, ad) = (pol.obs_dim(), pol.act_dim());
+            for _ in 0..cfg.epochs {
+                idx.shuffle(&mut rng);
+                for chunk in idx.chunks(mb) {
+                    gather(&ro.obs_norm, chunk, od, &mut sc.obs);
+                    gather(&ro.actions, chunk, ad, &mut sc.actions);
+                    sc.logp.clear();
+                    sc.logp.extend(chunk.iter().map(|&k| ro.logp[k]));
+                    sc.adv.clear();
+                    sc.adv.extend(chunk.iter().map(|&k| adv[k]));
+                    normalize(&mut sc.adv);
+                    sc.grads.clear();
+                    sc.grads.resize(pol.net.n_params(), 0.0);
+                    sc.d_log_std.clear();
+                    sc.d_log_std.resize(ad, 0.0);
+                    let st = policy_loss_and_grad(pol, &mut sc, cfg.clip, cfg.ent_coef);
+                    acc.loss += st.loss;
+                    acc.approx_kl += st.approx_kl;
+                    acc.clip_frac += st.clip_frac;
+                    // One norm over both parameter groups, as a single network would have.
+                    let mut all = std::mem::take(&mut sc.grads);
+                    all.extend_from_slice(&sc.d_log_std);
+                    clip_grad_norm(&mut all, cfg.max_grad_norm);
+                    sc.d_log_std.copy_from_slice(&all[pol.net.n_params()..]);
+                    all.truncate(pol.net.n_params());
+                    pol_opt.step(pol.net.params_mut(), &all);
+                    ls_opt.step(&mut pol.log_std, &sc.d_log_std);
+                    sc.grads = all;
+                    n += 1;
+                }
+            }
+            let n = n.max(1) as f32;
+            let p = PolicyStats {
+                loss: acc.loss / n,
+                approx_kl: acc.approx_kl / n,
+                clip_frac: acc.clip_frac / n,
+            };
+            (p, value.join().unwrap_or(f32::NAN))
+        });
+        PpoStats {
+            policy_loss: pstats.loss,
+            value_loss: vloss,
+            approx_kl: pstats.approx_kl,
+            clip_frac: pstats.clip_frac,
+            entropy: self.agent.policy.entropy(),
+            explained_variance,
+        }
+    }
+}
+
+#[derive(Default)]
+struct PolicyStats {
+    loss: f32,
+    approx_kl: f32,
+    clip_frac: f32,
+}
+
+fn gather(src: &[f32], rows: &[usize], width: usize, out: &mut Vec<f32>) {
+    out.clear();
+    for &k in rows {
+        out.extend_from_slice(&src[k * width..(k + 1) * width]);
+    }
+}
+
+fn normalize(x: &mut [f32]) {
+    let n = x.len().max(1) as f32;
+    let mean = x.iter().sum::<f32>() / n;
+    let std = (x.iter().map(|v| (v - mean).powi(2)).sum::<f32>() / n).sqrt();
+    x.iter_mut().for_each(|v| *v = (*v - mean) / (std + 1e-8));
+}
+
+fn explained_variance(pred: &[f32], target: &[f32]) -> f32 {
+    let n = target.len().max(1) as f32;
+    let mt = target.iter().sum::<f32>() / n;
+    let var_t = target.iter().map(|t| (t - mt).powi(2)).sum::<f32>() / n;
+    let diff: Vec<f32> = target.iter().zip(pred).map(|(t, p)| t - p).collect();
+    let md = diff.iter().sum::<f32>() / n;
+    let var_d = diff.iter().map(|d| (d - md).powi(2)).sum::<f32>() / n;
+    if var_t == 0.0 {
+        0.0
+    } else {
+        1.0 - var_d / var_t
+    }
+}
+
+/// Clipped-surrogate loss of one minibatch, `-mean(min(ρA, clip(ρ)A)) - c_H·H`,
+/// with its gradient added to `sc.grads` (mean network) and `sc.d_log_std`.
+///
+/// Shapes: `sc.obs` `[B, obs_dim]`, `sc.actions` `[B, act_dim]`, `sc.logp`/`sc.adv` `[B]`.
+fn policy_loss_and_grad(
+    pol: &GaussianPolicy,
+    sc: &mut Scratch,
+    clip: f32,
+    ent_coef: f32,
+) -> PolicyStats {
+    let ad = pol.act_dim();
+    let b = sc.logp.len();
+    let mean = pol.mean(&sc.obs, b, &mut sc.cache).to_vec();
+    sc.d_out.clear();
+    sc.d_out.resize(b * ad, 0.0);
+    let mut st = PolicyStats::default();
+    for r in 0..b {
+        let (m, a) = (
+            &mean[r * ad..(r + 1) * ad],
+            &sc.actions[r * ad..(r + 1) * ad],
+        );
+        let logp = pol.log_prob(m, a);
+        let ratio = (logp - sc.logp[r]).exp();
+        let adv = sc.adv[r];
+        let clipped = ratio.clamp(1.0 - clip, 1.0 + clip);
+        st.loss -= (ratio * adv).min(clipped * adv) / b as f32;
+        st.approx_kl += (sc.logp[r] - logp) / b as f32;
+        let is_clipped = (adv > 0.0 && ratio > 1.0 + clip) || (adv < 0.0 && ratio < 1.0 - clip);
+        if is_clipped {
+            st.clip_frac += 1.0 / b as f32;
+        } else {
+            // d(-ρA/B)/d log π = -ρA/B.
+            let w = -ratio * adv / b as f32;
+            pol.log_prob_grad(
+                m,
+                a,
+                w,
+                &mut sc.d_out[r * ad..(r + 1) * ad],
+                &mut sc.d_log_std,
+            );
+        }
+    }
+    st.loss -= ent_coef * pol.entropy();
+    sc.d_log_std.iter_mut().for_each(|g| *g -= ent_coef);
+    let obs = std::mem::take(&mut sc.obs);
+    pol.net
+        .backward(&obs, &mut sc.cache, &sc.d_out, &mut sc.grads, None);
+    sc.obs = obs;
+    st
+}
+
+/// Value loss of one minibatch, `0.5 · mean((V(s) - R)²)`, gradient added to `sc.grads`.
+fn value_loss_and_grad(val: &Mlp, sc: &mut Scratch) -> f32 {
+    let b = sc.target.len();
+    let v = val.forward(&sc.obs, b, &mut sc.cache);
+    sc.d_out.clear();
+    let mut loss = 0.0;
+    for (p, t) in v.iter().zip(&sc.target) {
+        loss += 0.5 * (p - t).powi(2) / b as f32;
+        sc.d_out.push((p - t) / b as f32);
+    }
+    let obs = std::mem::take(&mut sc.obs);
+    val.backward(&obs, &mut sc.cache, &sc.d_out, &mut sc.grads, None);
+    sc.obs = obs;
+    loss
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(rng: &mut ChaCha8Rng, b: usize, od: usize, ad: usize) -> Scratch {
+        let mut r = |n: usize| {
+            (0..n)
+                .map(|_| rng.random_range(-1.0f32..1.0))
+                .collect::<Vec<_>>()
+        };
+        Scratch {
+            obs: r(b * od),
+            actions: r(b * ad),
+            logp: r(b).iter().map(|v| v - 2.0).collect(),
+            adv: r(b),
+            target: r(b),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn policy_loss_gradient_matches_finite_differences() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut pol = GaussianPolicy::new(3, 2, &[6], -0.2, &mut rng).expect("valid");
+        // A larger last layer so that ratios leave 1 and some samples get clipped.
+        pol.net.params_mut().iter_mut().for_each(|p| *p *= 3.0);
+        let mut sc = scratch(&mut rng, 16, 3, 2);
+        sc.grads = vec![0.0; pol.net.n_params()];
+        sc.d_log_std = vec![0.0; 2];
+        let st = policy_loss_and_grad(&pol, &mut sc, 0.2, 0.01);
+        assert!(
+            st.clip_frac > 0.0 && st.clip_frac < 1.0,
+            "want a mix of clipped and unclipped samples: {}",
+            st.clip_frac
+        );
+        let (g, gs) = (sc.grads.clone(), sc.d_log_std.clone());
+        let loss_at = |pol: &GaussianPolicy, sc: &mut Scratch| {
+            sc.grads = vec![0.0; pol.net.n_params()];
+            sc.d_log_std = vec![0.0; 2];
+            policy_loss_and_grad(pol, sc, 0.2, 0.01).loss as f64
+        };
+        let eps = 1e-3;
+        for k in (0..pol.net.n_params()).step_by(3) {
+            let p = pol.net.params()[k];
+            pol.net.params_mut()[k] = p + eps;
+            let up = loss_at(&pol, &mut sc);
+            pol.net.params_mut()[k] = p - eps;
+            let down = loss_at(&pol, &mut sc);
+            pol.net.params_mut()[k] = p;
+            let fd = (up - down) / (2.0 * eps as f64);
+            assert!(
+                (fd - g[k] as f64).abs() < 5e-3 * (1.0 + fd.abs()),
+                "param {k}: fd {fd}, analytic {}",
+                g[k]
+            );
+        }
+        for j in 0..2 {
+            let ls = pol.log_std[j];
+            pol.log_std[j] = ls + eps;
+            let up = loss_at(&pol, &mut sc);
+            pol.log_std[j] = ls - eps;
+            let down = loss_at(&pol, &mut sc);
+            pol.log_std[j] = ls;
+            let fd = (up - down) / (2.0 * eps as f64);
+            assert!(
+                (fd - gs[j] as f64).abs() < 5e-3 * (1.0 + fd.abs()),
+                "log_std {j}: fd {fd}, analytic {}",
+                gs[j]
+            );
+        }
+    }
+
+    #[test]
+    fn value_loss_gradient_matches_finite_differences() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        // Tanh keeps the loss smooth for finite differences (ReLU kinks are covered in nn).
+        let acts = [darl_nn::Activation::Tanh, darl_nn::Activation::Linear];
+        let mut val = Mlp::new(3, &[5], 1, &acts, 1.0, &mut rng).expect("valid");
+        let mut sc = scratch(&mut rng, 8, 3, 1);
+        sc.grads = vec![0.0; val.n_params()];
+        value_loss_and_grad(&val, &mut sc);
+        let g = sc.grads.clone();
+        let eps = 1e-3;
+        for k in 0..val.n_params() {
+            let p = val.params()[k];
+            let at = |v: f32, val: &mut Mlp, sc: &mut Scratch| {
+                val.params_mut()[k] = v;
+                sc.grads = vec![0.0; val.n_params()];
+                value_loss_and_grad(val, sc) as f64
+            };
+            let fd = (at(p + eps, &mut val, &mut sc) - at(p - eps, &mut val, &mut sc))
+                / (2.0 * eps as f64);
+            val.params_mut()[k] = p;
+            assert!(
+                (fd - g[k] as f64).abs() < 2e-3 * (1.0 + fd.abs()),
+                "param {k}: fd {fd}, analytic {}",
+                g[k]
+            );
+        }
+    }
+
+    #[test]
+    fn explained_variance_is_one_for_perfect_predictions() {
+        let t = [1.0, 2.0, 4.0];
+        assert!((explained_variance(&t, &t) - 1.0).abs() < 1e-6);
+        assert!(explained_variance(&[0.0; 3], &t).abs() < 1e-6);
+    }
+}

@@ -1,0 +1,206 @@
+//! On-policy rollouts: the `[T, N]` buffer PPO learns from, and the in-process
+//! collector that fills it from a [`VecEnv`].
+
+use crate::agent::Agent;
+use darl_nn::MlpCache;
+use darl_sim::VecEnv;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// One rollout of `steps` × `n_envs` transitions, time-major (`k = t * n_envs + i`).
+#[derive(Debug, Clone, Default)]
+pub struct Rollout {
+    /// Envs per step.
+    pub n_envs: usize,
+    /// Steps per env.
+    pub steps: usize,
+    /// `[T·N, obs_dim]` raw observations `s`.
+    pub obs: Vec<f32>,
+    /// `[T·N, obs_dim]` raw next observations `s'` (the final one when an episode ended).
+    pub next_obs: Vec<f32>,
+    /// `[T·N, obs_dim]` observations normalized by the agent at collection time.
+    pub obs_norm: Vec<f32>,
+    /// `[T·N, act_dim]` actions as sampled (before the env clips them).
+    pub actions: Vec<f32>,
+    /// `[T·N]` log π_old(a|s).
+    pub logp: Vec<f32>,
+    /// `[T·N]` true env rewards.
+    pub rewards: Vec<f32>,
+    /// `[T·N]` V(s) at collection time.
+    pub values: Vec<f32>,
+    /// `[T·N]` V(s'), from the final observation when the episode ended.
+    pub next_values: Vec<f32>,
+    /// `[T·N]` terminal transition flags.
+    pub terminated: Vec<bool>,
+    /// `[T·N]` episode ended here (terminated or truncated).
+    pub done: Vec<bool>,
+}
+
+impl Rollout {
+    /// Number of transitions.
+    pub fn len(&self) -> usize {
+        self.rewards.len()
+    }
+
+    /// Whether the rollout is empty.
+    pub fn is_empty(&self) -> bool {
+        self.rewards.is_empty()
+    }
+}
+
+/// Episodes that finished during a collection.
+#[derive(Debug, Clone, Default)]
+pub struct EpisodeStats {
+    /// Returns of finished episodes (true reward).
+    pub returns: Vec<f64>,
+    /// Their lengths.
+    pub lengths: Vec<u32>,
+}
+
+impl EpisodeStats {
+    /// Mean return, or None when no episode finished.
+    pub fn mean_return(&self) -> Option<f64> {
+        (!self.returns.is_empty())
+            .then(|| self.returns.iter().sum::<f64>() / self.returns.len() as f64)
+    }
+    /// Mean length, or None when no episode finished.
+    pub fn mean_length(&self) -> Option<f64> {
+        (!self.lengths.is_empty()).then(|| {
+            self.lengths.iter().map(|&l| l as f64).sum::<f64>() / self.lengths.len() as f64
+        })
+    }
+}
+
+/// Steps a vector env with an agent's stochastic policy.
+pub struct Collector {
+    venv: VecEnv,
+    rng: ChaCha8Rng,
+    pi_cache: MlpCache,
+    v_cache: MlpCache,
+    norm_buf: Vec<f32>,
+    act_buf: Vec<f32>,
+    logp_buf: Vec<f32>,
+}
+
+impl Collector {
+    /// Resets `venv` with `seed`; action noise is drawn from a stream of the same seed.
+    pub fn new(mut venv: VecEnv, seed: u64) -> Result<Self, darl_sim::SimError> {
+        venv.reset(seed)?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(11);
+        Ok(Self {
+            venv,
+            rng,
+            pi_cache: MlpCache::default(),
+            v_cache: MlpCache::default(),
+            norm_buf: Vec::new(),
+            act_buf: Vec::new(),
+            logp_buf: Vec::new(),
+        })
+    }
+
+    /// The vector env.
+    pub fn venv(&self) -> &VecEnv {
+        &self.venv
+    }
+
+    /// Collects `steps` steps of every env into `out`; folds observations into the
+    /// agent's normalizer first when `update_norm`.
+    pub fn collect(
+        &mut self,
+        agent: &mut Agent,
+        steps: usize,
+        update_norm: bool,
+        out: &mut Rollout,
+    ) -> Result<EpisodeStats, darl_sim::SimError> {
+        let task = self.venv.task();
+        let (n, od, ad) = (self.venv.len(), task.obs_dim(), task.act_dim());
+        let total = steps * n;
+        out.n_envs = n;
+        out.steps = steps;
+        for (v, w) in [
+            (&mut out.obs, od),
+            (&mut out.next_obs, od),
+            (&mut out.obs_norm, od),
+            (&mut out.actions, ad),
+        ] {
+            v.resize(total * w, 0.0);
+        }
+        for v in [
+            &mut out.logp,
+            &mut out.rewards,
+            &mut out.values,
+            &mut out.next_values,
+        ] {
+            v.resize(total, 0.0);
+        }
+        out.terminated.resize(total, false);
+        out.done.resize(total, false);
+        self.norm_buf.resize(n * od, 0.0);
+        self.act_buf.resize(n * ad, 0.0);
+        self.logp_buf.resize(n, 0.0);
+        let mut stats = EpisodeStats::default();
+
+        for t in 0..steps {
+            let rows = t * n..(t + 1) * n;
+            let obs = self.venv.obs();
+            if update_norm {
+                agent.obs_norm.update(obs);
+            }
+            agent.obs_norm.normalize(obs, &mut self.norm_buf);
+            out.obs[rows.start * od..rows.end * od].copy_from_slice(obs);
+            out.obs_norm[rows.start * od..rows.end * od].copy_from_slice(&self.norm_buf);
+            agent.policy.sample(
+                &self.norm_buf,
+                n,
+                &mut self.pi_cache,
+                &mut self.rng,
+                &mut self.act_buf,
+                &mut self.logp_buf,
+            );
+            let v = agent.value.forward(&self.norm_buf, n, &mut self.v_cache);
+            out.values[rows.clone()].copy_from_slice(v);
+            out.actions[rows.start * ad..rows.end * ad].copy_from_slice(&self.act_buf);
+            out.logp[rows.clone()].copy_from_slice(&self.logp_buf);
+
+            self.venv.step(&self.act_buf)?;
+            out.rewards[rows.clone()].copy_from_slice(self.venv.rewards());
+            for i in 0..n {
+                let k = t * n + i;
+                out.terminated[k] = self.venv.terminated()[i];
+                out.done[k] = self.venv.done(i);
+                let src = if out.done[k] {
+                    self.venv.final_obs()
+                } else {
+                    self.venv.obs()
+                };
+                out.next_obs[k * od..(k + 1) * od].copy_from_slice(&src[i * od..(i + 1) * od]);
+                if let Some((r, l)) = self.venv.finished_episode(i) {
+                    stats.returns.push(r as f64);
+                    stats.lengths.push(l);
+                }
+            }
+        }
+        // V(s'): the next step's V(s) where the episode goes on; one batched pass over
+        // the final observations of ended episodes and the states after the last step.
+        let mut need = Vec::new();
+        for k in 0..total {
+            if out.done[k] || k + n >= total {
+                need.push(k);
+            } else {
+                out.next_values[k] = out.values[k + n];
+            }
+        }
+        let mut raw = Vec::with_capacity(need.len() * od);
+        for &k in &need {
+            raw.extend_from_slice(&out.next_obs[k * od..(k + 1) * od]);
+        }
+        let mut norm = vec![0.0; raw.len()];
+        agent.obs_norm.normalize(&raw, &mut norm);
+        let v = agent.value.forward(&norm, need.len(), &mut self.v_cache);
+        for (&k, &val) in need.iter().zip(v) {
+            out.next_values[k] = val;
+        }
+        Ok(stats)
+    }
+}
