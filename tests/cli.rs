@@ -95,3 +95,115 @@ fn bad_arguments_fail_with_a_message() {
     assert!(!ok);
     assert!(err.contains("gravity_scale"), "{err}");
 }
+
+#[test]
+fn expert_then_demos_then_eval_policy_and_rollout_with_the_file() {
+    let dir = std::env::temp_dir().join(format!("darl-expert-{}", std::process::id()));
+    let d = |name: &str| dir.join(name).to_str().expect("utf8").to_string();
+    let (ok, out, err) = darl(&[
+        "expert",
+        "--task",
+        "hopper",
+        "--iterations",
+        "2",
+        "--seed",
+        "1",
+        "--out",
+        &d("run"),
+    ]);
+    assert!(ok, "{err}");
+    let summary = last_json(&out);
+    assert_eq!(summary["env_steps"], 20_000);
+    let policy = d("run/policy.bin");
+    let metrics = std::fs::read_to_string(dir.join("run/metrics.jsonl")).expect("metrics written");
+    assert_eq!(metrics.lines().count(), 2);
+    assert!(
+        std::fs::metadata(dir.join("run/learning_curve.png"))
+            .expect("curve")
+            .len()
+            > 5_000
+    );
+
+    let (ok, out, err) = darl(&[
+        "demos",
+        "--task",
+        "hopper",
+        "--policy",
+        &policy,
+        "--episodes",
+        "2",
+        "--out",
+        &d("demos.bin"),
+        "--npz",
+        &d("demos.npz"),
+    ]);
+    assert!(ok, "{err}");
+    let demos = last_json(&out);
+    let transitions = demos["transitions"].as_u64().expect("count") as usize;
+    assert_eq!(demos["episodes"], 2);
+    // The .npz holds the six arrays with .npy headers of the right shapes.
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(dir.join("demos.npz")).expect("npz"))
+        .expect("zip");
+    for (name, shape) in [
+        ("obs", format!("({transitions}, 11)")),
+        ("acts", format!("({transitions}, 3)")),
+        ("rews", format!("({transitions},)")),
+        ("terminated", format!("({transitions},)")),
+    ] {
+        let mut f = zip.by_name(&format!("{name}.npy")).expect("array present");
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut f, &mut bytes).expect("read");
+        assert_eq!(&bytes[..6], b"\x93NUMPY");
+        let header = String::from_utf8_lossy(
+            &bytes[10..10 + u16::from_le_bytes([bytes[8], bytes[9]]) as usize],
+        )
+        .to_string();
+        assert!(
+            header.contains(&format!("'shape': {shape}")),
+            "{name}: {header}"
+        );
+        assert_eq!((10 + header.len()) % 64, 0, "npy header not aligned");
+    }
+
+    let (ok, out, err) = darl(&[
+        "eval-policy",
+        "--task",
+        "hopper",
+        "--policy",
+        &policy,
+        "--episodes",
+        "4",
+        "--perturb",
+        "gravity",
+        "--seed",
+        "2",
+    ]);
+    assert!(ok, "{err}");
+    let eval = last_json(&out);
+    assert_eq!(eval["perturb"], "gravity");
+    assert_eq!(eval["xi"], 1.5);
+    assert!(eval["std_return"].as_f64().expect("std") >= 0.0);
+    let (ok, out, err) = darl(&[
+        "rollout",
+        "--task",
+        "hopper",
+        "--policy",
+        &policy,
+        "--episodes",
+        "2",
+    ]);
+    assert!(ok, "{err}");
+    assert!(last_json(&out)["mean_length"].as_f64().expect("length") > 0.0);
+    // The wrong task for a policy file is an error, not a crash.
+    let (ok, _, err) = darl(&["rollout", "--task", "ant", "--policy", &policy]);
+    assert!(!ok && err.contains("trained on hopper"), "{err}");
+    let (ok, _, err) = darl(&[
+        "eval-policy",
+        "--task",
+        "hopper",
+        "--policy",
+        &d("demos.bin"),
+    ]);
+    assert!(!ok && err.contains("not a DARL"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}

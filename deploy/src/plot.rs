@@ -74,3 +74,18 @@ pub fn lines(
     root.present().map_err(e)?;
     Ok(())
 }
+
+/// `1500000` → `1.5M`, `2500` → `2.5k`, `12.5` → `12.5`.
+fn compact(v: f64) -> String {
+    let a = v.abs();
+    let s = if a >= 1e6 {
+        format!("{:.1}M", v / 1e6)
+    } else if a >= 1e4 {
+        format!("{:.0}k", v / 1e3)
+    } else if a >= 100.0 || v == v.trunc() {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.2}")
+    };
+    s.replace(".0M", "M")
+}

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Regenerates the shipped experts and demonstrations under data/experts/<task>/:
+# PPO on the true reward (seed 0), the best deterministic-evaluation policy, its
+# learning curve and metrics, 8 demonstration episodes, and a 5-episode evaluation.
+#   usage: deploy/experts.sh [task ...]     (default: all eight tasks)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release -q -p darl-deploy
+darl=./target/release/darl
+tasks=("$@")
+[ ${#tasks[@]} -gt 0 ] || tasks=(hopper walker2d halfcheetah ant energylim-hopper energylim-walker2d energylim-halfcheetah energylim-ant)
+iterations() { case "$1" in *ant) echo 400 ;; *) echo 300 ;; esac; }
+for task in "${tasks[@]}"; do
+  run=runs/expert-$task-s0
+  dest=data/experts/$task
+  mkdir -p "$run" "$dest"
+  "$darl" expert --task "$task" --iterations "$(iterations "$task")" --seed 0 --out "$run" > "$run/summary.json"
+  cp "$run/policy.bin" "$run/learning_curve.png" "$run/metrics.jsonl" "$dest/"
+  "$darl" demos --task "$task" --episodes 8 --seed 0 --out "$dest/demos.bin" | tail -n 1 > "$dest/demos.json"
+  "$darl" eval-policy --task "$task" --policy "$dest/policy.bin" --episodes 5 --seed 1 | tail -n 1 > "$dest/eval.json"
+  echo "$task: $(cat "$dest/eval.json" | head -c 200)"
+done
