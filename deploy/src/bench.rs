@@ -52,3 +52,69 @@ pub fn sim(task: Task, envs: usize, steps: u64, seed: u64) -> Result<SimBench> {
         episodes,
     })
 }
+
+/// The JSON line `bench nn` prints last.
+#[derive(Debug, Clone, Serialize)]
+pub struct NnBench {
+    /// Rows per training step.
+    pub batch: usize,
+    /// Milliseconds per policy training step (forward, backward, Adam), one thread.
+    pub policy_step_ms: f64,
+    /// GFLOP/s of that step (forward 2·params·batch, backward twice that).
+    pub policy_step_gflops: f64,
+    /// GFLOP/s of one 1024×1024×1024 f32 product through the same GEMM shim.
+    pub gemm_gflops: f64,
+}
+
+/// Times a Hopper-sized policy step ([11] → 256 → 128 → [3]) at `batch` rows against a
+/// large square GEMM, both single-threaded through `darl_nn::matmul`.
+pub fn nn(batch: usize, reps: usize) -> Result<NnBench> {
+    use darl_nn::{Activation, Adam, Mlp, MlpCache, Trans, matmul};
+    use rand::{Rng, SeedableRng};
+    anyhow::ensure!(batch > 0 && reps > 0, "--batch and --reps must be positive");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let acts = [Activation::Relu, Activation::Relu, Activation::Tanh];
+    let mut net = Mlp::new(11, &[256, 128], 3, &acts, 1.0, &mut rng)?;
+    let x: Vec<f32> = (0..batch * 11)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let target: Vec<f32> = (0..batch * 3)
+        .map(|_| rng.random_range(-1.0..1.0))
+        .collect();
+    let mut opt = Adam::new(net.n_params(), 3e-4);
+    let mut cache = MlpCache::default();
+    let mut grads = vec![0.0; net.n_params()];
+    let mut d_out = vec![0.0; batch * 3];
+    let mut step = |net: &mut Mlp| {
+        let y = net.forward(&x, batch, &mut cache);
+        for ((d, y), t) in d_out.iter_mut().zip(y).zip(&target) {
+            *d = (y - t) / batch as f32;
+        }
+        grads.fill(0.0);
+        net.backward(&x, &mut cache, &d_out, &mut grads, None);
+        opt.step(net.params_mut(), &grads);
+    };
+    step(&mut net);
+    let t0 = Instant::now();
+    for _ in 0..reps {
+        step(&mut net);
+    }
+    let step_s = t0.elapsed().as_secs_f64() / reps as f64;
+    let flops = 3.0 * net.flops_per_row() as f64 * batch as f64;
+    let n = 1024;
+    let a: Vec<f32> = (0..n * n).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let mut c = vec![0.0; n * n];
+    matmul(&mut c, &a, Trans::No, &a, Trans::No, n, n, n, false);
+    let t0 = Instant::now();
+    let gemm_reps = 5;
+    for _ in 0..gemm_reps {
+        matmul(&mut c, &a, Trans::No, &a, Trans::No, n, n, n, false);
+    }
+    let gemm_s = t0.elapsed().as_secs_f64() / gemm_reps as f64;
+    Ok(NnBench {
+        batch,
+        policy_step_ms: step_s * 1e3,
+        policy_step_gflops: flops / step_s / 1e9,
+        gemm_gflops: 2.0 * (n * n * n) as f64 / gemm_s / 1e9,
+    })
+}

@@ -120,6 +120,13 @@ enum Command {
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// One policy training step (forward, backward, Adam) against a large GEMM, one thread.
+    Nn {
+        #[arg(long, default_value_t = 2000)]
+        batch: usize,
+        #[arg(long, default_value_t = 50)]
+        reps: usize,
+    },
     /// Single-threaded vector-env steps/s with random actions, resets included.
     Sim {
         #[arg(long, default_value = "hopper")]
@@ -212,6 +219,9 @@ fn run(cli: Cli, command_line: String) -> Result<()> {
                 &command_line,
             )?)
         }
+        Command::Bench {
+            what: BenchCommand::Nn { batch, reps },
+        } => print_json(&bench::nn(batch, reps)?),
         Command::Bench {
             what:
                 BenchCommand::Sim {

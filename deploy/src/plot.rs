@@ -53,6 +53,8 @@ pub fn lines(
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
+        .x_label_formatter(&|x| compact(*x))
+        .y_label_formatter(&|y| compact(*y))
         .draw()
         .map_err(e)?;
     let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
