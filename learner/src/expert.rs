@@ -117,7 +117,7 @@ pub fn train(
     let (mut best, mut best_return) = (ppo.agent.clone(), f64::NEG_INFINITY);
     for it in 1..=cfg.iterations {
         let t0 = Instant::now();
-        let ep = collector.collect(&mut ppo.agent, steps, true, &mut ro)?;
+        let ep = collector.collect(&ppo.agent.policy, &ppo.agent.obs_norm, steps, &mut ro)?;
         let t1 = Instant::now();
         let stats = ppo.update(&ro);
         let t2 = Instant::now();

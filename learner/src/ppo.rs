@@ -9,7 +9,7 @@
 use crate::agent::Agent;
 use crate::gae::gae;
 use crate::rollout::Rollout;
-use darl_nn::{Adam, GaussianPolicy, Mlp, MlpCache, clip_grad_norm};
+use darl_nn::{Adam, GaussianPolicy, Mlp, MlpCache, RunningNorm, clip_grad_norm};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -97,6 +97,9 @@ pub struct Ppo {
     rng: ChaCha8Rng,
     reward_scale: RewardScaler,
     rewards: Vec<f32>,
+    values: Vec<f32>,
+    next_values: Vec<f32>,
+    value_cache: MlpCache,
     advantages: Vec<f32>,
     returns: Vec<f32>,
 }
@@ -186,13 +189,42 @@ impl Ppo {
             rng,
             reward_scale: RewardScaler::new(),
             rewards: Vec::new(),
+            values: Vec::new(),
+            next_values: Vec::new(),
+            value_cache: MlpCache::default(),
             advantages: Vec::new(),
             returns: Vec::new(),
         }
     }
 
-    /// One PPO update on a rollout whose `rewards` are the ones to maximize.
+    /// V(s) on the rollout's normalized observations and V(s') on its next
+    /// observations normalized by the same statistics (`obs_norm`, the ones the
+    /// policy acted through). A terminated step's V(s') is computed but unused.
+    fn compute_values(&mut self, ro: &Rollout, obs_norm: &RunningNorm) {
+        let total = ro.len();
+        let v = self
+            .agent
+            .value
+            .forward(&ro.obs_norm, total, &mut self.value_cache);
+        self.values.clear();
+        self.values.extend_from_slice(v);
+        let mut next = vec![0.0; ro.next_obs.len()];
+        obs_norm.normalize(&ro.next_obs, &mut next);
+        let v = self
+            .agent
+            .value
+            .forward(&next, total, &mut self.value_cache);
+        self.next_values.clear();
+        self.next_values.extend_from_slice(v);
+    }
+
+    /// One PPO update on a rollout collected with the current policy and
+    /// normalizer, maximizing its `rewards`; then folds the rollout's observations
+    /// into the normalizer for the next collection.
     pub fn update(&mut self, ro: &Rollout) -> PpoStats {
+        let norm = self.agent.obs_norm.clone();
+        self.compute_values(ro, &norm);
+        self.agent.obs_norm.update(&ro.obs);
         let c = &self.config;
         let total = ro.len();
         self.advantages.resize(total, 0.0);
@@ -206,8 +238,8 @@ impl Ppo {
         }
         gae(
             &self.rewards,
-            &ro.values,
-            &ro.next_values,
+            &self.values,
+            &self.next_values,
             &ro.terminated,
             &ro.done,
             ro.n_envs,
@@ -216,7 +248,7 @@ impl Ppo {
             &mut self.advantages,
             &mut self.returns,
         );
-        let explained_variance = explained_variance(&ro.values, &self.returns);
+        let explained_variance = explained_variance(&self.values, &self.returns);
         let mb = (total / c.minibatches.max(1)).max(1);
         let seeds: (u64, u64) = (self.rng.random(), self.rng.random());
         let (adv, ret) = (&self.advantages, &self.returns);
@@ -292,7 +324,11 @@ impl Ppo {
                 approx_kl: acc.approx_kl / n,
                 clip_frac: acc.clip_frac / n,
             };
-            (p, value.join().unwrap_or(f32::NAN))
+            // A panic in the value thread is a bug: re-raise it here rather than hide it.
+            let vloss = value
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p));
+            (p, vloss)
         });
         PpoStats {
             policy_loss: pstats.loss,

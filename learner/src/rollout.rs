@@ -1,8 +1,11 @@
-//! On-policy rollouts: the `[T, N]` buffer PPO learns from, and the in-process
-//! collector that fills it from a [`VecEnv`].
+//! On-policy rollouts: the `[T, N]` buffer PPO learns from, and the collector that
+//! fills it from a [`VecEnv`] with a policy and the normalizer it reads through.
+//!
+//! The collector needs no value function: values are the learner's business
+//! ([`crate::Ppo::update`]), so an actor process can run this same code with only
+//! the policy it received.
 
-use crate::agent::Agent;
-use darl_nn::MlpCache;
+use darl_nn::{GaussianPolicy, MlpCache, RunningNorm};
 use darl_sim::VecEnv;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -26,10 +29,6 @@ pub struct Rollout {
     pub logp: Vec<f32>,
     /// `[T·N]` true env rewards.
     pub rewards: Vec<f32>,
-    /// `[T·N]` V(s) at collection time.
-    pub values: Vec<f32>,
-    /// `[T·N]` V(s'), from the final observation when the episode ended.
-    pub next_values: Vec<f32>,
     /// `[T·N]` terminal transition flags.
     pub terminated: Vec<bool>,
     /// `[T·N]` episode ended here (terminated or truncated).
@@ -76,7 +75,6 @@ pub struct Collector {
     venv: VecEnv,
     rng: ChaCha8Rng,
     pi_cache: MlpCache,
-    v_cache: MlpCache,
     norm_buf: Vec<f32>,
     act_buf: Vec<f32>,
     logp_buf: Vec<f32>,
@@ -92,7 +90,6 @@ impl Collector {
             venv,
             rng,
             pi_cache: MlpCache::default(),
-            v_cache: MlpCache::default(),
             norm_buf: Vec::new(),
             act_buf: Vec::new(),
             logp_buf: Vec::new(),
@@ -104,13 +101,13 @@ impl Collector {
         &self.venv
     }
 
-    /// Collects `steps` steps of every env into `out`; folds observations into the
-    /// agent's normalizer first when `update_norm`.
+    /// Collects `steps` steps of every env into `out`, acting with `policy` on
+    /// observations normalized by `obs_norm`.
     pub fn collect(
         &mut self,
-        agent: &mut Agent,
+        policy: &GaussianPolicy,
+        obs_norm: &RunningNorm,
         steps: usize,
-        update_norm: bool,
         out: &mut Rollout,
     ) -> Result<EpisodeStats, darl_sim::SimError> {
         let task = self.venv.task();
@@ -126,12 +123,7 @@ impl Collector {
         ] {
             v.resize(total * w, 0.0);
         }
-        for v in [
-            &mut out.logp,
-            &mut out.rewards,
-            &mut out.values,
-            &mut out.next_values,
-        ] {
+        for v in [&mut out.logp, &mut out.rewards] {
             v.resize(total, 0.0);
         }
         out.terminated.resize(total, false);
@@ -144,13 +136,10 @@ impl Collector {
         for t in 0..steps {
             let rows = t * n..(t + 1) * n;
             let obs = self.venv.obs();
-            if update_norm {
-                agent.obs_norm.update(obs);
-            }
-            agent.obs_norm.normalize(obs, &mut self.norm_buf);
+            obs_norm.normalize(obs, &mut self.norm_buf);
             out.obs[rows.start * od..rows.end * od].copy_from_slice(obs);
             out.obs_norm[rows.start * od..rows.end * od].copy_from_slice(&self.norm_buf);
-            agent.policy.sample(
+            policy.sample(
                 &self.norm_buf,
                 n,
                 &mut self.pi_cache,
@@ -158,8 +147,6 @@ impl Collector {
                 &mut self.act_buf,
                 &mut self.logp_buf,
             );
-            let v = agent.value.forward(&self.norm_buf, n, &mut self.v_cache);
-            out.values[rows.clone()].copy_from_slice(v);
             out.actions[rows.start * ad..rows.end * ad].copy_from_slice(&self.act_buf);
             out.logp[rows.clone()].copy_from_slice(&self.logp_buf);
 
@@ -180,26 +167,6 @@ impl Collector {
                     stats.lengths.push(l);
                 }
             }
-        }
-        // V(s'): the next step's V(s) where the episode goes on; one batched pass over
-        // the final observations of ended episodes and the states after the last step.
-        let mut need = Vec::new();
-        for k in 0..total {
-            if out.done[k] || k + n >= total {
-                need.push(k);
-            } else {
-                out.next_values[k] = out.values[k + n];
-            }
-        }
-        let mut raw = Vec::with_capacity(need.len() * od);
-        for &k in &need {
-            raw.extend_from_slice(&out.next_obs[k * od..(k + 1) * od]);
-        }
-        let mut norm = vec![0.0; raw.len()];
-        agent.obs_norm.normalize(&raw, &mut norm);
-        let v = agent.value.forward(&norm, need.len(), &mut self.v_cache);
-        for (&k, &val) in need.iter().zip(v) {
-            out.next_values[k] = val;
         }
         Ok(stats)
     }
