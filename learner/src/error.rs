@@ -11,6 +11,9 @@ pub enum LearnerError {
     /// From a file codec.
     #[error(transparent)]
     Codec(#[from] darl_protocol::CodecError),
+    /// From the bus.
+    #[error(transparent)]
+    Bus(#[from] darl_protocol::bus::BusError),
     /// From network construction.
     #[error(transparent)]
     Nn(#[from] darl_nn::NnError),

@@ -13,6 +13,7 @@ pub mod expert;
 pub mod gae;
 pub mod ppo;
 pub mod rollout;
+pub mod wire;
 
 pub use agent::{Agent, PolicyFile, Provenance};
 pub use error::LearnerError;

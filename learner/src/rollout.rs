@@ -41,6 +41,25 @@ impl Rollout {
         self.rewards.len()
     }
 
+    /// Sizes every array for `steps` × `n_envs` transitions.
+    pub fn resize(&mut self, steps: usize, n_envs: usize, obs_dim: usize, act_dim: usize) {
+        let total = steps * n_envs;
+        self.n_envs = n_envs;
+        self.steps = steps;
+        for (v, w) in [
+            (&mut self.obs, obs_dim),
+            (&mut self.next_obs, obs_dim),
+            (&mut self.obs_norm, obs_dim),
+            (&mut self.actions, act_dim),
+        ] {
+            v.resize(total * w, 0.0);
+        }
+        self.logp.resize(total, 0.0);
+        self.rewards.resize(total, 0.0);
+        self.terminated.resize(total, false);
+        self.done.resize(total, false);
+    }
+
     /// Whether the rollout is empty.
     pub fn is_empty(&self) -> bool {
         self.rewards.is_empty()

@@ -23,6 +23,16 @@ impl RunningNorm {
         }
     }
 
+    /// A normalizer with given statistics (e.g. received over the bus).
+    pub fn from_stats(mean: Vec<f64>, var: Vec<f64>, count: f64) -> Self {
+        Self {
+            mean,
+            var,
+            count,
+            clip: 10.0,
+        }
+    }
+
     /// Width of a row.
     pub fn dim(&self) -> usize {
         self.mean.len()

@@ -4,6 +4,7 @@
 //! checkpoints, ensembles) goes through. Bus headers and service names arrive with
 //! the bus issue.
 
+pub mod bus;
 pub mod codec;
 
 pub use codec::{CodecError, FileKind, read_file, write_file};

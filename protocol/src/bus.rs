@@ -1,0 +1,285 @@
+//! The bus: service names (defined only here), the `#[repr(C)]` headers that lead
+//! every message, and the layouts of the f32 payloads behind them.
+//!
+//! A message is self-describing: its header carries the wire version and every
+//! dimension needed to read the payload, so it can cross a bridge unchanged.
+
+use iceoryx2::prelude::*;
+use std::path::Path;
+use thiserror::Error;
+
+/// Version of the header and payload layouts below.
+pub const WIRE_VERSION: u32 = 1;
+
+/// Service names. Each run isolates them further with its own prefix and root folder.
+pub mod service {
+    /// Learner → actors: the newest policy (latest kept).
+    pub const POLICY: &str = "darl/policy";
+    /// Wakes actors when a policy is published.
+    pub const POLICY_EVENT: &str = "darl/policy/event";
+    /// Actors → learner: trajectory chunks (lossless).
+    pub const TRAJECTORY: &str = "darl/trajectory";
+    /// Wakes the learner when a chunk is published.
+    pub const TRAJECTORY_EVENT: &str = "darl/trajectory/event";
+    /// Launcher → every role: control commands (stop).
+    pub const CONTROL: &str = "darl/control";
+    /// Every role → launcher: liveness and progress.
+    pub const HEARTBEAT: &str = "darl/heartbeat";
+}
+
+/// Most hidden layers a policy message can describe.
+pub const MAX_HIDDEN: usize = 4;
+
+/// Header of a policy message. Payload: `[mean-net params | log_std (act_dim) |
+/// obs mean (obs_dim) | obs var (obs_dim)]`.
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("darl::PolicyHeader")]
+pub struct PolicyHeader {
+    /// [`WIRE_VERSION`].
+    pub wire_version: u32,
+    /// Observation width.
+    pub obs_dim: u32,
+    /// Action width.
+    pub act_dim: u32,
+    /// Number of hidden layers used in `hidden`.
+    pub n_hidden: u32,
+    /// Hidden widths (ReLU layers; the output layer is Tanh).
+    pub hidden: [u32; MAX_HIDDEN],
+    /// Monotonic policy version (the learner's round).
+    pub policy_version: u64,
+    /// Number of mean-network parameters at the start of the payload.
+    pub n_params: u64,
+}
+
+impl PolicyHeader {
+    /// Total payload length in f32s.
+    pub fn payload_len(&self) -> usize {
+        self.n_params as usize + self.act_dim as usize + 2 * self.obs_dim as usize
+    }
+}
+
+/// Header of a trajectory chunk: `steps` steps of envs `env_begin..env_begin + env_count`
+/// of one actor, collected with policy `policy_version`.
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("darl::TrajectoryHeader")]
+pub struct TrajectoryHeader {
+    /// [`WIRE_VERSION`].
+    pub wire_version: u32,
+    /// Which actor sent it.
+    pub actor_id: u32,
+    /// First env index (global over all actors).
+    pub env_begin: u32,
+    /// Number of envs.
+    pub env_count: u32,
+    /// Steps per env.
+    pub steps: u32,
+    /// Observation width.
+    pub obs_dim: u32,
+    /// Action width.
+    pub act_dim: u32,
+    /// Floats of dynamics parameters per env.
+    pub params_dim: u32,
+    /// The policy the actions came from.
+    pub policy_version: u64,
+    /// Per-actor sequence number.
+    pub seq: u64,
+}
+
+/// Offsets (in f32s) of the arrays of a trajectory payload, all time-major:
+/// `params [E, P] | obs [T, E, od] | actions [T, E, ad] | logp [T, E] | reward [T, E] |
+/// terminated [T, E] | truncated [T, E] | next_obs [T, E, od]` (flags as 0.0 / 1.0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TrajectoryLayout {
+    /// Dynamics parameters.
+    pub params: usize,
+    /// Observations.
+    pub obs: usize,
+    /// Actions.
+    pub actions: usize,
+    /// Log-probabilities.
+    pub logp: usize,
+    /// True rewards.
+    pub reward: usize,
+    /// Terminal flags.
+    pub terminated: usize,
+    /// Truncation flags.
+    pub truncated: usize,
+    /// Next observations.
+    pub next_obs: usize,
+    /// Total length.
+    pub len: usize,
+}
+
+impl TrajectoryLayout {
+    /// The layout a header describes.
+    pub fn new(h: &TrajectoryHeader) -> Self {
+        let (t, e) = (h.steps as usize, h.env_count as usize);
+        let (od, ad, p) = (
+            h.obs_dim as usize,
+            h.act_dim as usize,
+            h.params_dim as usize,
+        );
+        let te = t * e;
+        let params = 0;
+        let obs = params + e * p;
+        let actions = obs + te * od;
+        let logp = actions + te * ad;
+        let reward = logp + te;
+        let terminated = reward + te;
+        let truncated = terminated + te;
+        let next_obs = truncated + te;
+        Self {
+            params,
+            obs,
+            actions,
+            logp,
+            reward,
+            terminated,
+            truncated,
+            next_obs,
+            len: next_obs + te * od,
+        }
+    }
+}
+
+/// Control commands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Command {
+    /// Finish the current step and exit cleanly.
+    Stop = 1,
+}
+
+/// Header of a control message (no payload).
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("darl::ControlHeader")]
+pub struct ControlHeader {
+    /// [`WIRE_VERSION`].
+    pub wire_version: u32,
+    /// A [`Command`] as u32.
+    pub command: u32,
+}
+
+/// Header of a heartbeat (no payload).
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("darl::HeartbeatHeader")]
+pub struct HeartbeatHeader {
+    /// [`WIRE_VERSION`].
+    pub wire_version: u32,
+    /// 0 for the learner, the actor id + 1 for actors.
+    pub role: u32,
+    /// Env steps done so far.
+    pub env_steps: u64,
+    /// Newest policy version seen.
+    pub policy_version: u64,
+}
+
+/// Why a bus could not be set up or a message could not be read.
+#[derive(Debug, Error)]
+pub enum BusError {
+    /// The prefix or root folder is not acceptable to iceoryx2.
+    #[error("bus isolation: {0}")]
+    Isolation(String),
+    /// A message header does not match this build or its payload.
+    #[error("bad message on {service}: {why}")]
+    BadMessage {
+        /// Service name.
+        service: &'static str,
+        /// What was wrong.
+        why: String,
+    },
+}
+
+/// An iceoryx2 config isolated to one run: its own prefix and root folder (created
+/// with mode 0700 so that other users cannot read its shared-memory bookkeeping).
+///
+/// The prefix must be short ASCII without `/` (iceoryx2 panics on resource paths
+/// over 255 bytes, so keep prefix and root short).
+pub fn isolated_config(prefix: &str, root: &Path) -> Result<Config, BusError> {
+    if prefix.is_empty()
+        || prefix.len() > 40
+        || !prefix
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+    {
+        return Err(BusError::Isolation(format!(
+            "prefix '{prefix}' must be 1-40 ASCII letters, digits, '_' or '-'"
+        )));
+    }
+    let root_str = root
+        .to_str()
+        .ok_or_else(|| BusError::Isolation(format!("root {} is not UTF-8", root.display())))?;
+    if root_str.len() > 100 {
+        return Err(BusError::Isolation(format!(
+            "root {root_str} is longer than 100 bytes"
+        )));
+    }
+    std::fs::create_dir_all(root)
+        .map_err(|e| BusError::Isolation(format!("creating {root_str}: {e}")))?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(root, std::fs::Permissions::from_mode(0o700))
+            .map_err(|e| BusError::Isolation(format!("chmod {root_str}: {e}")))?;
+    }
+    let mut cfg = Config::default();
+    cfg.global.prefix = FileName::new(format!("{prefix}_").as_bytes())
+        .map_err(|e| BusError::Isolation(format!("prefix: {e:?}")))?;
+    let with_slash = if root_str.ends_with('/') {
+        root_str.to_string()
+    } else {
+        format!("{root_str}/")
+    };
+    cfg.global.set_root_path(
+        &iceoryx2::prelude::Path::new(with_slash.as_bytes())
+            .map_err(|e| BusError::Isolation(format!("root: {e:?}")))?,
+    );
+    Ok(cfg)
+}
+
+/// Checks a header's wire version.
+pub fn check_version(service: &'static str, found: u32) -> Result<(), BusError> {
+    if found == WIRE_VERSION {
+        Ok(())
+    } else {
+        Err(BusError::BadMessage {
+            service,
+            why: format!("wire version {found}, this build speaks {WIRE_VERSION}"),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trajectory_layout_is_contiguous_and_sized() {
+        let h = TrajectoryHeader {
+            steps: 3,
+            env_count: 2,
+            obs_dim: 5,
+            act_dim: 2,
+            params_dim: 4,
+            ..Default::default()
+        };
+        let l = TrajectoryLayout::new(&h);
+        assert_eq!(l.obs, 8);
+        assert_eq!(l.actions, 8 + 30);
+        assert_eq!(l.logp, 38 + 12);
+        assert_eq!(l.next_obs, 50 + 4 * 6);
+        assert_eq!(l.len, 74 + 30);
+    }
+
+    #[test]
+    fn isolation_refuses_bad_prefixes() {
+        let root = std::env::temp_dir().join("darl-bus-test");
+        assert!(isolated_config("a/b", &root).is_err());
+        assert!(isolated_config("", &root).is_err());
+        assert!(isolated_config("run_1", &root).is_ok());
+    }
+}
