@@ -1,1 +1,222 @@
-//! Rollout actor: steps a vector of envs and publishes trajectories. Filled in by the bus issue.
+//! The rollout actor: waits for a policy on the bus, steps its vector env with it
+//! (the learner's own [`Collector`]), and publishes each round as one trajectory
+//! chunk, losslessly. Blocks on events; exits on SIGINT/SIGTERM or a stop command.
+
+use darl_learner::wire::{chunk_header, pack_chunk, unpack_policy};
+use darl_learner::{Collector, Rollout};
+use darl_protocol::bus::{self, Command, TrajectoryLayout, service};
+use darl_sim::{DynamicsParams, Perturb, Task, TransferTask, VecEnv, flat_len};
+use iceoryx2::node::NodeWaitFailure;
+use iceoryx2::port::{BackpressureAction, BackpressureInfo};
+use iceoryx2::prelude::*;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// What an actor needs to know.
+#[derive(Debug, Clone)]
+pub struct ActorConfig {
+    /// This actor's id (0-based).
+    pub actor_id: u32,
+    /// Task.
+    pub task: Task,
+    /// Envs in this actor's vector env.
+    pub n_envs: usize,
+    /// Steps per env per round.
+    pub steps: usize,
+    /// Seed (the actor's envs and action noise derive from it and the actor id).
+    pub seed: u64,
+    /// Bus prefix of the run.
+    pub prefix: String,
+    /// Bus root folder of the run.
+    pub root: PathBuf,
+    /// Dynamics perturbation of the envs (none: the original robot).
+    pub perturb: Perturb,
+    /// How long a publish may wait for a full learner queue before giving up.
+    pub send_timeout: Duration,
+}
+
+/// Why an actor stopped with an error.
+#[derive(Debug, Error)]
+pub enum ActorError {
+    /// Bus setup or a malformed message.
+    #[error(transparent)]
+    Bus(#[from] bus::BusError),
+    /// Simulator.
+    #[error(transparent)]
+    Sim(#[from] darl_sim::SimError),
+    /// Learner-side decoding.
+    #[error(transparent)]
+    Learner(#[from] darl_learner::LearnerError),
+    /// An iceoryx2 call failed.
+    #[error("iceoryx2: {0}")]
+    Ipc(String),
+    /// The learner did not take a chunk within the send timeout.
+    #[error("the learner did not accept chunk {seq} within {timeout:?}: is it gone?")]
+    LearnerGone {
+        /// Chunk sequence number.
+        seq: u64,
+        /// The timeout.
+        timeout: Duration,
+    },
+}
+
+fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> ActorError + '_ {
+    move |e| ActorError::Ipc(format!("{what}: {e:?}"))
+}
+
+/// How the actor ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActorExit {
+    /// A stop command arrived.
+    Stopped,
+    /// SIGINT or SIGTERM.
+    Signal,
+}
+
+/// Runs the actor until stopped.
+pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
+    let task = cfg.task;
+    let seed = cfg.seed.wrapping_add(1_000 * cfg.actor_id as u64);
+    let params: Vec<DynamicsParams> = if cfg.perturb == Perturb::NONE {
+        vec![DynamicsParams::default(); cfg.n_envs]
+    } else {
+        // Every actor draws the same 20-env transfer task and takes its own slice of it.
+        let all = TransferTask::new(task, cfg.perturb, cfg.seed).sample()?;
+        (0..cfg.n_envs)
+            .map(|i| all[(cfg.actor_id as usize * cfg.n_envs + i) % all.len()].clone())
+            .collect()
+    };
+    let venv = VecEnv::from_params(task, &params)?;
+    let params_flat = venv.params_flat().to_vec();
+    let pdim = flat_len(task.n_joints());
+    let mut collector = Collector::new(venv, seed)?;
+
+    let config = bus::isolated_config(&cfg.prefix, &cfg.root)?;
+    let node = NodeBuilder::new()
+        .config(&config)
+        .create::<ipc::Service>()
+        .map_err(ipc("node"))?;
+    let policy_sub = bus::open_policy(&node)?
+        .subscriber_builder()
+        .create()
+        .map_err(ipc("policy subscriber"))?;
+    let control_sub = bus::open_control(&node)?
+        .subscriber_builder()
+        .create()
+        .map_err(ipc("control subscriber"))?;
+    let policy_listener = bus::open_event(&node, service::POLICY_EVENT)?
+        .listener_builder()
+        .create()
+        .map_err(ipc("policy listener"))?;
+    let traj_notifier = bus::open_event(&node, service::TRAJECTORY_EVENT)?
+        .notifier_builder()
+        .create()
+        .map_err(ipc("trajectory notifier"))?;
+    let mut ro = Rollout::default();
+    let chunk_len = {
+        ro.resize(cfg.steps, cfg.n_envs, task.obs_dim(), task.act_dim());
+        TrajectoryLayout::new(&chunk_header(
+            &ro,
+            task.obs_dim(),
+            task.act_dim(),
+            pdim,
+            cfg.actor_id,
+            0,
+            0,
+            0,
+        ))
+        .len
+    };
+    let timeout = cfg.send_timeout;
+    let publisher = bus::open_trajectory(&node)?
+        .publisher_builder()
+        .initial_max_slice_len(chunk_len)
+        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        // Lossless: a full learner queue makes us wait, never overwrite; give up after the timeout.
+        .set_backpressure_handler(move |info: &BackpressureInfo| {
+            if info.elapsed_time < timeout {
+                BackpressureAction::Retry
+            } else {
+                BackpressureAction::DiscardDataAndFail
+            }
+        })
+        .create()
+        .map_err(ipc("trajectory publisher"))?;
+    tracing::info!(
+        actor = cfg.actor_id,
+        envs = cfg.n_envs,
+        steps = cfg.steps,
+        "actor ready, waiting for a policy"
+    );
+
+    let env_begin = cfg.actor_id * cfg.n_envs as u32;
+    let (mut last_version, mut seq) = (0u64, 0u64);
+    loop {
+        if let Err(NodeWaitFailure::TerminationRequest | NodeWaitFailure::Interrupt) =
+            node.wait(Duration::ZERO)
+        {
+            return Ok(ActorExit::Signal);
+        }
+        while let Some(s) = control_sub.receive().map_err(ipc("control receive"))? {
+            if s.user_header().command == Command::Stop as u32 {
+                tracing::info!(actor = cfg.actor_id, "stop command");
+                return Ok(ActorExit::Stopped);
+            }
+        }
+        // Newest policy wins; older ones still queued are skipped.
+        let mut newest = None;
+        while let Some(s) = policy_sub.receive().map_err(ipc("policy receive"))? {
+            let h = *s.user_header();
+            if h.policy_version > last_version {
+                newest = Some(unpack_policy(&h, s.payload()).map(|p| (h.policy_version, p)));
+            }
+        }
+        let Some(msg) = newest else {
+            match policy_listener.timed_wait(|_| {}, Duration::from_millis(100)) {
+                Ok(_) => continue,
+                Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => {
+                    return Ok(ActorExit::Signal);
+                }
+                Err(e) => return Err(ActorError::Ipc(format!("policy wait: {e:?}"))),
+            }
+        };
+        let (version, (policy, obs_norm)) = msg?;
+        let t0 = Instant::now();
+        collector.collect(&policy, &obs_norm, cfg.steps, &mut ro)?;
+        let h = chunk_header(
+            &ro,
+            task.obs_dim(),
+            task.act_dim(),
+            pdim,
+            cfg.actor_id,
+            env_begin,
+            version,
+            seq,
+        );
+        let mut sample = publisher
+            .loan_slice_uninit(chunk_len)
+            .map_err(ipc("loan"))?;
+        *sample.user_header_mut() = h;
+        let mut payload = vec![0.0f32; chunk_len];
+        pack_chunk(&h, &ro, &params_flat, &mut payload);
+        let sample = sample.write_from_slice(&payload);
+        match sample.send() {
+            Ok(_) => {}
+            Err(iceoryx2::port::SendError::UnableToDeliver) => {
+                return Err(ActorError::LearnerGone { seq, timeout });
+            }
+            Err(e) => return Err(ActorError::Ipc(format!("send: {e:?}"))),
+        }
+        traj_notifier.notify().map_err(ipc("notify"))?;
+        tracing::debug!(
+            actor = cfg.actor_id,
+            version,
+            seq,
+            ms = t0.elapsed().as_millis() as u64,
+            "chunk published"
+        );
+        last_version = version;
+        seq += 1;
+    }
+}

@@ -7,6 +7,7 @@ pub mod demos;
 pub mod eval;
 pub mod expert;
 pub mod fonts;
+pub mod launch;
 pub mod npz;
 pub mod plot;
 pub mod policy;

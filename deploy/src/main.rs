@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use darl_deploy::{bench, demo, demos, eval, expert, policy::PolicySpec, render, rollout};
+use darl_deploy::{bench, demo, demos, eval, expert, launch, policy::PolicySpec, render, rollout};
 use darl_learner::expert::ExpertConfig;
 use darl_sim::{DampingScale, DynamicsParams, Task};
 use std::path::PathBuf;
@@ -97,6 +97,17 @@ enum Command {
         #[arg(long)]
         npz: Option<PathBuf>,
     },
+    /// Run a topology (learner + actors as OS processes) from a TOML file.
+    Run {
+        /// Topology file, e.g. deploy/topologies/hopper.toml.
+        topology: PathBuf,
+        /// Run folder (default runs/run-<topology name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Benchmarks; each prints JSON lines, the last a summary.
     Bench {
         #[command(subcommand)]
@@ -182,6 +193,18 @@ fn run(cli: Cli, command_line: String) -> Result<()> {
                 &out,
                 &command_line,
             )?)
+        }
+        Command::Run {
+            topology,
+            out,
+            quiet,
+        } => {
+            let topo = launch::Topology::load(&topology)?;
+            let name = topology
+                .file_stem()
+                .map_or("run".into(), |s| s.to_string_lossy().to_string());
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/run-{name}")));
+            print_json(&launch::run(&topo, &out, !quiet)?)
         }
         Command::EvalPolicy {
             task,

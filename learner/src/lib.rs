@@ -14,6 +14,7 @@ pub mod gae;
 pub mod ppo;
 pub mod rollout;
 pub mod wire;
+pub mod worker;
 
 pub use agent::{Agent, PolicyFile, Provenance};
 pub use error::LearnerError;

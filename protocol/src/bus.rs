@@ -283,3 +283,95 @@ mod tests {
         assert!(isolated_config("run_1", &root).is_ok());
     }
 }
+
+/// Most actors (and other subscribers) a run may have on one service.
+pub const MAX_PORTS: usize = 16;
+
+/// The policy service: one publisher (the learner), latest policy kept for late joiners.
+pub fn open_policy(
+    node: &Node<ipc::Service>,
+) -> Result<
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        [f32],
+        PolicyHeader,
+    >,
+    BusError,
+> {
+    let name =
+        ServiceName::new(service::POLICY).map_err(|e| BusError::Isolation(format!("{e:?}")))?;
+    node.service_builder(&name)
+        .publish_subscribe::<[f32]>()
+        .user_header::<PolicyHeader>()
+        .max_publishers(2)
+        .max_subscribers(MAX_PORTS)
+        .history_size(1)
+        .subscriber_max_buffer_size(1)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| BusError::Isolation(format!("opening {}: {e:?}", service::POLICY)))
+}
+
+/// The trajectory service: many publishers (actors), lossless (no safe overflow).
+pub fn open_trajectory(
+    node: &Node<ipc::Service>,
+) -> Result<
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        [f32],
+        TrajectoryHeader,
+    >,
+    BusError,
+> {
+    let name =
+        ServiceName::new(service::TRAJECTORY).map_err(|e| BusError::Isolation(format!("{e:?}")))?;
+    node.service_builder(&name)
+        .publish_subscribe::<[f32]>()
+        .user_header::<TrajectoryHeader>()
+        .max_publishers(MAX_PORTS)
+        .max_subscribers(4)
+        .history_size(0)
+        .subscriber_max_buffer_size(MAX_PORTS)
+        .enable_safe_overflow(false)
+        .open_or_create()
+        .map_err(|e| BusError::Isolation(format!("opening {}: {e:?}", service::TRAJECTORY)))
+}
+
+/// The control service: the launcher or learner publishes commands, every role listens.
+pub fn open_control(
+    node: &Node<ipc::Service>,
+) -> Result<
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        [f32],
+        ControlHeader,
+    >,
+    BusError,
+> {
+    let name =
+        ServiceName::new(service::CONTROL).map_err(|e| BusError::Isolation(format!("{e:?}")))?;
+    node.service_builder(&name)
+        .publish_subscribe::<[f32]>()
+        .user_header::<ControlHeader>()
+        .max_publishers(4)
+        .max_subscribers(MAX_PORTS + 4)
+        .history_size(1)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| BusError::Isolation(format!("opening {}: {e:?}", service::CONTROL)))
+}
+
+/// An event service (wake-ups for [`service::POLICY_EVENT`] or [`service::TRAJECTORY_EVENT`]).
+pub fn open_event(
+    node: &Node<ipc::Service>,
+    name: &'static str,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
+    let sname = ServiceName::new(name).map_err(|e| BusError::Isolation(format!("{e:?}")))?;
+    node.service_builder(&sname)
+        .event()
+        .max_notifiers(MAX_PORTS + 2)
+        .max_listeners(MAX_PORTS + 2)
+        .open_or_create()
+        .map_err(|e| BusError::Isolation(format!("opening {name}: {e:?}")))
+}

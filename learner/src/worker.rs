@@ -1,0 +1,246 @@
+//! The learner process's bus side: publishes each policy version, gathers one
+//! chunk per actor for that version (older versions are counted and dropped,
+//! duplicates too), and hands the assembled round to the same [`Ppo`] the
+//! in-process path uses.
+
+use crate::error::LearnerError;
+use crate::ppo::{Ppo, PpoConfig, PpoStats};
+use crate::rollout::Rollout;
+use crate::wire::{pack_policy, unpack_chunk};
+use darl_protocol::bus::{self, Command, ControlHeader, WIRE_VERSION, service};
+use darl_sim::Task;
+use iceoryx2::node::NodeWaitFailure;
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// What the learner process needs to know.
+#[derive(Debug, Clone)]
+pub struct WorkerConfig {
+    /// Task.
+    pub task: Task,
+    /// Actors that contribute to every round.
+    pub n_actors: usize,
+    /// Envs per actor.
+    pub envs_per_actor: usize,
+    /// Steps per env per round.
+    pub steps: usize,
+    /// PPO rounds.
+    pub iterations: u32,
+    /// Seed.
+    pub seed: u64,
+    /// Bus prefix of the run.
+    pub prefix: String,
+    /// Bus root folder of the run.
+    pub root: PathBuf,
+    /// PPO hyper-parameters.
+    pub ppo: PpoConfig,
+}
+
+/// One line of the learner's `metrics.jsonl`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RoundLog {
+    /// Round (= policy version).
+    pub iteration: u32,
+    /// Env steps so far.
+    pub env_steps: u64,
+    /// Mean return of the episodes that finished in this round's chunks.
+    pub train_return: Option<f64>,
+    /// Chunks of an older policy version that were dropped this round.
+    pub stale_chunks: u64,
+    /// Duplicate chunks (same actor, same version) that were dropped this round.
+    pub duplicate_chunks: u64,
+    /// Seconds waiting for chunks.
+    pub gather_seconds: f64,
+    /// Seconds in the PPO update.
+    pub update_seconds: f64,
+    /// PPO statistics.
+    pub ppo: PpoStats,
+}
+
+fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> LearnerError + '_ {
+    move |e| LearnerError::Mismatch(format!("iceoryx2 {what}: {e:?}"))
+}
+
+/// Runs all rounds; `on_round` sees each log line. Returns the trained PPO state.
+/// Stops early (returning what it has) on SIGINT/SIGTERM.
+pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Ppo, LearnerError> {
+    let task = cfg.task;
+    let (od, ad) = (task.obs_dim(), task.act_dim());
+    let mut ppo = Ppo::new(cfg.ppo.clone(), od, ad, cfg.seed)?;
+    let config = bus::isolated_config(&cfg.prefix, &cfg.root)?;
+    let node = NodeBuilder::new()
+        .config(&config)
+        .create::<ipc::Service>()
+        .map_err(ipc("node"))?;
+    let policy_pub = bus::open_policy(&node)?
+        .publisher_builder()
+        .initial_max_slice_len(1 << 16)
+        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        .create()
+        .map_err(ipc("policy publisher"))?;
+    let control_pub = bus::open_control(&node)?
+        .publisher_builder()
+        .create()
+        .map_err(ipc("control publisher"))?;
+    let traj_sub = bus::open_trajectory(&node)?
+        .subscriber_builder()
+        .create()
+        .map_err(ipc("trajectory subscriber"))?;
+    let policy_notifier = bus::open_event(&node, service::POLICY_EVENT)?
+        .notifier_builder()
+        .create()
+        .map_err(ipc("policy notifier"))?;
+    let traj_listener = bus::open_event(&node, service::TRAJECTORY_EVENT)?
+        .listener_builder()
+        .create()
+        .map_err(ipc("trajectory listener"))?;
+
+    let n_envs = cfg.n_actors * cfg.envs_per_actor;
+    let mut ro = Rollout::default();
+    let mut payload = Vec::new();
+    let mut env_steps = 0u64;
+    for round in 1..=cfg.iterations {
+        let version = round as u64;
+        let h = pack_policy(&ppo.agent, version, &mut payload)?;
+        let sample = policy_pub
+            .loan_slice_uninit(payload.len())
+            .map_err(ipc("policy loan"))?;
+        let mut sample = sample;
+        *sample.user_header_mut() = h;
+        sample
+            .write_from_slice(&payload)
+            .send()
+            .map_err(ipc("policy send"))?;
+        policy_notifier.notify().map_err(ipc("policy notify"))?;
+
+        ro.resize(cfg.steps, n_envs, od, ad);
+        let mut got = vec![false; cfg.n_actors];
+        let (mut stale, mut dup) = (0u64, 0u64);
+        let mut returns = Vec::new();
+        let t0 = Instant::now();
+        let mut last_warn = Instant::now();
+        while got.iter().any(|g| !g) {
+            if let Err(NodeWaitFailure::TerminationRequest | NodeWaitFailure::Interrupt) =
+                node.wait(Duration::ZERO)
+            {
+                tracing::warn!(round, "signal: stopping early");
+                return Ok(ppo);
+            }
+            // A subscriber that joined after the send (a restarted actor) gets the
+            // kept policy only when the publisher updates its connections.
+            policy_pub
+                .update_connections()
+                .map_err(ipc("policy connections"))?;
+            let mut any = false;
+            while let Some(s) = traj_sub.receive().map_err(ipc("trajectory receive"))? {
+                any = true;
+                let ch = *s.user_header();
+                let id = ch.actor_id as usize;
+                if ch.policy_version != version {
+                    stale += 1;
+                    tracing::debug!(
+                        round,
+                        actor = id,
+                        version = ch.policy_version,
+                        "stale chunk dropped"
+                    );
+                    continue;
+                }
+                if id >= cfg.n_actors || got[id] {
+                    dup += 1;
+                    tracing::warn!(
+                        round,
+                        actor = id,
+                        "duplicate or unknown actor chunk dropped"
+                    );
+                    continue;
+                }
+                if ch.env_count as usize != cfg.envs_per_actor
+                    || ch.obs_dim as usize != od
+                    || ch.act_dim as usize != ad
+                {
+                    return Err(LearnerError::Mismatch(format!(
+                        "chunk from actor {id} has shape {ch:?}, the run expects {} envs of {task}",
+                        cfg.envs_per_actor
+                    )));
+                }
+                unpack_chunk(
+                    &ch,
+                    s.payload(),
+                    &ppo.agent.obs_norm,
+                    id * cfg.envs_per_actor,
+                    &mut ro,
+                )?;
+                returns.extend(episode_returns(s.payload(), &ch));
+                got[id] = true;
+            }
+            if !any {
+                let _ = traj_listener.timed_wait(|_| {}, Duration::from_millis(100));
+            }
+            if last_warn.elapsed() > Duration::from_secs(10) {
+                let missing: Vec<usize> = got
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, g)| !**g)
+                    .map(|(i, _)| i)
+                    .collect();
+                tracing::warn!(round, ?missing, "still waiting for actors");
+                last_warn = Instant::now();
+            }
+        }
+        let gather = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let stats = ppo.update(&ro);
+        env_steps += ro.len() as u64;
+        let log = RoundLog {
+            iteration: round,
+            env_steps,
+            train_return: (!returns.is_empty())
+                .then(|| returns.iter().sum::<f64>() / returns.len() as f64),
+            stale_chunks: stale,
+            duplicate_chunks: dup,
+            gather_seconds: gather,
+            update_seconds: t1.elapsed().as_secs_f64(),
+            ppo: stats,
+        };
+        on_round(&log);
+    }
+    // Tell the actors we are done.
+    let mut stop = control_pub
+        .loan_slice_uninit(0)
+        .map_err(ipc("control loan"))?;
+    *stop.user_header_mut() = ControlHeader {
+        wire_version: WIRE_VERSION,
+        command: Command::Stop as u32,
+    };
+    stop.write_from_slice(&[])
+        .send()
+        .map_err(ipc("control send"))?;
+    policy_notifier.notify().map_err(ipc("policy notify"))?;
+    Ok(ppo)
+}
+
+/// Returns of the episodes that both started and ended inside a chunk, per env.
+fn episode_returns(payload: &[f32], h: &darl_protocol::bus::TrajectoryHeader) -> Vec<f64> {
+    let l = darl_protocol::bus::TrajectoryLayout::new(h);
+    let (t, e) = (h.steps as usize, h.env_count as usize);
+    let mut out = Vec::new();
+    for j in 0..e {
+        let (mut ret, mut started) = (0.0f64, false);
+        for s in 0..t {
+            let k = s * e + j;
+            ret += payload[l.reward + k] as f64;
+            if payload[l.terminated + k] != 0.0 || payload[l.truncated + k] != 0.0 {
+                if started {
+                    out.push(ret);
+                }
+                started = true;
+                ret = 0.0;
+            }
+        }
+    }
+    out
+}
