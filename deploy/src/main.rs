@@ -61,6 +61,9 @@ enum Command {
         /// Run folder (default runs/expert-<task>-s<seed>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Initial log-std of the policy (lower it for costly actions, e.g. energylim- tasks).
+        #[arg(long, allow_hyphen_values = true)]
+        init_log_std: Option<f32>,
     },
     /// Evaluate a policy file with its deterministic actions; last line is JSON.
     EvalPolicy {
@@ -186,13 +189,14 @@ fn run(cli: Cli, command_line: String) -> Result<()> {
             iterations,
             seed,
             out,
+            init_log_std,
         } => {
             let out = out.unwrap_or_else(|| expert::default_out(task.name(), seed));
-            print_json(&expert::run(
-                &ExpertConfig::new(task, iterations, seed),
-                &out,
-                &command_line,
-            )?)
+            let mut cfg = ExpertConfig::new(task, iterations, seed);
+            if let Some(s) = init_log_std {
+                cfg.ppo.init_log_std = s;
+            }
+            print_json(&expert::run(&cfg, &out, &command_line)?)
         }
         Command::Run {
             topology,
