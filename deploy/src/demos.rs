@@ -2,7 +2,6 @@
 
 use crate::expert::git_commit;
 use anyhow::{Context, Result};
-use darl_learner::PolicyFile;
 use darl_learner::expert::collect_demos;
 use darl_sim::Task;
 use serde::Serialize;
@@ -38,13 +37,7 @@ pub fn run(
     command: &str,
 ) -> Result<DemosSummary> {
     anyhow::ensure!(episodes > 0, "--episodes must be at least 1");
-    let file = PolicyFile::load(policy).with_context(|| format!("loading {}", policy.display()))?;
-    anyhow::ensure!(
-        file.obs_dim == task.obs_dim() && file.act_dim == task.act_dim(),
-        "{} was trained on {}, not {task}",
-        policy.display(),
-        file.task
-    );
+    let file = crate::policy::load_for(task, policy)?;
     let demos = collect_demos(&file.agent, task, episodes, seed, &git_commit(), command)?;
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;

@@ -2,8 +2,7 @@
 //! 20 envs of a transfer task (the paper's "transferred policy" baseline).
 
 use crate::policy::PolicySpec;
-use anyhow::{Context, Result, bail};
-use darl_learner::PolicyFile;
+use anyhow::{Result, bail};
 use darl_learner::expert::evaluate;
 use darl_sim::{DynamicsParams, Perturb, Task, TransferTask};
 use serde::Serialize;
@@ -44,13 +43,7 @@ pub fn run(
         bail!("--policy must be a policy file")
     };
     anyhow::ensure!(episodes > 0, "--episodes must be at least 1");
-    let file = PolicyFile::load(path).with_context(|| format!("loading {}", path.display()))?;
-    anyhow::ensure!(
-        file.obs_dim == task.obs_dim() && file.act_dim == task.act_dim(),
-        "{} was trained on {}, not {task}",
-        path.display(),
-        file.task
-    );
+    let file = crate::policy::load_for(task, path)?;
     let (params, xi_used) = match perturb {
         None | Some("none") => (vec![DynamicsParams::default()], None),
         Some(p) => {

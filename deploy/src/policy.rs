@@ -43,6 +43,22 @@ impl PolicySpec {
     }
 }
 
+/// Loads a policy file and checks that it was trained on `task`'s dimensions.
+pub fn load_for(task: Task, path: &std::path::Path) -> Result<PolicyFile> {
+    let f = PolicyFile::load(path).with_context(|| format!("loading policy {}", path.display()))?;
+    ensure!(
+        f.obs_dim == task.obs_dim() && f.act_dim == task.act_dim(),
+        "{} was trained on {} ({} obs, {} actions), not on {task} ({} obs, {} actions)",
+        path.display(),
+        f.task,
+        f.obs_dim,
+        f.act_dim,
+        task.obs_dim(),
+        task.act_dim()
+    );
+    Ok(f)
+}
+
 enum Kind {
     Zero,
     Random(ChaCha8Rng),
@@ -71,18 +87,7 @@ impl Actor {
                 Kind::Random(rng)
             }
             PolicySpec::File(path) => {
-                let f = PolicyFile::load(path)
-                    .with_context(|| format!("loading policy {}", path.display()))?;
-                ensure!(
-                    f.obs_dim == task.obs_dim() && f.act_dim == task.act_dim(),
-                    "{} was trained on {} ({} obs, {} actions), not on {task} ({} obs, {} actions)",
-                    path.display(),
-                    f.task,
-                    f.obs_dim,
-                    f.act_dim,
-                    task.obs_dim(),
-                    task.act_dim()
-                );
+                let f = load_for(task, path)?;
                 Kind::Agent {
                     agent: Box::new(f.agent),
                     cache: MlpCache::default(),

@@ -131,22 +131,7 @@ impl Collector {
     ) -> Result<EpisodeStats, darl_sim::SimError> {
         let task = self.venv.task();
         let (n, od, ad) = (self.venv.len(), task.obs_dim(), task.act_dim());
-        let total = steps * n;
-        out.n_envs = n;
-        out.steps = steps;
-        for (v, w) in [
-            (&mut out.obs, od),
-            (&mut out.next_obs, od),
-            (&mut out.obs_norm, od),
-            (&mut out.actions, ad),
-        ] {
-            v.resize(total * w, 0.0);
-        }
-        for v in [&mut out.logp, &mut out.rewards] {
-            v.resize(total, 0.0);
-        }
-        out.terminated.resize(total, false);
-        out.done.resize(total, false);
+        out.resize(steps, n, od, ad);
         self.norm_buf.resize(n * od, 0.0);
         self.act_buf.resize(n * ad, 0.0);
         self.logp_buf.resize(n, 0.0);
