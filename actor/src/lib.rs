@@ -2,6 +2,8 @@
 //! (the learner's own [`Collector`]), and publishes each round as one trajectory
 //! chunk, losslessly. Blocks on events; exits on SIGINT/SIGTERM or a stop command.
 
+pub mod cli;
+
 use darl_learner::wire::{chunk_header, pack_chunk, unpack_policy};
 use darl_learner::{Collector, Rollout};
 use darl_protocol::bus::{self, Command, TrajectoryLayout, service};

@@ -89,18 +89,11 @@ pub struct RunSummary {
     pub seconds: f64,
 }
 
-/// Where the role binaries are: next to the running `darl`.
-fn sibling(name: &str) -> Result<PathBuf> {
-    let exe = std::env::current_exe().context("locating the darl binary")?;
-    let path = exe.with_file_name(name);
-    if !path.exists() {
-        bail!(
-            "{} not found next to {}: build the whole workspace (cargo build --release --workspace)",
-            name,
-            exe.display()
-        );
-    }
-    Ok(path)
+/// The role processes are this same binary (`darl learner`, `darl actor`), so a
+/// run needs nothing but `darl` (the `darl-learner` / `darl-actor` binaries are
+/// the same entry points for operators who start roles by hand).
+fn this_binary() -> Result<PathBuf> {
+    std::env::current_exe().context("locating the darl binary")
 }
 
 struct Bus {
@@ -167,7 +160,7 @@ async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSum
         prefix: format!("darl{id}"),
         root: std::env::temp_dir().join(format!("darl-{id}")),
     };
-    let (learner_bin, actor_bin) = (sibling("darl-learner")?, sibling("darl-actor")?);
+    let exe = this_binary()?;
     let common = |v: &mut Vec<String>| {
         v.extend([
             "--task".into(),
@@ -185,6 +178,7 @@ async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSum
         ]);
     };
     let mut largs = vec![
+        "learner".into(),
         "--actors".into(),
         topo.actors.to_string(),
         "--envs-per-actor".into(),
@@ -199,6 +193,7 @@ async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSum
     common(&mut largs);
     let actor_args = |i: usize| {
         let mut a = vec![
+            "actor".into(),
             "--actor-id".into(),
             i.to_string(),
             "--envs".into(),
@@ -209,11 +204,11 @@ async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSum
         common(&mut a);
         a
     };
-    let mut learner = spawn(&learner_bin, &largs, &out.join("learner.log"))?;
+    let mut learner = spawn(&exe, &largs, &out.join("learner.log"))?;
     let mut actors = Vec::new();
     for i in 0..topo.actors {
         actors.push(spawn(
-            &actor_bin,
+            &exe,
             &actor_args(i),
             &out.join(format!("actor-{i}.log")),
         )?);
@@ -260,11 +255,7 @@ async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSum
                         );
                     }
                     tracing::warn!(actor = i, %st, "actor crashed; restarting");
-                    *a = spawn(
-                        &actor_bin,
-                        &actor_args(i),
-                        &out.join(format!("actor-{i}.log")),
-                    )?;
+                    *a = spawn(&exe, &actor_args(i), &out.join(format!("actor-{i}.log")))?;
                     restarted = true;
                 }
             }

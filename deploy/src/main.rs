@@ -111,6 +111,12 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run one actor process (what `darl run` starts; same as `darl-actor`).
+    #[command(hide = true, name = "actor")]
+    Actor(darl_actor::cli::ActorArgs),
+    /// Run the learner process (what `darl run` starts; same as `darl-learner`).
+    #[command(hide = true, name = "learner")]
+    Learner(darl_learner::cli::LearnerArgs),
     /// Benchmarks; each prints JSON lines, the last a summary.
     Bench {
         #[command(subcommand)]
@@ -160,8 +166,11 @@ fn print_json(v: &impl serde::Serialize) -> Result<()> {
     Ok(())
 }
 
-fn run(cli: Cli, command_line: String) -> Result<()> {
-    match cli.command {
+fn run(command: Command, command_line: String) -> Result<()> {
+    match command {
+        Command::Actor(_) | Command::Learner(_) => {
+            anyhow::bail!("role commands are dispatched in main")
+        }
         Command::Demo { task, seed, out } => print_json(&demo::run(task, seed, &out)?),
         Command::Rollout {
             task,
@@ -275,12 +284,19 @@ fn run(cli: Cli, command_line: String) -> Result<()> {
 }
 
 fn main() -> ExitCode {
+    // The role processes have their own error reporting and exit codes.
+    let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
         .init();
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
-    match run(Cli::parse(), command_line) {
+    let command = match cli.command {
+        Command::Actor(a) => return darl_actor::cli::main(a),
+        Command::Learner(a) => return darl_learner::cli::main(a),
+        other => other,
+    };
+    match run(command, command_line) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("darl: error: {e:#}");

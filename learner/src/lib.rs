@@ -8,6 +8,7 @@
 //! - [`expert`]: PPO on the true reward, evaluation, demonstrations.
 
 pub mod agent;
+pub mod cli;
 pub mod error;
 pub mod expert;
 pub mod gae;

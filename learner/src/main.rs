@@ -1,100 +1,12 @@
 //! `darl-learner`: the learner process (normally started by `darl run`).
 
-use anyhow::{Context, Result};
 use clap::Parser;
-use darl_learner::worker::{WorkerConfig, run};
-use darl_learner::{PolicyFile, PpoConfig, Provenance};
-use darl_sim::Task;
-use std::io::Write;
-use std::path::PathBuf;
 use std::process::ExitCode;
-
-#[derive(Parser)]
-#[command(name = "darl-learner", about = "DARL-rs learner")]
-struct Args {
-    #[arg(long)]
-    task: Task,
-    #[arg(long)]
-    actors: usize,
-    #[arg(long, default_value_t = 20)]
-    envs_per_actor: usize,
-    /// Steps per env per round.
-    #[arg(long)]
-    steps: usize,
-    #[arg(long)]
-    iterations: u32,
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    #[arg(long)]
-    prefix: String,
-    #[arg(long)]
-    root: PathBuf,
-    /// Run folder for metrics.jsonl and policy.bin.
-    #[arg(long)]
-    out: PathBuf,
-}
 
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
         .init();
-    let span = tracing::info_span!("learner");
-    let _guard = span.enter();
-    match run_main(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("darl-learner: error: {e:#}");
-            ExitCode::FAILURE
-        }
-    }
-}
-
-fn run_main(a: Args) -> Result<()> {
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let metrics_path = a.out.join("metrics.jsonl");
-    let mut metrics = std::fs::File::create(&metrics_path)
-        .with_context(|| format!("creating {}", metrics_path.display()))?;
-    let mut ppo_cfg = PpoConfig::default();
-    ppo_cfg.samples_per_iter = a.actors * a.envs_per_actor * a.steps;
-    let cfg = WorkerConfig {
-        task: a.task,
-        n_actors: a.actors,
-        envs_per_actor: a.envs_per_actor,
-        steps: a.steps,
-        iterations: a.iterations,
-        seed: a.seed,
-        prefix: a.prefix,
-        root: a.root,
-        ppo: ppo_cfg,
-    };
-    let mut err = None;
-    let ppo = run(&cfg, |log| {
-        let line = serde_json::to_string(log)
-            .map_err(anyhow::Error::from)
-            .and_then(|l| Ok(writeln!(metrics, "{l}")?));
-        if let Err(e) = line {
-            err.get_or_insert(e);
-        }
-        tracing::info!(round = log.iteration, ret = log.train_return, "round done");
-    })?;
-    if let Some(e) = err {
-        return Err(e.context("writing metrics.jsonl"));
-    }
-    let task = cfg.task;
-    PolicyFile {
-        task: task.name().into(),
-        obs_dim: task.obs_dim(),
-        act_dim: task.act_dim(),
-        agent: ppo.agent,
-        provenance: Provenance {
-            command: std::env::args().collect::<Vec<_>>().join(" "),
-            seed: cfg.seed,
-            iterations: cfg.iterations,
-            env_steps: 0,
-            commit: String::new(),
-        },
-    }
-    .save(&a.out.join("policy.bin"))?;
-    Ok(())
+    darl_learner::cli::main(darl_learner::cli::LearnerArgs::parse())
 }

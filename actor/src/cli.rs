@@ -1,0 +1,68 @@
+//! The actor's command line, shared by `darl-actor` and `darl actor`.
+
+use crate::{ActorConfig, run};
+use clap::Parser;
+use darl_sim::{Perturb, Task};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Arguments of an actor process.
+#[derive(Parser)]
+#[command(name = "darl-actor", about = "DARL-rs rollout actor")]
+pub struct ActorArgs {
+    /// This actor's id (0-based).
+    #[arg(long)]
+    pub actor_id: u32,
+    /// Task of its envs.
+    #[arg(long)]
+    pub task: Task,
+    /// Envs in its vector env.
+    #[arg(long, default_value_t = 20)]
+    pub envs: usize,
+    /// Steps per env per round.
+    #[arg(long)]
+    pub steps: usize,
+    /// Seed of the run.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Bus prefix of the run.
+    #[arg(long)]
+    pub prefix: String,
+    /// Bus root folder of the run.
+    #[arg(long)]
+    pub root: PathBuf,
+    /// none, gravity, dof_damping, ...
+    #[arg(long, default_value = "none")]
+    pub perturb: Perturb,
+    /// Seconds a publish may wait for the learner.
+    #[arg(long, default_value_t = 30.0)]
+    pub send_timeout: f64,
+}
+
+/// Runs an actor from its arguments inside a span; maps the outcome to an exit code.
+pub fn main(a: ActorArgs) -> ExitCode {
+    let span = tracing::info_span!("actor", id = a.actor_id);
+    let _guard = span.enter();
+    let cfg = ActorConfig {
+        actor_id: a.actor_id,
+        task: a.task,
+        n_envs: a.envs,
+        steps: a.steps,
+        seed: a.seed,
+        prefix: a.prefix,
+        root: a.root,
+        perturb: a.perturb,
+        send_timeout: Duration::from_secs_f64(a.send_timeout.max(0.0)),
+    };
+    match run(&cfg) {
+        Ok(exit) => {
+            tracing::info!(?exit, "actor exits");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("darl-actor {}: error: {e}", cfg.actor_id);
+            ExitCode::FAILURE
+        }
+    }
+}
