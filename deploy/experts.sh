@@ -12,8 +12,9 @@ tasks=("$@")
 iterations() { case "$1" in *ant) echo 400 ;; *) echo 300 ;; esac; }
 # Energy-limited tasks charge 3|a|^2: with the default exploration noise (std 0.6) the
 # noise alone costs more than staying alive earns, and PPO learns to fall at once.
-# A smaller initial std (0.2) keeps exploration affordable.
-log_std() { case "$1" in energylim-*) echo -1.6 ;; *) echo -0.5 ;; esac; }
+# A smaller initial std (0.2) keeps exploration affordable; HalfCheetah, which
+# cannot fall, learns nothing with it (return -1) and keeps the default.
+log_std() { case "$1" in energylim-hopper|energylim-walker2d|energylim-ant) echo -1.6 ;; *) echo -0.5 ;; esac; }
 for task in "${tasks[@]}"; do
   run=runs/expert-$task-s0
   dest=data/experts/$task
