@@ -200,9 +200,9 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
             .loan_slice_uninit(chunk_len)
             .map_err(ipc("loan"))?;
         *sample.user_header_mut() = h;
-        let mut payload = vec![0.0f32; chunk_len];
-        pack_chunk(&h, &ro, &params_flat, &mut payload);
-        let sample = sample.write_from_slice(&payload);
+        // Pack straight into the loaned shared-memory slice: no heap buffer, no serialization.
+        let mut sample = sample.write_from_fn(|_| 0.0);
+        pack_chunk(&h, &ro, &params_flat, sample.payload_mut());
         match sample.send() {
             Ok(_) => {}
             Err(iceoryx2::port::SendError::UnableToDeliver) => {

@@ -27,8 +27,7 @@ impl Agent {
         init_log_std: f32,
         rng: &mut impl Rng,
     ) -> Result<Self, NnError> {
-        let mut acts = vec![Activation::Relu; hidden.len()];
-        acts.push(Activation::Linear);
+        let acts = Activation::relu_then(hidden.len(), Activation::Linear);
         Ok(Self {
             policy: GaussianPolicy::new(obs_dim, act_dim, hidden, init_log_std, rng)?,
             value: Mlp::new(obs_dim, hidden, 1, &acts, 1.0, rng)?,

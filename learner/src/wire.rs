@@ -4,7 +4,7 @@
 use crate::agent::Agent;
 use crate::error::LearnerError;
 use crate::rollout::Rollout;
-use darl_nn::{Activation, GaussianPolicy, Mlp, RunningNorm};
+use darl_nn::{GaussianPolicy, RunningNorm};
 use darl_protocol::bus::{
     MAX_HIDDEN, PolicyHeader, TrajectoryHeader, TrajectoryLayout, WIRE_VERSION, check_version,
     service,
@@ -72,32 +72,27 @@ pub fn unpack_policy(
         .iter()
         .map(|&w| w as usize)
         .collect();
-    let mut acts = vec![Activation::Relu; hidden.len()];
-    acts.push(Activation::Tanh);
     // Weights are overwritten below; the generator only fills the fresh network.
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
-    let mut net = Mlp::new(od, &hidden, ad, &acts, 1.0, &mut rng)?;
+    let mut policy = GaussianPolicy::new(od, ad, &hidden, 0.0, &mut rng)?;
     let np = h.n_params as usize;
-    if net.n_params() != np {
+    if policy.net.n_params() != np {
         return Err(bad(
             service::POLICY,
             format!(
                 "{np} parameters for layers {hidden:?}, expected {}",
-                net.n_params()
+                policy.net.n_params()
             ),
         ));
     }
-    net.params_mut().copy_from_slice(&payload[..np]);
-    let log_std = payload[np..np + ad].to_vec();
+    policy.net.params_mut().copy_from_slice(&payload[..np]);
+    policy.log_std.copy_from_slice(&payload[np..np + ad]);
     let mean = payload[np + ad..np + ad + od]
         .iter()
         .map(|&v| v as f64)
         .collect();
     let var = payload[np + ad + od..].iter().map(|&v| v as f64).collect();
-    Ok((
-        GaussianPolicy { net, log_std },
-        RunningNorm::from_stats(mean, var, 1.0),
-    ))
+    Ok((policy, RunningNorm::from_stats(mean, var, 1.0)))
 }
 
 /// The header of a chunk holding all of `ro` (one actor's envs).

@@ -25,6 +25,13 @@ fn fast_tanh(x: f32) -> f32 {
 }
 
 impl Activation {
+    /// The paper's layer pattern: ReLU after each of `n_hidden` hidden layers, then `output`.
+    pub fn relu_then(n_hidden: usize, output: Activation) -> Vec<Activation> {
+        let mut acts = vec![Self::Relu; n_hidden];
+        acts.push(output);
+        acts
+    }
+
     /// Applies the activation in place.
     pub fn forward(self, x: &mut [f32]) {
         match self {

@@ -25,8 +25,7 @@ impl GaussianPolicy {
         init_log_std: f32,
         rng: &mut impl Rng,
     ) -> Result<Self, NnError> {
-        let mut acts = vec![Activation::Relu; hidden.len()];
-        acts.push(Activation::Tanh);
+        let acts = Activation::relu_then(hidden.len(), Activation::Tanh);
         // A small last layer starts the mean near 0 for every state.
         let net = Mlp::new(obs_dim, hidden, act_dim, &acts, 0.01, rng)?;
         Ok(Self {
