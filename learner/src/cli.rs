@@ -60,8 +60,10 @@ fn run_main(a: LearnerArgs) -> Result<()> {
     let metrics_path = a.out.join("metrics.jsonl");
     let mut metrics = std::fs::File::create(&metrics_path)
         .with_context(|| format!("creating {}", metrics_path.display()))?;
-    let mut ppo_cfg = PpoConfig::default();
-    ppo_cfg.samples_per_iter = a.actors * a.envs_per_actor * a.steps;
+    let ppo_cfg = PpoConfig {
+        samples_per_iter: a.actors * a.envs_per_actor * a.steps,
+        ..PpoConfig::default()
+    };
     let cfg = WorkerConfig {
         task: a.task,
         n_actors: a.actors,

@@ -253,37 +253,6 @@ pub fn check_version(service: &'static str, found: u32) -> Result<(), BusError> 
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn trajectory_layout_is_contiguous_and_sized() {
-        let h = TrajectoryHeader {
-            steps: 3,
-            env_count: 2,
-            obs_dim: 5,
-            act_dim: 2,
-            params_dim: 4,
-            ..Default::default()
-        };
-        let l = TrajectoryLayout::new(&h);
-        assert_eq!(l.obs, 8);
-        assert_eq!(l.actions, 8 + 30);
-        assert_eq!(l.logp, 38 + 12);
-        assert_eq!(l.next_obs, 50 + 4 * 6);
-        assert_eq!(l.len, 74 + 30);
-    }
-
-    #[test]
-    fn isolation_refuses_bad_prefixes() {
-        let root = std::env::temp_dir().join("darl-bus-test");
-        assert!(isolated_config("a/b", &root).is_err());
-        assert!(isolated_config("", &root).is_err());
-        assert!(isolated_config("run_1", &root).is_ok());
-    }
-}
-
 /// Most actors (and other subscribers) a run may have on one service.
 pub const MAX_PORTS: usize = 16;
 
@@ -374,4 +343,35 @@ pub fn open_event(
         .max_listeners(MAX_PORTS + 2)
         .open_or_create()
         .map_err(|e| BusError::Isolation(format!("opening {name}: {e:?}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trajectory_layout_is_contiguous_and_sized() {
+        let h = TrajectoryHeader {
+            steps: 3,
+            env_count: 2,
+            obs_dim: 5,
+            act_dim: 2,
+            params_dim: 4,
+            ..Default::default()
+        };
+        let l = TrajectoryLayout::new(&h);
+        assert_eq!(l.obs, 8);
+        assert_eq!(l.actions, 8 + 30);
+        assert_eq!(l.logp, 38 + 12);
+        assert_eq!(l.next_obs, 50 + 4 * 6);
+        assert_eq!(l.len, 74 + 30);
+    }
+
+    #[test]
+    fn isolation_refuses_bad_prefixes() {
+        let root = std::env::temp_dir().join("darl-bus-test");
+        assert!(isolated_config("a/b", &root).is_err());
+        assert!(isolated_config("", &root).is_err());
+        assert!(isolated_config("run_1", &root).is_ok());
+    }
 }
