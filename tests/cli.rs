@@ -207,3 +207,27 @@ fn expert_then_demos_then_eval_policy_and_rollout_with_the_file() {
     assert!(!ok && err.contains("not a DARL"), "{err}");
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn demo_runs_the_whole_current_story_and_learns_over_the_bus() {
+    let dir = std::env::temp_dir().join(format!("darl-demo-{}", std::process::id()));
+    let (ok, out, err) = darl(&["demo", "--out", dir.to_str().expect("utf8")]);
+    assert!(ok, "{err}");
+    let v = last_json(&out);
+    assert!(
+        v["gravity_length_correlation"].as_f64().expect("corr") < -0.5,
+        "{v}"
+    );
+    let first = v["bus_ppo_returns"][0].as_f64().expect("first return");
+    let last = v["bus_ppo_returns"][1].as_f64().expect("last return");
+    assert!(last > 1.5 * first, "PPO over the bus: {first} -> {last}");
+    for f in [
+        "fall_length_vs_gravity.png",
+        "robot.png",
+        "bench_sim.json",
+        "bus-ppo/metrics.jsonl",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -2,8 +2,9 @@
 //!
 //! Samples the task's 20-env gravity transfer task, measures how long a zero-torque
 //! robot stays up in each env (a plot of fall time against gravity), renders the
-//! robot, benchmarks the vector env, and writes everything to the run folder.
-//! Reward learning and transfer will extend this job as they land.
+//! robot, benchmarks the vector env, then trains PPO for a few rounds through a
+//! real learner and two actor processes on the bus, and writes everything to the
+//! run folder. Reward learning and transfer will extend this job as they land.
 
 use crate::policy::PolicySpec;
 use crate::{bench, render, rollout};
@@ -41,6 +42,8 @@ pub struct DemoSummary {
     pub gravity_length_correlation: f64,
     /// Vector-env throughput of the bench step.
     pub steps_per_sec: f64,
+    /// Training return in the first and the last round of the short PPO run over the bus.
+    pub bus_ppo_returns: (Option<f64>, Option<f64>),
     /// Files written.
     pub files: Vec<String>,
 }
@@ -97,6 +100,26 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
     std::fs::write(&bench_file, serde_json::to_string(&b)?)?;
     push(bench_file);
 
+    // A few PPO rounds through real processes: learner + 2 actors on an isolated bus.
+    let topo = crate::launch::Topology {
+        task,
+        actors: 2,
+        envs_per_actor: 4,
+        steps: 125,
+        iterations: 8,
+        seed,
+        perturb: "none".into(),
+        max_restarts: 2,
+    };
+    let bus_dir = out.join("bus-ppo");
+    crate::launch::run(&topo, &bus_dir, false)?;
+    let returns: Vec<Option<f64>> = std::fs::read_to_string(bus_dir.join("metrics.jsonl"))
+        .with_context(|| format!("reading {}", bus_dir.display()))?
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .map(|v| v["train_return"].as_f64())
+        .collect();
+    push(bus_dir.join("metrics.jsonl"));
     let xs: Vec<f64> = results.iter().map(|r| r.gravity_scale as f64).collect();
     let ys: Vec<f64> = results.iter().map(|r| r.mean_length).collect();
     Ok(DemoSummary {
@@ -104,6 +127,10 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
         out: out.display().to_string(),
         gravity_length_correlation: correlation(&xs, &ys),
         steps_per_sec: b.steps_per_sec,
+        bus_ppo_returns: (
+            returns.first().copied().flatten(),
+            returns.last().copied().flatten(),
+        ),
         files,
     })
 }
