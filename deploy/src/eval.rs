@@ -61,9 +61,10 @@ pub fn run(
         perturb: perturb.unwrap_or("none").into(),
         xi: xi_used,
         episodes,
-        mean_return: r.mean_return(),
-        std_return: r.std_return(),
-        mean_length: r.mean_length(),
+        // `episodes > 0` was checked above, so every statistic exists.
+        mean_return: r.mean_return().unwrap_or(f64::NAN),
+        std_return: r.std_return().unwrap_or(f64::NAN),
+        mean_length: r.mean_length().unwrap_or(f64::NAN),
         returns: r.returns,
     })
 }

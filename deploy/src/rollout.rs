@@ -61,7 +61,7 @@ pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
     let mut actor = Actor::new(&cfg.policy, cfg.task, cfg.seed)?;
     let mut obs = vec![0.0; cfg.task.obs_dim()];
     let mut act = vec![0.0; cfg.task.act_dim()];
-    let (mut returns, mut lengths) = (Vec::new(), Vec::new());
+    let mut stats = darl_learner::EpisodeStats::default();
     let (mut terminated, mut truncated) = (0, 0);
     for ep in 0..cfg.episodes {
         env.reset(env_seed(cfg.seed, ep), &mut obs)?;
@@ -78,10 +78,9 @@ pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
             }
         }
         tracing::debug!(episode = ep, ret, len, "episode done");
-        returns.push(ret);
-        lengths.push(len);
+        stats.returns.push(ret);
+        stats.lengths.push(len);
     }
-    let (mean, std) = mean_std(&returns);
     Ok(RolloutSummary {
         task: cfg.task.name().into(),
         policy: cfg.policy.name(),
@@ -89,20 +88,13 @@ pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
         seed: cfg.seed,
         gravity_scale: cfg.dynamics.gravity_scale,
         damping_scale: cfg.dynamics.damping_scale.clone(),
-        mean_return: mean,
-        std_return: std,
-        mean_length: lengths.iter().map(|&l| l as f64).sum::<f64>() / lengths.len() as f64,
+        // `episodes > 0` was checked above, so every statistic exists.
+        mean_return: stats.mean_return().unwrap_or(f64::NAN),
+        std_return: stats.std_return().unwrap_or(f64::NAN),
+        mean_length: stats.mean_length().unwrap_or(f64::NAN),
         terminated,
         truncated,
-        returns,
-        lengths,
+        returns: stats.returns,
+        lengths: stats.lengths,
     })
-}
-
-/// Mean and population standard deviation.
-pub fn mean_std(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len().max(1) as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
-    (mean, var.sqrt())
 }

@@ -3,7 +3,7 @@
 use crate::agent::Agent;
 use crate::error::LearnerError;
 use crate::ppo::{Ppo, PpoConfig, PpoStats};
-use crate::rollout::{Collector, Rollout};
+use crate::rollout::{Collector, EpisodeStats, Rollout};
 use darl_nn::MlpCache;
 use darl_protocol::{FileKind, read_file, write_file};
 use darl_sim::{DynamicsParams, EnvBuilder, Task, VecEnv, env_seed};
@@ -68,37 +68,6 @@ pub struct IterLog {
     pub update_seconds: f64,
 }
 
-/// Returns and lengths of evaluation episodes.
-#[derive(Debug, Clone, Default, Serialize)]
-pub struct EvalResult {
-    /// Per-episode returns.
-    pub returns: Vec<f64>,
-    /// Per-episode lengths.
-    pub lengths: Vec<u32>,
-}
-
-impl EvalResult {
-    /// Mean return.
-    pub fn mean_return(&self) -> f64 {
-        mean(&self.returns)
-    }
-    /// Population standard deviation of the return.
-    pub fn std_return(&self) -> f64 {
-        let m = self.mean_return();
-        (self.returns.iter().map(|r| (r - m).powi(2)).sum::<f64>()
-            / self.returns.len().max(1) as f64)
-            .sqrt()
-    }
-    /// Mean length.
-    pub fn mean_length(&self) -> f64 {
-        mean(&self.lengths.iter().map(|&l| l as f64).collect::<Vec<_>>())
-    }
-}
-
-fn mean(x: &[f64]) -> f64 {
-    x.iter().sum::<f64>() / x.len().max(1) as f64
-}
-
 /// Trains PPO on the true reward; returns the agent with the best deterministic
 /// evaluation and the per-iteration log. `on_iter` sees each line as it is made.
 pub fn train(
@@ -129,8 +98,9 @@ pub fn train(
                 cfg.eval_episodes,
                 cfg.seed.wrapping_add(1_000_003),
             )?;
-            if e.mean_return() > best_return {
-                best_return = e.mean_return();
+            let r = e.mean_return().unwrap_or(f64::NEG_INFINITY);
+            if r > best_return {
+                best_return = r;
                 best = ppo.agent.clone();
             }
             Some(e)
@@ -142,8 +112,8 @@ pub fn train(
             env_steps: it as u64 * (steps * cfg.n_envs) as u64,
             train_return: ep.mean_return(),
             train_length: ep.mean_length(),
-            eval_return: eval.as_ref().map(|e| e.mean_return()),
-            eval_length: eval.as_ref().map(|e| e.mean_length()),
+            eval_return: eval.as_ref().and_then(|e| e.mean_return()),
+            eval_length: eval.as_ref().and_then(|e| e.mean_length()),
             ppo: stats,
             collect_seconds: (t1 - t0).as_secs_f64(),
             update_seconds: (t2 - t1).as_secs_f64(),
@@ -162,8 +132,8 @@ pub fn evaluate(
     params: &[DynamicsParams],
     episodes: usize,
     seed: u64,
-) -> Result<EvalResult, LearnerError> {
-    let mut res = EvalResult::default();
+) -> Result<EpisodeStats, LearnerError> {
+    let mut res = EpisodeStats::default();
     let mut cache = MlpCache::default();
     let mut norm = Vec::new();
     let mut obs = vec![0.0; task.obs_dim()];

@@ -66,8 +66,8 @@ impl Rollout {
     }
 }
 
-/// Episodes that finished during a collection.
-#[derive(Debug, Clone, Default)]
+/// Returns and lengths of finished episodes (of a collection or an evaluation).
+#[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct EpisodeStats {
     /// Returns of finished episodes (true reward).
     pub returns: Vec<f64>,
@@ -80,6 +80,13 @@ impl EpisodeStats {
     pub fn mean_return(&self) -> Option<f64> {
         (!self.returns.is_empty())
             .then(|| self.returns.iter().sum::<f64>() / self.returns.len() as f64)
+    }
+    /// Population standard deviation of the return, or None when no episode finished.
+    pub fn std_return(&self) -> Option<f64> {
+        let m = self.mean_return()?;
+        let var =
+            self.returns.iter().map(|r| (r - m).powi(2)).sum::<f64>() / self.returns.len() as f64;
+        Some(var.sqrt())
     }
     /// Mean length, or None when no episode finished.
     pub fn mean_length(&self) -> Option<f64> {
