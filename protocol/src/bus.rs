@@ -4,6 +4,7 @@
 //! A message is self-describing: its header carries the wire version and every
 //! dimension needed to read the payload, so it can cross a bridge unchanged.
 
+use iceoryx2::prelude::IceoryxSend;
 use iceoryx2::prelude::*;
 use std::path::Path;
 use thiserror::Error;
@@ -25,6 +26,8 @@ pub mod service {
     pub const CONTROL: &str = "darl/control";
     /// Every role → launcher: liveness and progress.
     pub const HEARTBEAT: &str = "darl/heartbeat";
+    /// Learner → recorder: one JSON metrics object per round.
+    pub const METRICS: &str = "darl/metrics";
 }
 
 /// Most hidden layers a policy message can describe.
@@ -152,6 +155,20 @@ pub enum Command {
     Stop = 1,
 }
 
+impl Command {
+    /// The command a control header carries, if it is one this build knows.
+    pub fn from_u32(v: u32) -> Option<Self> {
+        (v == Self::Stop as u32).then_some(Self::Stop)
+    }
+
+    /// Lower-case name (as recorded).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Stop => "stop",
+        }
+    }
+}
+
 /// Header of a control message (no payload).
 #[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
@@ -170,12 +187,42 @@ pub struct ControlHeader {
 pub struct HeartbeatHeader {
     /// [`WIRE_VERSION`].
     pub wire_version: u32,
-    /// 0 for the learner, the actor id + 1 for actors.
+    /// Who sends it (see [`role`]).
     pub role: u32,
     /// Env steps done so far.
     pub env_steps: u64,
     /// Newest policy version seen.
     pub policy_version: u64,
+}
+
+/// Role numbers in heartbeats and metrics.
+pub mod role {
+    /// The learner.
+    pub const LEARNER: u32 = 0;
+    /// The recorder.
+    pub const RECORDER: u32 = 1 << 16;
+    /// Actor `i` is `ACTOR_BASE + i`.
+    pub const ACTOR_BASE: u32 = 1;
+
+    /// A role number as a name (`learner`, `actor-3`, ...).
+    pub fn name(role: u32) -> String {
+        match role {
+            LEARNER => "learner".into(),
+            RECORDER => "recorder".into(),
+            r => format!("actor-{}", r - ACTOR_BASE),
+        }
+    }
+}
+
+/// Header of a metrics message. Payload: UTF-8 JSON.
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("darl::MetricsHeader")]
+pub struct MetricsHeader {
+    /// [`WIRE_VERSION`].
+    pub wire_version: u32,
+    /// Who sent it (see [`role`]).
+    pub role: u32,
 }
 
 /// Why a bus could not be set up or a message could not be read.
@@ -256,79 +303,113 @@ pub fn check_version(service: &'static str, found: u32) -> Result<(), BusError> 
 /// Most actors (and other subscribers) a run may have on one service.
 pub const MAX_PORTS: usize = 16;
 
-/// The policy service: one publisher (the learner), latest policy kept for late joiners.
-pub fn open_policy(
-    node: &Node<ipc::Service>,
-) -> Result<
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        ipc::Service,
-        [f32],
-        PolicyHeader,
-    >,
-    BusError,
-> {
-    let name =
-        ServiceName::new(service::POLICY).map_err(|e| BusError::Isolation(format!("{e:?}")))?;
-    node.service_builder(&name)
-        .publish_subscribe::<[f32]>()
-        .user_header::<PolicyHeader>()
-        .max_publishers(2)
-        .max_subscribers(MAX_PORTS)
-        .history_size(1)
-        .subscriber_max_buffer_size(1)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| BusError::Isolation(format!("opening {}: {e:?}", service::POLICY)))
+/// The queueing of one publish-subscribe service.
+#[derive(Debug, Clone, Copy)]
+struct Qos {
+    publishers: usize,
+    subscribers: usize,
+    history: usize,
+    buffer: usize,
+    /// On: the oldest queued message is overwritten (latest-wins topics). Off:
+    /// publishers meet backpressure (lossless topics).
+    safe_overflow: bool,
 }
 
-/// The trajectory service: many publishers (actors), lossless (no safe overflow).
+type SliceService<T, H> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [T], H>;
+
+fn open_slices<T, H>(
+    node: &Node<ipc::Service>,
+    name: &'static str,
+    q: Qos,
+) -> Result<SliceService<T, H>, BusError>
+where
+    T: std::fmt::Debug + ZeroCopySend + IceoryxSend,
+    H: std::fmt::Debug + ZeroCopySend,
+{
+    let sname = ServiceName::new(name).map_err(|e| BusError::Isolation(format!("{e:?}")))?;
+    node.service_builder(&sname)
+        .publish_subscribe::<[T]>()
+        .user_header::<H>()
+        .max_publishers(q.publishers)
+        .max_subscribers(q.subscribers)
+        .history_size(q.history)
+        .subscriber_max_buffer_size(q.buffer)
+        .enable_safe_overflow(q.safe_overflow)
+        .open_or_create()
+        .map_err(|e| BusError::Isolation(format!("opening {name}: {e:?}")))
+}
+
+/// The policy service: one publisher (the learner), latest policy kept for late joiners.
+pub fn open_policy(node: &Node<ipc::Service>) -> Result<SliceService<f32, PolicyHeader>, BusError> {
+    let q = Qos {
+        publishers: 2,
+        subscribers: MAX_PORTS,
+        history: 1,
+        // Actors take the newest; the recorder needs a few in case it polls late.
+        buffer: 4,
+        safe_overflow: true,
+    };
+    open_slices(node, service::POLICY, q)
+}
+
+/// The trajectory service: many publishers (actors), lossless (no safe overflow);
+/// subscribers: the learner, the recorder, a bench.
 pub fn open_trajectory(
     node: &Node<ipc::Service>,
-) -> Result<
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        ipc::Service,
-        [f32],
-        TrajectoryHeader,
-    >,
-    BusError,
-> {
-    let name =
-        ServiceName::new(service::TRAJECTORY).map_err(|e| BusError::Isolation(format!("{e:?}")))?;
-    node.service_builder(&name)
-        .publish_subscribe::<[f32]>()
-        .user_header::<TrajectoryHeader>()
-        .max_publishers(MAX_PORTS)
-        .max_subscribers(4)
-        .history_size(0)
-        .subscriber_max_buffer_size(MAX_PORTS)
-        .enable_safe_overflow(false)
-        .open_or_create()
-        .map_err(|e| BusError::Isolation(format!("opening {}: {e:?}", service::TRAJECTORY)))
+) -> Result<SliceService<f32, TrajectoryHeader>, BusError> {
+    let q = Qos {
+        publishers: MAX_PORTS,
+        subscribers: 4,
+        history: 0,
+        buffer: MAX_PORTS,
+        safe_overflow: false,
+    };
+    open_slices(node, service::TRAJECTORY, q)
 }
 
 /// The control service: the launcher or learner publishes commands, every role listens.
 pub fn open_control(
     node: &Node<ipc::Service>,
-) -> Result<
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        ipc::Service,
-        [f32],
-        ControlHeader,
-    >,
-    BusError,
-> {
-    let name =
-        ServiceName::new(service::CONTROL).map_err(|e| BusError::Isolation(format!("{e:?}")))?;
-    node.service_builder(&name)
-        .publish_subscribe::<[f32]>()
-        .user_header::<ControlHeader>()
-        .max_publishers(4)
-        .max_subscribers(MAX_PORTS + 4)
-        .history_size(1)
-        .subscriber_max_buffer_size(4)
-        .enable_safe_overflow(true)
-        .open_or_create()
-        .map_err(|e| BusError::Isolation(format!("opening {}: {e:?}", service::CONTROL)))
+) -> Result<SliceService<f32, ControlHeader>, BusError> {
+    let q = Qos {
+        publishers: 4,
+        subscribers: MAX_PORTS + 4,
+        history: 1,
+        buffer: 4,
+        safe_overflow: true,
+    };
+    open_slices(node, service::CONTROL, q)
+}
+
+/// The heartbeat service: every role publishes about once a second (lossy: only
+/// the newest beats matter).
+pub fn open_heartbeat(
+    node: &Node<ipc::Service>,
+) -> Result<SliceService<f32, HeartbeatHeader>, BusError> {
+    let q = Qos {
+        publishers: MAX_PORTS + 4,
+        subscribers: 4,
+        history: 0,
+        buffer: 2 * MAX_PORTS,
+        safe_overflow: true,
+    };
+    open_slices(node, service::HEARTBEAT, q)
+}
+
+/// The metrics service: the learner publishes one JSON object per round (UTF-8
+/// bytes); the recorder writes them to MCAP.
+pub fn open_metrics(
+    node: &Node<ipc::Service>,
+) -> Result<SliceService<u8, MetricsHeader>, BusError> {
+    let q = Qos {
+        publishers: 4,
+        subscribers: 4,
+        history: 0,
+        buffer: 64,
+        safe_overflow: true,
+    };
+    open_slices(node, service::METRICS, q)
 }
 
 /// An event service (wake-ups for [`service::POLICY_EVENT`] or [`service::TRAJECTORY_EVENT`]).

@@ -1,10 +1,12 @@
 //! Wire types, service names and file formats shared by every DARL-rs process.
 //!
-//! Today: the file codec ([`codec`]) that every saved artifact (policies, demos,
-//! checkpoints, ensembles) goes through. Bus headers and service names arrive with
-//! the bus issue.
+//! - [`bus`]: service names, `#[repr(C)]` headers and payload layouts, isolated configs.
+//! - [`codec`]: the file codec every saved artifact (policies, demos, checkpoints,
+//!   ensembles) goes through.
+//! - [`record`]: MCAP topics, schemas and the CDR encoding of recorded messages.
 
 pub mod bus;
 pub mod codec;
+pub mod record;
 
 pub use codec::{CodecError, FileKind, read_file, write_file};

@@ -1,0 +1,390 @@
+//! How bus messages are written to MCAP: topic names, the schemas standard MCAP
+//! readers decode (`ros2msg` + `cdr` for the f32 arrays, `json` + `jsonschema` for
+//! small control, heartbeat and metric messages), and the CDR encoding and decoding
+//! of the array messages.
+//!
+//! CDR here is plain little-endian XCDR1 as ROS 2 writes it: a 4-byte encapsulation
+//! header `00 01 00 00`, then every field aligned to its own size counted from the
+//! byte after that header; `float32[]` is a u32 element count followed by the values.
+
+use crate::bus::{PolicyHeader, TrajectoryHeader, TrajectoryLayout};
+
+/// MCAP topics (one per recorded service).
+pub mod topic {
+    /// Policy messages.
+    pub const POLICY: &str = "/darl/policy";
+    /// Trajectory chunks.
+    pub const TRAJECTORY: &str = "/darl/trajectory";
+    /// Control commands.
+    pub const CONTROL: &str = "/darl/control";
+    /// Heartbeats.
+    pub const HEARTBEAT: &str = "/darl/heartbeat";
+    /// Learner metrics, one message per round.
+    pub const METRICS: &str = "/darl/metrics";
+    /// Reward-server request/response pairs.
+    pub const REWARD_AUDIT: &str = "/darl/reward/audit";
+}
+
+/// `ros2msg` schema name of policy messages.
+pub const POLICY_SCHEMA_NAME: &str = "darl_msgs/msg/Policy";
+/// `ros2msg` text of policy messages.
+pub const POLICY_SCHEMA: &str = "\
+uint32 wire_version
+uint32 obs_dim
+uint32 act_dim
+uint32 n_hidden
+uint32[4] hidden
+uint64 policy_version
+uint64 n_params
+float32[] params
+float32[] log_std
+float32[] obs_mean
+float32[] obs_var
+";
+
+/// `ros2msg` schema name of trajectory chunks.
+pub const TRAJECTORY_SCHEMA_NAME: &str = "darl_msgs/msg/TrajectoryChunk";
+/// `ros2msg` text of trajectory chunks (arrays time-major, flags as 0.0 / 1.0).
+pub const TRAJECTORY_SCHEMA: &str = "\
+uint32 wire_version
+uint32 actor_id
+uint32 env_begin
+uint32 env_count
+uint32 steps
+uint32 obs_dim
+uint32 act_dim
+uint32 params_dim
+uint64 policy_version
+uint64 seq
+float32[] params
+float32[] obs
+float32[] actions
+float32[] logp
+float32[] reward
+float32[] terminated
+float32[] truncated
+float32[] next_obs
+";
+
+/// JSON schema of control messages.
+pub const CONTROL_JSON_SCHEMA: &str = r#"{"type":"object","properties":{"wire_version":{"type":"integer"},"command":{"type":"string"}},"required":["wire_version","command"]}"#;
+/// JSON schema of heartbeats.
+pub const HEARTBEAT_JSON_SCHEMA: &str = r#"{"type":"object","properties":{"wire_version":{"type":"integer"},"role":{"type":"string"},"env_steps":{"type":"integer"},"policy_version":{"type":"integer"}},"required":["role","env_steps","policy_version"]}"#;
+/// JSON schema of metric messages (one learner round; fields vary by algorithm).
+pub const METRICS_JSON_SCHEMA: &str = r#"{"type":"object","properties":{"iteration":{"type":"integer"},"env_steps":{"type":"integer"}},"required":["iteration"]}"#;
+
+/// Little-endian CDR writer that tracks alignment from the end of the 4-byte header.
+struct CdrWriter {
+    buf: Vec<u8>,
+}
+
+impl CdrWriter {
+    fn new(capacity: usize) -> Self {
+        let mut buf = Vec::with_capacity(capacity + 4);
+        buf.extend_from_slice(&[0x00, 0x01, 0x00, 0x00]);
+        Self { buf }
+    }
+    fn align(&mut self, n: usize) {
+        while (self.buf.len() - 4) % n != 0 {
+            self.buf.push(0);
+        }
+    }
+    fn u32(&mut self, v: u32) {
+        self.align(4);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.align(8);
+        self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f32s(&mut self, v: &[f32]) {
+        self.u32(v.len() as u32);
+        for x in v {
+            self.buf.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+}
+
+/// Why a recorded message could not be decoded.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("CDR decode: {0}")]
+pub struct CdrError(pub String);
+
+/// Little-endian CDR reader over one message.
+struct CdrReader<'a> {
+    data: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> CdrReader<'a> {
+    fn new(data: &'a [u8]) -> Result<Self, CdrError> {
+        if data.len() < 4 || data[..2] != [0x00, 0x01] {
+            return Err(CdrError("missing little-endian CDR header".into()));
+        }
+        Ok(Self { data, pos: 4 })
+    }
+    fn align(&mut self, n: usize) {
+        while (self.pos - 4) % n != 0 {
+            self.pos += 1;
+        }
+    }
+    fn take(&mut self, n: usize) -> Result<&'a [u8], CdrError> {
+        let end = self
+            .pos
+            .checked_add(n)
+            .filter(|&e| e <= self.data.len())
+            .ok_or_else(|| {
+                CdrError(format!(
+                    "message ends at byte {}, needs {}",
+                    self.data.len(),
+                    self.pos + n
+                ))
+            })?;
+        let s = &self.data[self.pos..end];
+        self.pos = end;
+        Ok(s)
+    }
+    fn u32(&mut self) -> Result<u32, CdrError> {
+        self.align(4);
+        let b = self.take(4)?;
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+    }
+    fn u64(&mut self) -> Result<u64, CdrError> {
+        self.align(8);
+        let b = self.take(8)?;
+        let mut a = [0u8; 8];
+        a.copy_from_slice(b);
+        Ok(u64::from_le_bytes(a))
+    }
+    /// Element count of a `float32[]` and its raw bytes.
+    fn f32s(&mut self) -> Result<&'a [u8], CdrError> {
+        let n = self.u32()? as usize;
+        self.take(n * 4)
+    }
+    fn done(&self) -> Result<(), CdrError> {
+        // Trailing padding to 4 bytes is tolerated, anything more is not.
+        if self.data.len() - self.pos < 4 {
+            Ok(())
+        } else {
+            Err(CdrError(format!(
+                "{} unread bytes after the last field",
+                self.data.len() - self.pos
+            )))
+        }
+    }
+}
+
+/// CDR bytes of a policy message (header fields, then its payload split into arrays).
+pub fn encode_policy(h: &PolicyHeader, payload: &[f32]) -> Vec<u8> {
+    let mut w = CdrWriter::new(64 + payload.len() * 4);
+    for v in [h.wire_version, h.obs_dim, h.act_dim, h.n_hidden] {
+        w.u32(v);
+    }
+    for v in h.hidden {
+        w.u32(v);
+    }
+    w.u64(h.policy_version);
+    w.u64(h.n_params);
+    let (np, ad, od) = (h.n_params as usize, h.act_dim as usize, h.obs_dim as usize);
+    let mut at = 0;
+    for n in [np, ad, od, od] {
+        let end = (at + n).min(payload.len());
+        w.f32s(&payload[at.min(end)..end]);
+        at = end;
+    }
+    w.buf
+}
+
+/// The header back from a recorded policy message; checks the array lengths match it.
+pub fn decode_policy(data: &[u8]) -> Result<PolicyHeader, CdrError> {
+    let mut r = CdrReader::new(data)?;
+    let mut h = PolicyHeader {
+        wire_version: r.u32()?,
+        obs_dim: r.u32()?,
+        act_dim: r.u32()?,
+        n_hidden: r.u32()?,
+        ..Default::default()
+    };
+    for slot in h.hidden.iter_mut() {
+        *slot = r.u32()?;
+    }
+    h.policy_version = r.u64()?;
+    h.n_params = r.u64()?;
+    let (od, ad) = (h.obs_dim as usize, h.act_dim as usize);
+    for (name, want) in [
+        ("params", h.n_params as usize),
+        ("log_std", ad),
+        ("obs_mean", od),
+        ("obs_var", od),
+    ] {
+        let got = r.f32s()?.len() / 4;
+        if got != want {
+            return Err(CdrError(format!(
+                "policy {}: {name} has {got} floats, header says {want}",
+                h.policy_version
+            )));
+        }
+    }
+    r.done()?;
+    Ok(h)
+}
+
+/// CDR bytes of a trajectory chunk: header fields, then the payload's arrays.
+pub fn encode_trajectory(h: &TrajectoryHeader, payload: &[f32]) -> Vec<u8> {
+    let mut w = CdrWriter::new(64 + payload.len() * 4 + 32);
+    for v in [
+        h.wire_version,
+        h.actor_id,
+        h.env_begin,
+        h.env_count,
+        h.steps,
+        h.obs_dim,
+        h.act_dim,
+        h.params_dim,
+    ] {
+        w.u32(v);
+    }
+    w.u64(h.policy_version);
+    w.u64(h.seq);
+    let l = TrajectoryLayout::new(h);
+    let bounds = [
+        l.params,
+        l.obs,
+        l.actions,
+        l.logp,
+        l.reward,
+        l.terminated,
+        l.truncated,
+        l.next_obs,
+        l.len,
+    ];
+    for win in bounds.windows(2) {
+        let (a, b) = (win[0].min(payload.len()), win[1].min(payload.len()));
+        w.f32s(&payload[a..b]);
+    }
+    w.buf
+}
+
+/// A recorded trajectory chunk: its header and, for checks, the true rewards.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedChunk {
+    /// The chunk header.
+    pub header: TrajectoryHeader,
+    /// Non-finite floats anywhere in the arrays.
+    pub non_finite: usize,
+}
+
+/// Decodes a recorded trajectory chunk and checks every array against its header.
+pub fn decode_trajectory(data: &[u8]) -> Result<RecordedChunk, CdrError> {
+    let mut r = CdrReader::new(data)?;
+    let mut v = [0u32; 8];
+    for slot in v.iter_mut() {
+        *slot = r.u32()?;
+    }
+    let header = TrajectoryHeader {
+        wire_version: v[0],
+        actor_id: v[1],
+        env_begin: v[2],
+        env_count: v[3],
+        steps: v[4],
+        obs_dim: v[5],
+        act_dim: v[6],
+        params_dim: v[7],
+        policy_version: r.u64()?,
+        seq: r.u64()?,
+    };
+    let l = TrajectoryLayout::new(&header);
+    let names = [
+        "params",
+        "obs",
+        "actions",
+        "logp",
+        "reward",
+        "terminated",
+        "truncated",
+        "next_obs",
+    ];
+    let bounds = [
+        l.params,
+        l.obs,
+        l.actions,
+        l.logp,
+        l.reward,
+        l.terminated,
+        l.truncated,
+        l.next_obs,
+        l.len,
+    ];
+    let mut non_finite = 0;
+    for (i, name) in names.iter().enumerate() {
+        let bytes = r.f32s()?;
+        let want = bounds[i + 1] - bounds[i];
+        if bytes.len() / 4 != want {
+            return Err(CdrError(format!(
+                "chunk actor {} seq {}: {name} has {} floats, header says {want}",
+                header.actor_id,
+                header.seq,
+                bytes.len() / 4
+            )));
+        }
+        non_finite += bytes
+            .chunks_exact(4)
+            .filter(|b| !f32::from_le_bytes([b[0], b[1], b[2], b[3]]).is_finite())
+            .count();
+    }
+    r.done()?;
+    Ok(RecordedChunk { header, non_finite })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trajectory_round_trips_and_is_aligned() {
+        let h = TrajectoryHeader {
+            wire_version: 1,
+            actor_id: 3,
+            env_begin: 40,
+            env_count: 2,
+            steps: 3,
+            obs_dim: 4,
+            act_dim: 1,
+            params_dim: 5,
+            policy_version: 7,
+            seq: 9,
+        };
+        let l = TrajectoryLayout::new(&h);
+        let payload: Vec<f32> = (0..l.len).map(|i| i as f32).collect();
+        let bytes = encode_trajectory(&h, &payload);
+        // 4 header + 8 u32 + 2 u64 + 8 length prefixes + the floats.
+        assert_eq!(bytes.len(), 4 + 32 + 16 + 8 * 4 + 4 * l.len);
+        // The u64 policy_version sits 8-aligned right after the eight u32s.
+        assert_eq!(&bytes[36..44], &7u64.to_le_bytes());
+        // params array: length prefix then the first float.
+        assert_eq!(&bytes[52..56], &10u32.to_le_bytes());
+        let c = decode_trajectory(&bytes).expect("decodes");
+        assert_eq!(c.header, h);
+        assert_eq!(c.non_finite, 0);
+        // A cut message is refused, not misread.
+        assert!(decode_trajectory(&bytes[..bytes.len() - 8]).is_err());
+    }
+
+    #[test]
+    fn policy_round_trips_and_counts_are_checked() {
+        let h = PolicyHeader {
+            wire_version: 1,
+            obs_dim: 2,
+            act_dim: 1,
+            n_hidden: 1,
+            hidden: [4, 0, 0, 0],
+            policy_version: 5,
+            n_params: 17,
+        };
+        let payload = vec![0.5f32; h.payload_len()];
+        let bytes = encode_policy(&h, &payload);
+        assert_eq!(decode_policy(&bytes).expect("decodes"), h);
+        let short = encode_policy(&h, &payload[..10]);
+        assert!(decode_policy(&short).is_err());
+    }
+}

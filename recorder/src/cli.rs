@@ -1,0 +1,129 @@
+//! Command lines of the recorder and of the audit, shared by `darl-recorder` and `darl`.
+
+use crate::{RecorderConfig, audit, repair, run};
+use anyhow::{Context, Result};
+use clap::Parser;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Arguments of the recorder process.
+#[derive(Parser)]
+#[command(
+    name = "darl-recorder",
+    about = "DARL-rs recorder: every topic into MCAP"
+)]
+pub struct RecorderArgs {
+    /// Bus prefix of the run.
+    #[arg(long)]
+    pub prefix: String,
+    /// Bus root folder of the run.
+    #[arg(long)]
+    pub root: PathBuf,
+    /// MCAP file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// A TOML or text file stored whole as metadata `config` (key `text`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Touch this file when subscribed (for launchers).
+    #[arg(long)]
+    pub ready_file: Option<PathBuf>,
+}
+
+/// Runs the recorder inside a span; maps the outcome to an exit code.
+pub fn main(a: RecorderArgs) -> ExitCode {
+    let span = tracing::info_span!("recorder");
+    let _guard = span.enter();
+    match run_main(a) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("darl-recorder: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_main(a: RecorderArgs) -> Result<()> {
+    let mut metadata = BTreeMap::new();
+    if let Some(p) = &a.config {
+        let text =
+            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+        metadata.insert("text".to_string(), text);
+        metadata.insert("path".to_string(), p.display().to_string());
+    }
+    let cfg = RecorderConfig {
+        prefix: a.prefix,
+        root: a.root,
+        out: a.out,
+        metadata,
+        ready_file: a.ready_file,
+        flush_every: Duration::from_secs(1),
+        linger: Duration::from_millis(300),
+    };
+    let stats = run(&cfg).context("recording")?;
+    println!("{}", serde_json::to_string(&stats)?);
+    Ok(())
+}
+
+/// Arguments of `darl audit`.
+#[derive(Parser)]
+pub struct AuditArgs {
+    /// The recorded file (run.mcap).
+    pub file: PathBuf,
+    /// Rewrite the readable part of a damaged or truncated file into this new file,
+    /// then audit that.
+    #[arg(long)]
+    pub repair: Option<PathBuf>,
+}
+
+/// Audits (and optionally repairs) a file; the last stdout line is the JSON report.
+/// Exit code 1 on a violation, 2 when the file cannot be read at all.
+pub fn audit_main(a: AuditArgs) -> ExitCode {
+    let target = match &a.repair {
+        Some(out) => match repair(&a.file, out) {
+            Ok(r) => {
+                eprintln!(
+                    "repaired: {} messages, {} metadata records into {}{}",
+                    r.messages,
+                    r.metadata,
+                    r.out,
+                    r.stopped
+                        .as_deref()
+                        .map(|s| format!(" (reading stopped: {s})"))
+                        .unwrap_or_default()
+                );
+                out.clone()
+            }
+            Err(e) => {
+                eprintln!("darl audit: repair failed: {e}");
+                return ExitCode::from(2);
+            }
+        },
+        None => a.file.clone(),
+    };
+    match audit(&target) {
+        Ok(rep) => {
+            for v in &rep.violations {
+                eprintln!("violation: {v}");
+            }
+            match serde_json::to_string(&rep) {
+                Ok(s) => println!("{s}"),
+                Err(e) => {
+                    eprintln!("darl audit: {e}");
+                    return ExitCode::from(2);
+                }
+            }
+            if rep.ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            eprintln!("darl audit: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

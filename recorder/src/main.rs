@@ -1,0 +1,12 @@
+//! `darl-recorder`: the recorder process (normally started by `darl run`).
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
+    darl_recorder::cli::main(darl_recorder::cli::RecorderArgs::parse())
+}
