@@ -1,4 +1,5 @@
-//! End-to-end runs of `darl run`: real learner and actor processes on an isolated bus.
+//! End-to-end runs of `darl run`: real recorder, learner and actor processes on an
+//! isolated bus.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -9,13 +10,22 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn topology(dir: &Path, iterations: u32, seed: u64) -> PathBuf {
+    topology_with(dir, iterations, seed, "")
+}
+
+/// A tiny hopper topology (1,000 samples per round) plus `extra` TOML lines.
+fn topology_with(dir: &Path, iterations: u32, seed: u64, extra: &str) -> PathBuf {
     std::fs::create_dir_all(dir).expect("tmp dir");
-    let p = dir.join("topology.toml");
-    std::fs::write(&p, format!("task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\niterations = {iterations}\nseed = {seed}\n")).expect("write topology");
+    let p = dir.join(format!("topology-{iterations}.toml"));
+    std::fs::write(&p, format!("task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\niterations = {iterations}\nseed = {seed}\n{extra}")).expect("write topology");
     p
 }
 
 fn start(topo: &Path, out: &Path) -> Child {
+    start_with(topo, out, &[])
+}
+
+fn start_with(topo: &Path, out: &Path, extra: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_darl"))
         .args([
             "run",
@@ -24,10 +34,51 @@ fn start(topo: &Path, out: &Path) -> Child {
             out.to_str().expect("utf8"),
             "--quiet",
         ])
+        .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("darl runs")
+}
+
+/// `darl audit` on a file: exit code and the JSON report (its last stdout line).
+fn audit(file: &Path, repair: Option<&Path>) -> (i32, serde_json::Value) {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_darl"));
+    c.args(["audit", file.to_str().expect("utf8")]);
+    if let Some(r) = repair {
+        c.args(["--repair", r.to_str().expect("utf8")]);
+    }
+    let out = c.output().expect("darl audit runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let last = stdout.lines().last().unwrap_or("null");
+    (
+        out.status.code().unwrap_or(-1),
+        serde_json::from_str(last).unwrap_or(serde_json::Value::Null),
+    )
+}
+
+fn wait_for_rounds(out: &Path, n: usize) {
+    let t0 = Instant::now();
+    while metrics_len(out) < n {
+        assert!(
+            t0.elapsed() < Duration::from_secs(90),
+            "run did not reach round {n}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn pids(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("processes.json")).expect("pids"))
+        .expect("json")
+}
+
+fn kill9(pid: u64) {
+    let status = Command::new("kill")
+        .args(["-9", &pid.to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
 }
 
 fn finish(child: Child) -> serde_json::Value {
@@ -76,6 +127,124 @@ fn learner_and_two_actors_improve_the_true_return() {
         );
     }
     assert!(dir.join("run/policy.bin").exists());
+    // The recording: every policy, every chunk of both actors, every round's metrics.
+    assert_eq!(summary["audit"]["ok"], true, "{summary}");
+    let (code, rep) = audit(&dir.join("run/run.mcap"), None);
+    assert_eq!(code, 0, "{rep}");
+    assert_eq!(rep["complete"], true);
+    assert_eq!(rep["topics"]["/darl/policy"], 8);
+    assert_eq!(rep["topics"]["/darl/trajectory"], 16);
+    assert_eq!(rep["topics"]["/darl/metrics"], 8);
+    assert_eq!(rep["chunks_per_actor"]["0"], 8);
+    assert_eq!(rep["chunks_per_actor"]["1"], 8);
+    assert_eq!(rep["policy_versions"], serde_json::json!([1, 8]));
+    assert!(
+        rep["topics"]["/darl/control"]
+            .as_u64()
+            .expect("stop recorded")
+            >= 1
+    );
+    assert!(
+        rep["metadata"]["config"]["text"]
+            .as_str()
+            .expect("config stored")
+            .contains("steps = 125")
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_resumed_run_matches_an_uninterrupted_one() {
+    let dir = tmp("resume");
+    let every = "checkpoint_every = 2\n";
+    let whole = finish(start(&topology_with(&dir, 6, 3, every), &dir.join("whole")));
+    assert_eq!(whole["iterations"], 6);
+    // The same run stopped after round 4, then continued to 6 from its checkpoint.
+    let part = dir.join("part");
+    finish(start(&topology_with(&dir, 4, 3, every), &part));
+    let resumed = finish(start_with(
+        &topology_with(&dir, 6, 3, every),
+        &part,
+        &["--resume"],
+    ));
+    assert_eq!(resumed["resumed_from"], 4, "{resumed}");
+    assert_eq!(resumed["iterations"], 6);
+    assert_eq!(resumed["audit"]["ok"], true, "{resumed}");
+    assert_eq!(
+        fingerprint(&metrics(&dir.join("whole"))),
+        fingerprint(&metrics(&part)),
+        "resumed rounds differ from the uninterrupted run"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_killed_learner_ends_the_run_naming_its_last_checkpoint() {
+    let dir = tmp("learner-kill");
+    let out = dir.join("run");
+    let child = start(&topology_with(&dir, 200, 0, "checkpoint_every = 2\n"), &out);
+    wait_for_rounds(&out, 5);
+    kill9(pids(&out)["learner"].as_u64().expect("learner pid"));
+    let res = child.wait_with_output().expect("wait");
+    assert!(!res.status.success());
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(err.contains("the learner failed"), "{err}");
+    assert!(err.contains("last checkpoint is round"), "{err}");
+    assert!(err.contains("--resume"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_killed_recorder_leaves_a_file_that_audit_flags_and_repairs() {
+    let dir = tmp("recorder-kill");
+    let out = dir.join("run");
+    let child = start(&topology(&dir, 400, 0), &out);
+    wait_for_rounds(&out, 3);
+    // While the run lives, its shared memory is private to this user.
+    let p = pids(&out);
+    let prefix = p["bus_prefix"].as_str().expect("prefix").to_string();
+    let mut segments = 0;
+    for e in std::fs::read_dir("/dev/shm").expect("/dev/shm").flatten() {
+        if e.file_name()
+            .to_string_lossy()
+            .starts_with(&format!("{prefix}_"))
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = e.metadata().expect("stat").permissions().mode();
+            assert_eq!(mode & 0o077, 0, "{:?} is mode {mode:o}", e.path());
+            segments += 1;
+        }
+    }
+    assert!(segments > 0, "no shared-memory segments found for {prefix}");
+    // Let the recorder close a few one-second chunks, then kill it mid-run.
+    std::thread::sleep(Duration::from_millis(2500));
+    kill9(p["recorder"].as_u64().expect("recorder pid"));
+    std::thread::sleep(Duration::from_millis(300));
+    kill9(p["learner"].as_u64().expect("learner pid"));
+    let _ = child.wait_with_output();
+    let mcap = out.join("run.mcap");
+    let (code, rep) = audit(&mcap, None);
+    assert_eq!(code, 1, "a cut file must fail the audit: {rep}");
+    assert_eq!(rep["complete"], false);
+    let fixed = dir.join("repaired.mcap");
+    let (code, rep) = audit(&mcap, Some(&fixed));
+    assert_eq!(code, 0, "{rep}");
+    assert_eq!(rep["complete"], true);
+    let chunks = rep["topics"]["/darl/trajectory"]
+        .as_u64()
+        .expect("chunks kept");
+    assert!(chunks >= 4, "only {chunks} chunks recovered");
+    // The run's shared memory is gone once the launcher has exited.
+    let left: Vec<_> = std::fs::read_dir("/dev/shm")
+        .expect("/dev/shm")
+        .flatten()
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with(&format!("{prefix}_"))
+        })
+        .collect();
+    assert!(left.is_empty(), "{} segments left behind", left.len());
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -85,20 +254,8 @@ fn a_killed_actor_is_restarted_and_no_round_is_lost_or_doubled() {
     let out = dir.join("run");
     let child = start(&topology(&dir, 40, 1), &out);
     // Wait until a few rounds are done, then SIGKILL actor 0.
-    let t0 = Instant::now();
-    while metrics_len(&out) < 3 {
-        assert!(t0.elapsed() < Duration::from_secs(60), "run did not start");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    let pids: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("processes.json")).expect("pids"))
-            .expect("json");
-    let victim = pids["actors"][0].as_u64().expect("actor pid");
-    let status = Command::new("kill")
-        .args(["-9", &victim.to_string()])
-        .status()
-        .expect("kill");
-    assert!(status.success());
+    wait_for_rounds(&out, 3);
+    kill9(pids(&out)["actors"][0].as_u64().expect("actor pid"));
     let summary = finish(child);
     assert!(
         summary["actor_restarts"].as_u64().expect("restarts") >= 1,
@@ -115,6 +272,8 @@ fn a_killed_actor_is_restarted_and_no_round_is_lost_or_doubled() {
             i + 1
         );
     }
+    // The recording holds both actors' chunks, the restarted one's included.
+    assert_eq!(summary["audit"]["ok"], true, "{summary}");
     let _ = std::fs::remove_dir_all(dir);
 }
 

@@ -38,6 +38,15 @@ pub struct ActorArgs {
     /// Seconds a publish may wait for the learner.
     #[arg(long, default_value_t = 30.0)]
     pub send_timeout: f64,
+    /// Write checkpoints after every round divisible by this (0: never).
+    #[arg(long, default_value_t = 0)]
+    pub checkpoint_every: u32,
+    /// Checkpoint folder (the run folder's checkpoints/).
+    #[arg(long, default_value = "checkpoints")]
+    pub checkpoint_dir: PathBuf,
+    /// Resume from this actor's checkpoint of that round.
+    #[arg(long)]
+    pub resume_round: Option<u32>,
 }
 
 /// Runs an actor from its arguments inside a span; maps the outcome to an exit code.
@@ -54,6 +63,9 @@ pub fn main(a: ActorArgs) -> ExitCode {
         root: a.root,
         perturb: a.perturb,
         send_timeout: Duration::from_secs_f64(a.send_timeout.max(0.0)),
+        checkpoint_every: a.checkpoint_every,
+        checkpoint_dir: a.checkpoint_dir,
+        resume_round: a.resume_round,
     };
     match run(&cfg) {
         Ok(exit) => {

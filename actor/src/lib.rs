@@ -4,9 +4,10 @@
 
 pub mod cli;
 
+use darl_learner::checkpoint::ActorCheckpoint;
 use darl_learner::wire::{chunk_header, pack_chunk, unpack_policy};
 use darl_learner::{Collector, Rollout};
-use darl_protocol::bus::{self, Command, TrajectoryLayout, service};
+use darl_protocol::bus::{self, Command, Heartbeat, TrajectoryLayout, role, service};
 use darl_sim::{DynamicsParams, Perturb, Task, TransferTask, VecEnv, flat_len};
 use iceoryx2::node::NodeWaitFailure;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo};
@@ -36,6 +37,12 @@ pub struct ActorConfig {
     pub perturb: Perturb,
     /// How long a publish may wait for a full learner queue before giving up.
     pub send_timeout: Duration,
+    /// Write this actor's part of a checkpoint after every round divisible by it (0: never).
+    pub checkpoint_every: u32,
+    /// Where checkpoints go (the run folder's `checkpoints/`).
+    pub checkpoint_dir: PathBuf,
+    /// Continue from this actor's checkpoint of that round.
+    pub resume_round: Option<u32>,
 }
 
 /// Why an actor stopped with an error.
@@ -93,6 +100,21 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
     let params_flat = venv.params_flat().to_vec();
     let pdim = flat_len(task.n_joints());
     let mut collector = Collector::new(venv, seed)?;
+    let (mut last_version, mut seq) = (0u64, 0u64);
+    if let Some(r) = cfg.resume_round {
+        let c = ActorCheckpoint::load(&cfg.checkpoint_dir, cfg.actor_id, r)?;
+        if c.task != task.name() {
+            return Err(ActorError::Learner(darl_learner::LearnerError::Mismatch(
+                format!(
+                    "actor checkpoint of round {r} is for {}, this actor runs {task}",
+                    c.task
+                ),
+            )));
+        }
+        collector.restore(&c.collector)?;
+        (last_version, seq) = (r as u64, c.next_seq);
+        tracing::info!(actor = cfg.actor_id, round = r, "resumed from checkpoint");
+    }
 
     let config = bus::isolated_config(&cfg.prefix, &cfg.root)?;
     let node = NodeBuilder::new()
@@ -115,6 +137,11 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         .notifier_builder()
         .create()
         .map_err(ipc("trajectory notifier"))?;
+    let mut heartbeat = Heartbeat::new(
+        &node,
+        role::ACTOR_BASE + cfg.actor_id,
+        Duration::from_secs(1),
+    )?;
     let mut ro = Rollout::default();
     let chunk_len = {
         ro.resize(cfg.steps, cfg.n_envs, task.obs_dim(), task.act_dim());
@@ -153,8 +180,9 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
     );
 
     let env_begin = cfg.actor_id * cfg.n_envs as u32;
-    let (mut last_version, mut seq) = (0u64, 0u64);
+    let mut env_steps = 0u64;
     loop {
+        heartbeat.beat(env_steps, last_version);
         if let Err(NodeWaitFailure::TerminationRequest | NodeWaitFailure::Interrupt) =
             node.wait(Duration::ZERO)
         {
@@ -220,5 +248,16 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         );
         last_version = version;
         seq += 1;
+        env_steps += (cfg.steps * cfg.n_envs) as u64;
+        if cfg.checkpoint_every > 0 && version % cfg.checkpoint_every as u64 == 0 {
+            ActorCheckpoint {
+                task: task.name().into(),
+                actor_id: cfg.actor_id,
+                round: version as u32,
+                next_seq: seq,
+                collector: collector.snapshot()?,
+            }
+            .save(&cfg.checkpoint_dir)?;
+        }
     }
 }

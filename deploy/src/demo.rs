@@ -101,18 +101,11 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
     push(bench_file);
 
     // A few PPO rounds through real processes: learner + 2 actors on an isolated bus.
-    let topo = crate::launch::Topology {
-        task,
-        actors: 2,
-        envs_per_actor: 4,
-        steps: 125,
-        iterations: 8,
-        seed,
-        perturb: "none".into(),
-        max_restarts: 2,
-    };
+    let mut topo = crate::launch::Topology::new(task, 2, 4, 125, 8);
+    topo.seed = seed;
+    topo.max_restarts = 2;
     let bus_dir = out.join("bus-ppo");
-    crate::launch::run(&topo, &bus_dir, false)?;
+    crate::launch::run(&topo, &bus_dir, crate::launch::RunOptions::default())?;
     let returns: Vec<Option<f64>> = std::fs::read_to_string(bus_dir.join("metrics.jsonl"))
         .with_context(|| format!("reading {}", bus_dir.display()))?
         .lines()

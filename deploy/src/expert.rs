@@ -130,3 +130,144 @@ pub fn git_commit() -> String {
 pub fn default_out(task: &str, seed: u64) -> PathBuf {
     PathBuf::from(format!("runs/expert-{task}-s{seed}"))
 }
+
+/// Sizes of a run: `tiny` for tests and smoke checks (1,000 samples per round),
+/// `paper` for the paper's 10,000 samples per round.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+pub enum Scale {
+    /// 1,000 samples per round, 8 rounds by default.
+    Tiny,
+    /// 10,000 samples per round, 100 rounds by default.
+    Paper,
+}
+
+impl Scale {
+    /// (envs per actor, steps per env) for `actors` actors, and the default rounds.
+    pub fn shape(self, actors: usize) -> (usize, usize, u32) {
+        let (samples, rounds): (usize, u32) = match self {
+            Self::Tiny => (1_000, 8),
+            Self::Paper => (10_000, 100),
+        };
+        // Keep 20 envs in all when possible (the paper's vector env), else 4 per actor.
+        let envs = match self {
+            Self::Tiny => 4,
+            Self::Paper => (20 / actors).max(1),
+        };
+        (envs, samples.div_ceil(actors * envs), rounds)
+    }
+}
+
+/// The bus path of `darl expert`: learner + actors + recorder through `darl run`,
+/// checkpoints every `eval_every` rounds; afterwards each checkpoint's policy is
+/// evaluated and the best becomes `policy.bin` (as the in-process trainer does).
+pub fn run_bus(
+    topo: &crate::launch::Topology,
+    eval_episodes: usize,
+    out: &Path,
+    progress: bool,
+    command: &str,
+) -> Result<ExpertSummary> {
+    let t0 = std::time::Instant::now();
+    let summary = crate::launch::run(
+        topo,
+        out,
+        crate::launch::RunOptions {
+            progress,
+            resume: false,
+        },
+    )?;
+    if let Some(a) = &summary.audit {
+        anyhow::ensure!(
+            a.ok,
+            "the recording failed its audit: {:?} (see {})",
+            a.violations,
+            a.file
+        );
+    }
+    let task = topo.task;
+    let dir = darl_learner::checkpoint::dir(out);
+    let params = vec![darl_sim::DynamicsParams::default()];
+    let mut evals: Vec<(u32, f64, darl_learner::Agent)> = Vec::new();
+    for r in (1..=topo.iterations)
+        .filter(|r| topo.checkpoint_every > 0 && r % topo.checkpoint_every == 0)
+    {
+        let c = darl_learner::checkpoint::LearnerCheckpoint::load(&dir, r)?;
+        let agent = darl_learner::Ppo::from_state(c.ppo).agent;
+        let e = darl_learner::expert::evaluate(&agent, task, &params, eval_episodes, topo.seed)?;
+        evals.push((r, e.mean_return().unwrap_or(f64::NEG_INFINITY), agent));
+    }
+    let final_policy = PolicyFile::load(&out.join("policy.bin"))?;
+    if evals.last().is_none_or(|(r, _, _)| *r != topo.iterations) {
+        let e = darl_learner::expert::evaluate(
+            &final_policy.agent,
+            task,
+            &params,
+            eval_episodes,
+            topo.seed,
+        )?;
+        evals.push((
+            topo.iterations,
+            e.mean_return().unwrap_or(f64::NEG_INFINITY),
+            final_policy.agent.clone(),
+        ));
+    }
+    let (best_round, best, agent) = evals
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .cloned()
+        .context("no policy to evaluate")?;
+    let env_steps = (topo.iterations as usize * topo.samples_per_round()) as u64;
+    let policy_path = out.join("policy.bin");
+    PolicyFile {
+        task: task.name().into(),
+        obs_dim: task.obs_dim(),
+        act_dim: task.act_dim(),
+        agent,
+        provenance: Provenance {
+            command: command.into(),
+            seed: topo.seed,
+            iterations: best_round,
+            env_steps,
+            commit: git_commit(),
+        },
+    }
+    .save(&policy_path)?;
+    let per_round = topo.samples_per_round() as f64;
+    let metrics = std::fs::read_to_string(out.join("metrics.jsonl")).unwrap_or_default();
+    let train: Vec<(f64, f64)> = metrics
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter_map(|v| Some((v["env_steps"].as_f64()?, v["train_return"].as_f64()?)))
+        .collect();
+    lines(
+        &out.join("learning_curve.png"),
+        &format!(
+            "{task}: PPO on the true reward over the bus (seed {})",
+            topo.seed
+        ),
+        "env steps",
+        "episode return",
+        &[
+            Series {
+                label: "stochastic policy (training episodes)",
+                points: train,
+            },
+            Series {
+                label: "deterministic policy (evaluation of checkpoints)",
+                points: evals
+                    .iter()
+                    .map(|(r, e, _)| (*r as f64 * per_round, *e))
+                    .collect(),
+            },
+        ],
+    )?;
+    Ok(ExpertSummary {
+        task: task.name().into(),
+        iterations: topo.iterations,
+        env_steps,
+        best_eval_return: best,
+        last_eval_return: evals.last().map(|e| e.1),
+        seconds: t0.elapsed().as_secs_f64(),
+        policy: policy_path.display().to_string(),
+    })
+}

@@ -1,11 +1,15 @@
-//! `darl run <topology.toml>`: starts the learner and N actors as separate OS
-//! processes on an isolated bus, supervises them (a crashed actor is restarted; a
-//! crashed learner ends the run), gathers their logs into the run folder, shows
-//! progress from the learner's metrics, and stops every child on Ctrl-C.
+//! `darl run <topology.toml>`: starts the recorder, the learner and N actors as
+//! separate OS processes on an isolated bus, supervises them (a crashed or silent
+//! actor is restarted; a crashed learner ends the run and names its last
+//! checkpoint), gathers their logs into the run folder, shows progress, stops every
+//! child on Ctrl-C, and audits the recorded `run.mcap` at the end.
 
 use anyhow::{Context, Result, bail};
+use darl_protocol::bus::{self, Command as BusCommand, ControlHeader, WIRE_VERSION, role};
 use darl_sim::{Perturb, Task};
+use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
@@ -35,6 +39,18 @@ pub struct Topology {
     /// Most restarts of crashed actors before the run gives up.
     #[serde(default = "default_restarts")]
     pub max_restarts: u32,
+    /// Checkpoint every this many rounds (0: never).
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: u32,
+    /// An actor silent for this many seconds is killed and restarted.
+    #[serde(default = "default_heartbeat_timeout")]
+    pub heartbeat_timeout_s: f64,
+    /// Record every topic into `run.mcap` (and audit it at the end).
+    #[serde(default = "default_true")]
+    pub record: bool,
+    /// Initial log-std of the policy (default: PPO's).
+    #[serde(default)]
+    pub init_log_std: Option<f32>,
 }
 
 fn default_envs() -> usize {
@@ -46,8 +62,41 @@ fn default_perturb() -> String {
 fn default_restarts() -> u32 {
     10
 }
+fn default_checkpoint_every() -> u32 {
+    10
+}
+fn default_heartbeat_timeout() -> f64 {
+    60.0
+}
+fn default_true() -> bool {
+    true
+}
 
 impl Topology {
+    /// A topology with the defaults of the optional fields.
+    pub fn new(
+        task: Task,
+        actors: usize,
+        envs_per_actor: usize,
+        steps: usize,
+        iterations: u32,
+    ) -> Self {
+        Self {
+            task,
+            actors,
+            envs_per_actor,
+            steps,
+            iterations,
+            seed: 0,
+            perturb: default_perturb(),
+            max_restarts: default_restarts(),
+            checkpoint_every: default_checkpoint_every(),
+            heartbeat_timeout_s: default_heartbeat_timeout(),
+            record: true,
+            init_log_std: None,
+        }
+    }
+
     /// Reads and checks a topology file.
     pub fn load(path: &Path) -> Result<Self> {
         let text =
@@ -61,17 +110,50 @@ impl Topology {
     /// Checks the numbers make a run.
     pub fn validate(&self) -> Result<()> {
         anyhow::ensure!(
-            self.actors >= 1 && self.actors <= darl_protocol::bus::MAX_PORTS,
+            self.actors >= 1 && self.actors <= bus::MAX_PORTS,
             "actors must be 1..={}",
-            darl_protocol::bus::MAX_PORTS
+            bus::MAX_PORTS
         );
         anyhow::ensure!(
             self.envs_per_actor >= 1 && self.steps >= 1 && self.iterations >= 1,
             "envs_per_actor, steps and iterations must be positive"
         );
+        anyhow::ensure!(
+            self.heartbeat_timeout_s > 0.0,
+            "heartbeat_timeout_s must be positive"
+        );
         self.perturb.parse::<Perturb>()?;
         Ok(())
     }
+
+    /// Samples per round.
+    pub fn samples_per_round(&self) -> usize {
+        self.actors * self.envs_per_actor * self.steps
+    }
+}
+
+/// How `run` behaves.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOptions {
+    /// Show a progress bar.
+    pub progress: bool,
+    /// Continue from the newest complete checkpoint in the run folder.
+    pub resume: bool,
+}
+
+/// The audit of the recorded file, as `run` reports it.
+#[derive(Debug, Serialize)]
+pub struct AuditBrief {
+    /// The file.
+    pub file: String,
+    /// Every check passed.
+    pub ok: bool,
+    /// Messages recorded.
+    pub messages: u64,
+    /// Messages per topic.
+    pub topics: std::collections::BTreeMap<String, u64>,
+    /// The first violations, if any.
+    pub violations: Vec<String>,
 }
 
 /// What `run` prints last.
@@ -83,37 +165,69 @@ pub struct RunSummary {
     pub iterations: usize,
     /// Mean training return of the last round with finished episodes.
     pub last_return: Option<f64>,
-    /// Crashed actors that were restarted.
+    /// Crashed or silent actors that were restarted.
     pub actor_restarts: u32,
+    /// The checkpoint round this run resumed from.
+    pub resumed_from: Option<u32>,
+    /// The audit of the recording (None when not recorded).
+    pub audit: Option<AuditBrief>,
     /// Wall-clock seconds.
     pub seconds: f64,
 }
 
-/// The role processes are this same binary (`darl learner`, `darl actor`), so a
-/// run needs nothing but `darl` (the `darl-learner` / `darl-actor` binaries are
-/// the same entry points for operators who start roles by hand).
+/// The role processes are this same binary (`darl learner`, `darl actor`, `darl
+/// recorder`), so a run needs nothing but `darl` (the `darl-learner`, `darl-actor`
+/// and `darl-recorder` binaries are the same entry points for operators).
 fn this_binary() -> Result<PathBuf> {
     std::env::current_exe().context("locating the darl binary")
 }
 
+/// The run's iceoryx2 namespace: removed (root folder and /dev/shm segments) on drop.
 struct Bus {
     prefix: String,
     root: PathBuf,
 }
 
-impl Drop for Bus {
-    /// Removes the run's iceoryx2 files: its root folder and its /dev/shm segments.
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.root);
-        if let Ok(dir) = std::fs::read_dir("/dev/shm") {
-            for e in dir.flatten() {
-                if e.file_name()
-                    .to_string_lossy()
-                    .starts_with(&format!("{}_", self.prefix))
-                {
-                    let _ = std::fs::remove_file(e.path());
+impl Bus {
+    fn new() -> Self {
+        let id = format!("{}{:x}", std::process::id(), rand_suffix());
+        Self {
+            prefix: format!("darl{id}"),
+            root: std::env::temp_dir().join(format!("darl-{id}")),
+        }
+    }
+
+    fn segments(&self) -> Vec<PathBuf> {
+        let Ok(dir) = std::fs::read_dir("/dev/shm") else {
+            return Vec::new();
+        };
+        let head = format!("{}_", self.prefix);
+        dir.flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with(&head))
+            .map(|e| e.path())
+            .collect()
+    }
+
+    /// iceoryx2 makes its node-management segment readable and writable by every
+    /// user (0666); all of a run's processes are ours, so owner-only is enough.
+    fn restrict(&self) {
+        #[cfg(unix)]
+        for p in self.segments() {
+            use std::os::unix::fs::PermissionsExt;
+            if let Ok(m) = std::fs::metadata(&p) {
+                if m.permissions().mode() & 0o077 != 0 {
+                    let _ = std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600));
                 }
             }
+        }
+    }
+}
+
+impl Drop for Bus {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.root);
+        for p in self.segments() {
+            let _ = std::fs::remove_file(p);
         }
     }
 }
@@ -139,82 +253,260 @@ fn spawn(bin: &Path, args: &[String], log: &Path) -> Result<Child> {
 }
 
 /// Runs the topology into `out`; returns when the learner has finished.
-pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<RunSummary> {
+pub fn run(topo: &Topology, out: &Path, opts: RunOptions) -> Result<RunSummary> {
     topo.validate()?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let resume_round = if opts.resume {
+        let dir = darl_learner::checkpoint::dir(out);
+        let r =
+            darl_learner::checkpoint::latest_complete(&dir, topo.actors).with_context(|| {
+                format!(
+                    "--resume: no complete checkpoint (learner and all {} actors) in {}",
+                    topo.actors,
+                    dir.display()
+                )
+            })?;
+        anyhow::ensure!(
+            r < topo.iterations,
+            "the checkpoint is at round {r}, the topology ends at {}: nothing to resume",
+            topo.iterations
+        );
+        Some(r)
+    } else {
+        None
+    };
     std::fs::write(out.join("topology.toml"), toml::to_string(topo)?)?;
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
-    rt.block_on(supervise(topo, out, progress))
+    rt.block_on(supervise(topo, out, opts, resume_round))
 }
 
-async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSummary> {
-    let t0 = Instant::now();
-    let id = format!(
-        "{}{:x}",
-        std::process::id(),
-        t0.elapsed().as_nanos() as u32 ^ rand_suffix()
-    );
-    let bus = Bus {
-        prefix: format!("darl{id}"),
-        root: std::env::temp_dir().join(format!("darl-{id}")),
-    };
-    let exe = this_binary()?;
-    let common = |v: &mut Vec<String>| {
-        v.extend([
-            "--task".into(),
-            topo.task.name().into(),
-            "--steps".into(),
-            topo.steps.to_string(),
-            "--seed".into(),
-            topo.seed.to_string(),
-        ]);
+/// The command lines of the roles.
+struct Roles<'a> {
+    topo: &'a Topology,
+    out: &'a Path,
+    bus: &'a Bus,
+    resume: Option<u32>,
+}
+
+impl Roles<'_> {
+    fn bus_args(&self, v: &mut Vec<String>) {
         v.extend([
             "--prefix".into(),
-            bus.prefix.clone(),
+            self.bus.prefix.clone(),
             "--root".into(),
-            bus.root.display().to_string(),
+            self.bus.root.display().to_string(),
         ]);
-    };
-    let mut largs = vec![
-        "learner".into(),
-        "--actors".into(),
-        topo.actors.to_string(),
-        "--envs-per-actor".into(),
-        topo.envs_per_actor.to_string(),
-    ];
-    largs.extend([
-        "--iterations".into(),
-        topo.iterations.to_string(),
-        "--out".into(),
-        out.display().to_string(),
-    ]);
-    common(&mut largs);
-    let actor_args = |i: usize| {
-        let mut a = vec![
+    }
+
+    fn common(&self, v: &mut Vec<String>) {
+        let t = self.topo;
+        v.extend([
+            "--task".into(),
+            t.task.name().into(),
+            "--steps".into(),
+            t.steps.to_string(),
+            "--seed".into(),
+            t.seed.to_string(),
+            "--checkpoint-every".into(),
+            t.checkpoint_every.to_string(),
+        ]);
+        self.bus_args(v);
+    }
+
+    fn learner(&self) -> Vec<String> {
+        let t = self.topo;
+        let mut v: Vec<String> = vec![
+            "learner".into(),
+            "--actors".into(),
+            t.actors.to_string(),
+            "--envs-per-actor".into(),
+            t.envs_per_actor.to_string(),
+            "--iterations".into(),
+            t.iterations.to_string(),
+            "--out".into(),
+            self.out.display().to_string(),
+        ];
+        if let Some(s) = t.init_log_std {
+            v.extend(["--init-log-std".into(), s.to_string()]);
+        }
+        if let Some(r) = self.resume {
+            v.extend(["--resume-round".into(), r.to_string()]);
+        }
+        self.common(&mut v);
+        v
+    }
+
+    /// Actor `i`; `fresh` (a restart after a crash) ignores the resume round.
+    fn actor(&self, i: usize, fresh: bool) -> Vec<String> {
+        let t = self.topo;
+        let mut v: Vec<String> = vec![
             "actor".into(),
             "--actor-id".into(),
             i.to_string(),
             "--envs".into(),
-            topo.envs_per_actor.to_string(),
+            t.envs_per_actor.to_string(),
             "--perturb".into(),
-            topo.perturb.clone(),
+            t.perturb.clone(),
+            "--checkpoint-dir".into(),
+            darl_learner::checkpoint::dir(self.out)
+                .display()
+                .to_string(),
         ];
-        common(&mut a);
-        a
+        if let (Some(r), false) = (self.resume, fresh) {
+            v.extend(["--resume-round".into(), r.to_string()]);
+        }
+        self.common(&mut v);
+        v
+    }
+
+    fn recorder(&self, mcap: &Path, ready: &Path) -> Vec<String> {
+        let mut v: Vec<String> = vec![
+            "recorder".into(),
+            "--out".into(),
+            mcap.display().to_string(),
+            "--config".into(),
+            self.out.join("topology.toml").display().to_string(),
+            "--ready-file".into(),
+            ready.display().to_string(),
+        ];
+        self.bus_args(&mut v);
+        v
+    }
+}
+
+/// The launcher's own bus ports: control (to stop everyone) and heartbeats.
+struct Watch {
+    _node: Node<ipc::Service>,
+    control: iceoryx2::port::publisher::Publisher<ipc::Service, [f32], ControlHeader>,
+    heartbeats: iceoryx2::port::subscriber::Subscriber<
+        ipc::Service,
+        [f32],
+        darl_protocol::bus::HeartbeatHeader,
+    >,
+    last_beat: HashMap<u32, Instant>,
+}
+
+impl Watch {
+    fn new(bus: &Bus) -> Result<Self> {
+        let cfg = bus::isolated_config(&bus.prefix, &bus.root)?;
+        let node = NodeBuilder::new()
+            .config(&cfg)
+            .create::<ipc::Service>()
+            .map_err(|e| anyhow::anyhow!("launcher bus node: {e:?}"))?;
+        let control = bus::open_control(&node)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| anyhow::anyhow!("control publisher: {e:?}"))?;
+        let heartbeats = bus::open_heartbeat(&node)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| anyhow::anyhow!("heartbeat subscriber: {e:?}"))?;
+        Ok(Self {
+            _node: node,
+            control,
+            heartbeats,
+            last_beat: HashMap::new(),
+        })
+    }
+
+    fn stop_everyone(&self) {
+        if let Ok(mut s) = self.control.loan_slice_uninit(0) {
+            *s.user_header_mut() = ControlHeader {
+                wire_version: WIRE_VERSION,
+                command: BusCommand::Stop as u32,
+            };
+            let _ = s.write_from_slice(&[]).send();
+        }
+    }
+
+    fn drain(&mut self) {
+        while let Ok(Some(s)) = self.heartbeats.receive() {
+            self.last_beat.insert(s.user_header().role, Instant::now());
+        }
+    }
+}
+
+async fn wait_or_kill(child: &mut Child, within: Duration) {
+    let deadline = Instant::now() + within;
+    while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let _ = child.kill().await;
+}
+
+async fn supervise(
+    topo: &Topology,
+    out: &Path,
+    opts: RunOptions,
+    resume: Option<u32>,
+) -> Result<RunSummary> {
+    let t0 = Instant::now();
+    let bus = Bus::new();
+    let exe = this_binary()?;
+    let roles = Roles {
+        topo,
+        out,
+        bus: &bus,
+        resume,
     };
-    let mut learner = spawn(&exe, &largs, &out.join("learner.log"))?;
+    let mut watch = Watch::new(&bus)?;
+    bus.restrict();
+
+    // The recorder subscribes before anyone publishes, so it misses nothing.
+    let mcap_path = out.join(match resume {
+        Some(r) => format!("run-from-{r}.mcap"),
+        None => "run.mcap".into(),
+    });
+    let mut recorder = None;
+    if topo.record {
+        let ready = out.join(".recorder.ready");
+        let _ = std::fs::remove_file(&ready);
+        let mut child = spawn(
+            &exe,
+            &roles.recorder(&mcap_path, &ready),
+            &out.join("recorder.log"),
+        )?;
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while !ready.exists() {
+            if let Some(st) = child.try_wait()? {
+                bail!(
+                    "the recorder exited ({st}) before it was ready; see {}/recorder.log",
+                    out.display()
+                );
+            }
+            if Instant::now() > deadline {
+                let _ = child.kill().await;
+                bail!(
+                    "the recorder was not ready within 20 s; see {}/recorder.log",
+                    out.display()
+                );
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        let _ = std::fs::remove_file(&ready);
+        recorder = Some(child);
+    }
+
+    let metrics = out.join("metrics.jsonl");
+    if resume.is_none() {
+        // A fresh run must not show a previous run's rounds.
+        let _ = std::fs::remove_file(&metrics);
+    }
+    let mut learner = spawn(&exe, &roles.learner(), &out.join("learner.log"))?;
     let mut actors = Vec::new();
+    let mut started = Vec::new();
     for i in 0..topo.actors {
         actors.push(spawn(
             &exe,
-            &actor_args(i),
+            &roles.actor(i, false),
             &out.join(format!("actor-{i}.log")),
         )?);
+        started.push(Instant::now());
     }
-    write_pids(out, &learner, &actors)?;
-    let bar = progress.then(|| {
+    write_pids(out, &bus, &learner, &actors, recorder.as_ref())?;
+    let bar = opts.progress.then(|| {
         let b = indicatif::ProgressBar::new(topo.iterations as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
@@ -224,7 +516,8 @@ async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSum
         );
         b
     });
-    let metrics = out.join("metrics.jsonl");
+    let first_round = resume.unwrap_or(0) as usize;
+    let silence = Duration::from_secs_f64(topo.heartbeat_timeout_s);
     let mut restarts = 0u32;
     let mut tick = tokio::time::interval(Duration::from_millis(200));
     let ctrl_c = tokio::signal::ctrl_c();
@@ -233,17 +526,27 @@ async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSum
         tokio::select! {
             _ = &mut ctrl_c => {
                 tracing::warn!("Ctrl-C: stopping every process");
+                watch.stop_everyone();
                 for a in actors.iter_mut() { let _ = a.kill().await; }
                 let _ = learner.kill().await;
+                if let Some(r) = recorder.as_mut() { wait_or_kill(r, Duration::from_secs(3)).await; }
                 bail!("interrupted; partial results are in {}", out.display());
             }
             _ = tick.tick() => {}
         }
+        bus.restrict();
+        watch.drain();
         if let Some(st) = learner.try_wait()? {
             break st;
         }
         let mut restarted = false;
         for (i, a) in actors.iter_mut().enumerate() {
+            let role = role::ACTOR_BASE + i as u32;
+            let last = watch.last_beat.get(&role).copied().unwrap_or(started[i]);
+            if last.elapsed() > silence && matches!(a.try_wait(), Ok(None)) {
+                tracing::warn!(actor = i, "no heartbeat for {silence:?}: killing it");
+                let _ = a.kill().await;
+            }
             if let Some(st) = a.try_wait()? {
                 if !st.success() {
                     restarts += 1;
@@ -255,19 +558,31 @@ async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSum
                         );
                     }
                     tracing::warn!(actor = i, %st, "actor crashed; restarting");
-                    *a = spawn(&exe, &actor_args(i), &out.join(format!("actor-{i}.log")))?;
+                    *a = spawn(
+                        &exe,
+                        &roles.actor(i, true),
+                        &out.join(format!("actor-{i}.log")),
+                    )?;
+                    started[i] = Instant::now();
+                    watch.last_beat.remove(&role);
                     restarted = true;
                 }
             }
         }
+        if let Some(r) = recorder.as_mut() {
+            if let Some(st) = r.try_wait()? {
+                tracing::error!(%st, "the recorder died; {} is cut short (darl audit --repair)", mcap_path.display());
+                recorder = None;
+            }
+        }
         if restarted {
-            write_pids(out, &learner, &actors)?;
+            write_pids(out, &bus, &learner, &actors, recorder.as_ref())?;
         }
         if let Some(b) = &bar {
             let (n, ret) = read_progress(&metrics);
             b.set_position(n as u64);
-            let sps = (n * topo.actors * topo.envs_per_actor * topo.steps) as f64
-                / t0.elapsed().as_secs_f64();
+            let done = n.saturating_sub(first_round);
+            let sps = (done * topo.samples_per_round()) as f64 / t0.elapsed().as_secs_f64();
             b.set_message(format!(
                 "return {}  {sps:.0} samples/s",
                 ret.map_or("-".into(), |r| format!("{r:.0}"))
@@ -277,35 +592,70 @@ async fn supervise(topo: &Topology, out: &Path, progress: bool) -> Result<RunSum
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    // Actors got the learner's stop command; give them a moment, then make sure.
-    let deadline = Instant::now() + Duration::from_secs(5);
+    // The learner's stop command reaches actors and recorder; make sure, then wait.
+    watch.stop_everyone();
     for a in actors.iter_mut() {
-        while a.try_wait()?.is_none() && Instant::now() < deadline {
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-        let _ = a.kill().await;
+        wait_or_kill(a, Duration::from_secs(5)).await;
+    }
+    if let Some(r) = recorder.as_mut() {
+        wait_or_kill(r, Duration::from_secs(15)).await;
     }
     if !status.success() {
+        let dir = darl_learner::checkpoint::dir(out);
+        let hint = match darl_learner::checkpoint::latest_complete(&dir, topo.actors) {
+            Some(r) => format!(
+                "its last checkpoint is round {r} in {}; continue with `darl run <topology> --out {} --resume`",
+                dir.display(),
+                out.display()
+            ),
+            None => "it left no complete checkpoint".into(),
+        };
         bail!(
-            "the learner failed ({status}); see {}/learner.log (metrics so far in {})",
-            out.display(),
-            metrics.display()
+            "the learner failed ({status}); see {}/learner.log; {hint}",
+            out.display()
         );
     }
     let (n, last) = read_progress(&metrics);
+    drop(watch);
     drop(bus);
+    let audit = if topo.record {
+        let rep = darl_recorder::audit(&mcap_path)
+            .with_context(|| format!("auditing {}", mcap_path.display()))?;
+        Some(AuditBrief {
+            file: rep.file,
+            ok: rep.ok,
+            messages: rep.messages,
+            topics: rep.topics,
+            violations: rep.violations,
+        })
+    } else {
+        None
+    };
     Ok(RunSummary {
         out: out.display().to_string(),
         iterations: n,
         last_return: last,
         actor_restarts: restarts,
+        resumed_from: resume,
+        audit,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
 
 /// `processes.json` in the run folder: the pids of the live children (for operators and tests).
-fn write_pids(out: &Path, learner: &Child, actors: &[Child]) -> Result<()> {
-    let v = serde_json::json!({ "learner": learner.id(), "actors": actors.iter().map(|a| a.id()).collect::<Vec<_>>() });
+fn write_pids(
+    out: &Path,
+    bus: &Bus,
+    learner: &Child,
+    actors: &[Child],
+    recorder: Option<&Child>,
+) -> Result<()> {
+    let v = serde_json::json!({
+        "bus_prefix": bus.prefix,
+        "learner": learner.id(),
+        "actors": actors.iter().map(|a| a.id()).collect::<Vec<_>>(),
+        "recorder": recorder.and_then(|r| r.id()),
+    });
     std::fs::write(out.join("processes.json"), v.to_string()).context("writing processes.json")
 }
 
@@ -317,7 +667,7 @@ fn rand_suffix() -> u32 {
 }
 
 /// Rounds done and the newest training return, from the learner's metrics file.
-fn read_progress(path: &Path) -> (usize, Option<f64>) {
+pub fn read_progress(path: &Path) -> (usize, Option<f64>) {
     let Ok(text) = std::fs::read_to_string(path) else {
         return (0, None);
     };

@@ -49,13 +49,26 @@ enum Command {
         #[arg(long, default_value_t = 1.0)]
         damping_scale: f32,
     },
-    /// Train an expert with PPO on the true reward (in one process).
+    /// Train an expert with PPO on the true reward: learner, actors and recorder as
+    /// processes (or in one process with --in-process).
     Expert {
         #[arg(long)]
         task: Task,
-        /// PPO iterations of 10,000 env steps.
-        #[arg(long, default_value_t = 100)]
-        iterations: u32,
+        /// PPO iterations (default: 8 at tiny scale, 100 at paper scale).
+        #[arg(long)]
+        iterations: Option<u32>,
+        /// tiny: 1,000 samples per iteration; paper: 10,000.
+        #[arg(long, value_enum, default_value = "paper")]
+        scale: expert::Scale,
+        /// Actor processes.
+        #[arg(long, default_value_t = 2)]
+        actors: usize,
+        /// Train in this process (no bus, no recording).
+        #[arg(long)]
+        in_process: bool,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Run folder (default runs/expert-<task>-s<seed>).
@@ -110,7 +123,16 @@ enum Command {
         /// Hide the progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Continue from the newest complete checkpoint in the run folder.
+        #[arg(long)]
+        resume: bool,
     },
+    /// Check a recorded run.mcap (CRCs, counts, policy versions, chunk references);
+    /// the last line is a JSON report, the exit code 1 on a violation.
+    Audit(darl_recorder::cli::AuditArgs),
+    /// Run the recorder process (what `darl run` starts; same as `darl-recorder`).
+    #[command(hide = true, name = "recorder")]
+    Recorder(darl_recorder::cli::RecorderArgs),
     /// Run one actor process (what `darl run` starts; same as `darl-actor`).
     #[command(hide = true, name = "actor")]
     Actor(darl_actor::cli::ActorArgs),
@@ -168,7 +190,7 @@ fn print_json(v: &impl serde::Serialize) -> Result<()> {
 
 fn run(command: Command, command_line: String) -> Result<()> {
     match command {
-        Command::Actor(_) | Command::Learner(_) => {
+        Command::Actor(_) | Command::Learner(_) | Command::Recorder(_) | Command::Audit(_) => {
             anyhow::bail!("role commands are dispatched in main")
         }
         Command::Demo { task, seed, out } => print_json(&demo::run(task, seed, &out)?),
@@ -199,25 +221,46 @@ fn run(command: Command, command_line: String) -> Result<()> {
             seed,
             out,
             init_log_std,
+            scale,
+            actors,
+            in_process,
+            quiet,
         } => {
             let out = out.unwrap_or_else(|| expert::default_out(task.name(), seed));
-            let mut cfg = ExpertConfig::new(task, iterations, seed);
-            if let Some(s) = init_log_std {
-                cfg.ppo.init_log_std = s;
+            let (envs, steps, rounds) = scale.shape(actors.max(1));
+            let iterations = iterations.unwrap_or(rounds);
+            if in_process {
+                let mut cfg = ExpertConfig::new(task, iterations, seed);
+                cfg.ppo.samples_per_iter = envs * steps * actors.max(1);
+                cfg.eval_every = (iterations / 10).max(1);
+                if let Some(s) = init_log_std {
+                    cfg.ppo.init_log_std = s;
+                }
+                print_json(&expert::run(&cfg, &out, &command_line)?)
+            } else {
+                let mut topo = launch::Topology::new(task, actors, envs, steps, iterations);
+                topo.seed = seed;
+                topo.init_log_std = init_log_std;
+                topo.checkpoint_every = (iterations / 10).max(1);
+                print_json(&expert::run_bus(&topo, 5, &out, !quiet, &command_line)?)
             }
-            print_json(&expert::run(&cfg, &out, &command_line)?)
         }
         Command::Run {
             topology,
             out,
             quiet,
+            resume,
         } => {
             let topo = launch::Topology::load(&topology)?;
             let name = topology
                 .file_stem()
                 .map_or("run".into(), |s| s.to_string_lossy().to_string());
             let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/run-{name}")));
-            print_json(&launch::run(&topo, &out, !quiet)?)
+            let opts = launch::RunOptions {
+                progress: !quiet,
+                resume,
+            };
+            print_json(&launch::run(&topo, &out, opts)?)
         }
         Command::EvalPolicy {
             task,
@@ -294,6 +337,8 @@ fn main() -> ExitCode {
     let command = match cli.command {
         Command::Actor(a) => return darl_actor::cli::main(a),
         Command::Learner(a) => return darl_learner::cli::main(a),
+        Command::Recorder(a) => return darl_recorder::cli::main(a),
+        Command::Audit(a) => return darl_recorder::cli::audit_main(a),
         other => other,
     };
     match run(command, command_line) {

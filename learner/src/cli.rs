@@ -37,9 +37,18 @@ pub struct LearnerArgs {
     #[arg(long)]
     /// Bus root folder of the run.
     pub root: PathBuf,
-    /// Run folder for metrics.jsonl and policy.bin.
+    /// Run folder for metrics.jsonl, policy.bin and checkpoints/.
     #[arg(long)]
     pub out: PathBuf,
+    /// Checkpoint every this many rounds (0: never).
+    #[arg(long, default_value_t = 0)]
+    pub checkpoint_every: u32,
+    /// Initial log-std of the policy (default: PPO's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub init_log_std: Option<f32>,
+    /// Resume from the checkpoint of this round in <out>/checkpoints.
+    #[arg(long)]
+    pub resume_round: Option<u32>,
 }
 
 /// Runs the learner from its arguments inside a span; maps the outcome to an exit code.
@@ -58,12 +67,29 @@ pub fn main(a: LearnerArgs) -> ExitCode {
 fn run_main(a: LearnerArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let metrics_path = a.out.join("metrics.jsonl");
+    let ckpt_dir = crate::checkpoint::dir(&a.out);
+    let resume = match a.resume_round {
+        Some(r) => Some(
+            crate::checkpoint::LearnerCheckpoint::load(&ckpt_dir, r)
+                .with_context(|| format!("loading the round-{r} checkpoint"))?,
+        ),
+        None => None,
+    };
+    // A resumed run keeps the metrics of the rounds up to its checkpoint.
+    let kept = match a.resume_round {
+        Some(r) => keep_rounds_up_to(&metrics_path, r)?,
+        None => String::new(),
+    };
     let mut metrics = std::fs::File::create(&metrics_path)
         .with_context(|| format!("creating {}", metrics_path.display()))?;
-    let ppo_cfg = PpoConfig {
+    metrics.write_all(kept.as_bytes())?;
+    let mut ppo_cfg = PpoConfig {
         samples_per_iter: a.actors * a.envs_per_actor * a.steps,
         ..PpoConfig::default()
     };
+    if let Some(s) = a.init_log_std {
+        ppo_cfg.init_log_std = s;
+    }
     let cfg = WorkerConfig {
         task: a.task,
         n_actors: a.actors,
@@ -74,6 +100,9 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         prefix: a.prefix,
         root: a.root,
         ppo: ppo_cfg,
+        checkpoint_every: a.checkpoint_every,
+        checkpoint_dir: ckpt_dir,
+        resume,
     };
     let mut err = None;
     let ppo = run(&cfg, |log| {
@@ -104,4 +133,21 @@ fn run_main(a: LearnerArgs) -> Result<()> {
     }
     .save(&a.out.join("policy.bin"))?;
     Ok(())
+}
+
+/// The lines of a metrics file whose `iteration` is at most `round`.
+fn keep_rounds_up_to(path: &std::path::Path, round: u32) -> Result<String> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let mut kept = String::new();
+    for line in text.lines() {
+        let v: serde_json::Value = match serde_json::from_str(line) {
+            Ok(v) => v,
+            Err(_) => continue, // a line cut by the crash
+        };
+        if v["iteration"].as_u64().is_some_and(|i| i <= round as u64) {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    Ok(kept)
 }

@@ -6,8 +6,10 @@
 //! - [`Collector`] / [`Rollout`]: in-process on-policy collection from a `VecEnv`.
 //! - [`Agent`] / [`PolicyFile`]: what is trained and what is saved.
 //! - [`expert`]: PPO on the true reward, evaluation, demonstrations.
+//! - [`checkpoint`]: learner and actor checkpoints of bus runs, for exact resume.
 
 pub mod agent;
+pub mod checkpoint;
 pub mod cli;
 pub mod error;
 pub mod expert;
@@ -20,5 +22,5 @@ pub mod worker;
 pub use agent::{Agent, PolicyFile, Provenance};
 pub use error::LearnerError;
 pub use gae::gae;
-pub use ppo::{Ppo, PpoConfig, PpoStats};
-pub use rollout::{Collector, EpisodeStats, Rollout};
+pub use ppo::{Ppo, PpoConfig, PpoState, PpoStats};
+pub use rollout::{Collector, CollectorState, EpisodeStats, Rollout};

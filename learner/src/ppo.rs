@@ -104,8 +104,20 @@ pub struct Ppo {
     returns: Vec<f32>,
 }
 
+/// A [`Ppo`]'s full state: agent, optimizer moments, RNG position, reward scaler.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PpoState {
+    config: PpoConfig,
+    agent: Agent,
+    policy_opt: Adam,
+    log_std_opt: Adam,
+    value_opt: Adam,
+    rng: darl_sim::RngState,
+    reward_scale: RewardScaler,
+}
+
 /// Running std of each env's discounted return; rewards are divided by it.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct RewardScaler {
     ret: Vec<f64>,
     stats: darl_nn::RunningNorm,
@@ -176,6 +188,29 @@ impl Ppo {
             &mut rng,
         )?;
         Ok(Self::from_agent(config, agent, rng))
+    }
+
+    /// Everything that determines future updates (for checkpoints).
+    pub fn state(&self) -> PpoState {
+        PpoState {
+            config: self.config.clone(),
+            agent: self.agent.clone(),
+            policy_opt: self.policy_opt.clone(),
+            log_std_opt: self.log_std_opt.clone(),
+            value_opt: self.value_opt.clone(),
+            rng: darl_sim::RngState::of(&self.rng),
+            reward_scale: self.reward_scale.clone(),
+        }
+    }
+
+    /// PPO continuing exactly from a [`Ppo::state`].
+    pub fn from_state(s: PpoState) -> Self {
+        let mut p = Self::from_agent(s.config, s.agent, s.rng.to_rng());
+        p.policy_opt = s.policy_opt;
+        p.log_std_opt = s.log_std_opt;
+        p.value_opt = s.value_opt;
+        p.reward_scale = s.reward_scale;
+        p
     }
 
     /// PPO around an existing agent.

@@ -96,6 +96,15 @@ impl EpisodeStats {
     }
 }
 
+/// A [`Collector`]'s state between rounds.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CollectorState {
+    /// Every env's replayable episode.
+    pub venv: darl_sim::VecEnvSnapshot,
+    /// Action-noise RNG.
+    pub rng: darl_sim::RngState,
+}
+
 /// Steps a vector env with an agent's stochastic policy.
 pub struct Collector {
     venv: VecEnv,
@@ -120,6 +129,21 @@ impl Collector {
             act_buf: Vec::new(),
             logp_buf: Vec::new(),
         })
+    }
+
+    /// The envs' episodes and the action-noise RNG position (for checkpoints).
+    pub fn snapshot(&self) -> Result<CollectorState, darl_sim::SimError> {
+        Ok(CollectorState {
+            venv: self.venv.snapshot()?,
+            rng: darl_sim::RngState::of(&self.rng),
+        })
+    }
+
+    /// Continues exactly from a [`Collector::snapshot`] of the same envs.
+    pub fn restore(&mut self, s: &CollectorState) -> Result<(), darl_sim::SimError> {
+        self.venv.restore(&s.venv)?;
+        self.rng = s.rng.to_rng();
+        Ok(())
     }
 
     /// The vector env.

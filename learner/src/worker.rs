@@ -3,11 +3,14 @@
 //! duplicates too), and hands the assembled round to the same [`Ppo`] the
 //! in-process path uses.
 
+use crate::checkpoint::LearnerCheckpoint;
 use crate::error::LearnerError;
 use crate::ppo::{Ppo, PpoConfig, PpoStats};
 use crate::rollout::Rollout;
 use crate::wire::{pack_policy, unpack_chunk};
-use darl_protocol::bus::{self, Command, ControlHeader, WIRE_VERSION, service};
+use darl_protocol::bus::{
+    self, Command, ControlHeader, Heartbeat, MetricsHeader, WIRE_VERSION, role, service,
+};
 use darl_sim::Task;
 use iceoryx2::node::NodeWaitFailure;
 use iceoryx2::port::update_connections::UpdateConnections;
@@ -37,6 +40,12 @@ pub struct WorkerConfig {
     pub root: PathBuf,
     /// PPO hyper-parameters.
     pub ppo: PpoConfig,
+    /// Checkpoint every this many rounds (0: never).
+    pub checkpoint_every: u32,
+    /// Where checkpoints go.
+    pub checkpoint_dir: PathBuf,
+    /// Continue from this checkpoint instead of starting fresh.
+    pub resume: Option<LearnerCheckpoint>,
 }
 
 /// One line of the learner's `metrics.jsonl`.
@@ -69,7 +78,30 @@ fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> LearnerError + '_ {
 pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Ppo, LearnerError> {
     let task = cfg.task;
     let (od, ad) = (task.obs_dim(), task.act_dim());
-    let mut ppo = Ppo::new(cfg.ppo.clone(), od, ad, cfg.seed)?;
+    let (mut ppo, first_round, mut env_steps) = match &cfg.resume {
+        Some(c) => {
+            if c.task != task.name()
+                || c.n_actors != cfg.n_actors
+                || c.envs_per_actor != cfg.envs_per_actor
+                || c.steps != cfg.steps
+            {
+                return Err(LearnerError::Mismatch(format!(
+                    "checkpoint of round {} is for {} x {} envs x {} steps of {}, this run is {} x {} x {} of {task}",
+                    c.round,
+                    c.n_actors,
+                    c.envs_per_actor,
+                    c.steps,
+                    c.task,
+                    cfg.n_actors,
+                    cfg.envs_per_actor,
+                    cfg.steps
+                )));
+            }
+            tracing::info!(round = c.round, "resuming from checkpoint");
+            (Ppo::from_state(c.ppo.clone()), c.round + 1, c.env_steps)
+        }
+        None => (Ppo::new(cfg.ppo.clone(), od, ad, cfg.seed)?, 1, 0),
+    };
     let config = bus::isolated_config(&cfg.prefix, &cfg.root)?;
     let node = NodeBuilder::new()
         .config(&config)
@@ -97,12 +129,18 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
         .listener_builder()
         .create()
         .map_err(ipc("trajectory listener"))?;
+    let metrics_pub = bus::open_metrics(&node)?
+        .publisher_builder()
+        .initial_max_slice_len(4096)
+        .allocation_strategy(AllocationStrategy::PowerOfTwo)
+        .create()
+        .map_err(ipc("metrics publisher"))?;
+    let mut heartbeat = Heartbeat::new(&node, role::LEARNER, Duration::from_secs(1))?;
 
     let n_envs = cfg.n_actors * cfg.envs_per_actor;
     let mut ro = Rollout::default();
     let mut payload = Vec::new();
-    let mut env_steps = 0u64;
-    for round in 1..=cfg.iterations {
+    for round in first_round..=cfg.iterations {
         let version = round as u64;
         let h = pack_policy(&ppo.agent, version, &mut payload)?;
         let sample = policy_pub
@@ -123,6 +161,7 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
         let t0 = Instant::now();
         let mut last_warn = Instant::now();
         while got.iter().any(|g| !g) {
+            heartbeat.beat(env_steps, version);
             if let Err(NodeWaitFailure::TerminationRequest | NodeWaitFailure::Interrupt) =
                 node.wait(Duration::ZERO)
             {
@@ -206,6 +245,21 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
             update_seconds: t1.elapsed().as_secs_f64(),
             ppo: stats,
         };
+        heartbeat.beat(env_steps, version);
+        publish_metrics(&metrics_pub, &log)?;
+        if cfg.checkpoint_every > 0 && round % cfg.checkpoint_every == 0 {
+            let c = LearnerCheckpoint {
+                task: task.name().into(),
+                round,
+                env_steps,
+                n_actors: cfg.n_actors,
+                envs_per_actor: cfg.envs_per_actor,
+                steps: cfg.steps,
+                ppo: ppo.state(),
+            };
+            let p = c.save(&cfg.checkpoint_dir)?;
+            tracing::info!(round, path = %p.display(), "checkpoint written");
+        }
         on_round(&log);
     }
     // Tell the actors we are done.
@@ -221,6 +275,26 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
         .map_err(ipc("control send"))?;
     policy_notifier.notify().map_err(ipc("policy notify"))?;
     Ok(ppo)
+}
+
+/// One round's log line on the metrics topic (for the recorder).
+fn publish_metrics(
+    publisher: &iceoryx2::port::publisher::Publisher<ipc::Service, [u8], MetricsHeader>,
+    log: &RoundLog,
+) -> Result<(), LearnerError> {
+    let json = serde_json::to_vec(log)
+        .map_err(|e| LearnerError::Mismatch(format!("metrics to JSON: {e}")))?;
+    let mut s = publisher
+        .loan_slice_uninit(json.len())
+        .map_err(ipc("metrics loan"))?;
+    *s.user_header_mut() = MetricsHeader {
+        wire_version: WIRE_VERSION,
+        role: role::LEARNER,
+    };
+    s.write_from_slice(&json)
+        .send()
+        .map_err(ipc("metrics send"))?;
+    Ok(())
 }
 
 /// Returns of the episodes that both started and ended inside a chunk, per env.

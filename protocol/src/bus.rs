@@ -412,6 +412,52 @@ pub fn open_metrics(
     open_slices(node, service::METRICS, q)
 }
 
+/// Publishes this role's heartbeat at most once per `period` (call [`Heartbeat::beat`]
+/// as often as convenient).
+pub struct Heartbeat {
+    publisher: iceoryx2::port::publisher::Publisher<ipc::Service, [f32], HeartbeatHeader>,
+    role: u32,
+    period: std::time::Duration,
+    last: Option<std::time::Instant>,
+}
+
+impl Heartbeat {
+    /// A heartbeat publisher for `role` (see [`role`]).
+    pub fn new(
+        node: &Node<ipc::Service>,
+        role: u32,
+        period: std::time::Duration,
+    ) -> Result<Self, BusError> {
+        let publisher = open_heartbeat(node)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| BusError::Isolation(format!("heartbeat publisher: {e:?}")))?;
+        Ok(Self {
+            publisher,
+            role,
+            period,
+            last: None,
+        })
+    }
+
+    /// Sends a beat if the period has passed. A lost beat is not an error.
+    pub fn beat(&mut self, env_steps: u64, policy_version: u64) {
+        if self.last.is_some_and(|t| t.elapsed() < self.period) {
+            return;
+        }
+        self.last = Some(std::time::Instant::now());
+        if let Ok(mut s) = self.publisher.loan_slice_uninit(0) {
+            *s.user_header_mut() = HeartbeatHeader {
+                wire_version: WIRE_VERSION,
+                role: self.role,
+                env_steps,
+                policy_version,
+            };
+            let _ = s.write_from_slice(&[]).send();
+        }
+    }
+}
+
 /// An event service (wake-ups for [`service::POLICY_EVENT`] or [`service::TRAJECTORY_EVENT`]).
 pub fn open_event(
     node: &Node<ipc::Service>,

@@ -114,6 +114,8 @@ impl EnvBuilder {
             t: 0,
             done: true,
             action: vec![0.0; self.task.act_dim()],
+            episode_rng: ChaCha8Rng::seed_from_u64(0),
+            episode_actions: Vec::new(),
         })
     }
 }
@@ -154,6 +156,51 @@ pub struct Env {
     done: bool,
     /// The clipped action of the current step.
     action: Vec<f32>,
+    /// The RNG as it was when the current episode started, and the actions taken in
+    /// it since: enough to rebuild the exact state by replay (see [`Env::snapshot`]).
+    episode_rng: ChaCha8Rng,
+    episode_actions: Vec<f32>,
+}
+
+/// A ChaCha8 generator's position, to resume its stream exactly.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RngState {
+    /// Seed.
+    pub seed: [u8; 32],
+    /// Stream.
+    pub stream: u64,
+    /// Position in the stream (32-bit words).
+    pub word_pos: u128,
+}
+
+impl RngState {
+    /// The state of `rng`.
+    pub fn of(rng: &ChaCha8Rng) -> Self {
+        Self {
+            seed: rng.get_seed(),
+            stream: rng.get_stream(),
+            word_pos: rng.get_word_pos(),
+        }
+    }
+
+    /// A generator at this state.
+    pub fn to_rng(&self) -> ChaCha8Rng {
+        let mut r = ChaCha8Rng::from_seed(self.seed);
+        r.set_stream(self.stream);
+        r.set_word_pos(self.word_pos);
+        r
+    }
+}
+
+/// An env's state as "episode start + actions since": every episode builds a fresh
+/// physics world from the RNG, so replaying the actions reproduces the state bit
+/// for bit (no need to serialize rapier's internals).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnvSnapshot {
+    /// The RNG when the current episode started.
+    pub episode_rng: RngState,
+    /// `[t, act_dim]` actions of the current episode so far, as given to `step`.
+    pub actions: Vec<f32>,
 }
 
 impl Env {
@@ -172,6 +219,44 @@ impl Env {
         self.t
     }
 
+    /// The current episode as a replayable snapshot (None before the first reset or
+    /// after a finished episode).
+    pub fn snapshot(&self) -> Option<EnvSnapshot> {
+        (!self.done && self.body.is_some()).then(|| EnvSnapshot {
+            episode_rng: RngState::of(&self.episode_rng),
+            actions: self.episode_actions.clone(),
+        })
+    }
+
+    /// Rebuilds the state of `snap` by restarting its episode and replaying its
+    /// actions; writes the current observation and returns the episode's return so
+    /// far (summed in step order, as the vector env does).
+    pub fn restore(&mut self, snap: &EnvSnapshot, obs: &mut [f32]) -> Result<f32, SimError> {
+        let ad = self.task.act_dim();
+        if snap.actions.len() % ad != 0
+            || snap.actions.len() / ad >= self.max_episode_steps as usize
+        {
+            return Err(SimError::InvalidParam(format!(
+                "snapshot of {} action floats does not fit {} (act_dim {ad})",
+                snap.actions.len(),
+                self.task
+            )));
+        }
+        self.rng = snap.episode_rng.to_rng();
+        self.reset_next(obs)?;
+        let mut ret = 0.0f32;
+        for a in snap.actions.chunks_exact(ad) {
+            let out = self.step(a, obs)?;
+            ret += out.reward;
+            if out.terminated || out.truncated {
+                return Err(SimError::InvalidParam(
+                    "snapshot replays past the end of its episode (wrong task or dynamics?)".into(),
+                ));
+            }
+        }
+        Ok(ret)
+    }
+
     /// Starts an episode from a state drawn with `seed`, writing the first observation.
     pub fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<(), SimError> {
         self.rng = ChaCha8Rng::seed_from_u64(seed);
@@ -181,6 +266,8 @@ impl Env {
     /// Starts an episode drawing from the env's RNG stream (used by auto-reset).
     pub fn reset_next(&mut self, obs: &mut [f32]) -> Result<(), SimError> {
         self.check_obs(obs)?;
+        self.episode_rng = self.rng.clone();
+        self.episode_actions.clear();
         let (pos_noise, vel_noise, uniform_vel) = match self.task.robot {
             Robot::Hopper | Robot::Walker2d => (5e-3, 5e-3, true),
             Robot::HalfCheetah | Robot::Ant => (0.1, 0.1, false),
@@ -249,6 +336,7 @@ impl Env {
         for (c, a) in self.action.iter_mut().zip(action) {
             *c = a.clamp(-1.0, 1.0);
         }
+        self.episode_actions.extend_from_slice(action);
         let x_before = body.qpos()[0];
         match body {
             Body::Planar(r) => {

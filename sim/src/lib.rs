@@ -20,8 +20,8 @@ mod transfer;
 mod vec_env;
 
 pub use dynamics::{DampingScale, DynamicsParams, flat_len};
-pub use env::{Env, EnvBuilder, RewardTerms, StepOutcome};
+pub use env::{Env, EnvBuilder, EnvSnapshot, RewardTerms, RngState, StepOutcome};
 pub use error::SimError;
 pub use task::{ENERGY_PENALTY, MAX_EPISODE_STEPS, Robot, Task, Variant};
 pub use transfer::{PERTURB_BASE, Perturb, TRANSFER_ENVS, TransferTask};
-pub use vec_env::{VecEnv, env_seed};
+pub use vec_env::{VecEnv, VecEnvSnapshot, env_seed};

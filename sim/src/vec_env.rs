@@ -1,6 +1,18 @@
 //! N envs stepped together from one action batch, with auto-reset.
 
-use crate::{DynamicsParams, Env, RewardTerms, SimError, Task, flat_len};
+use crate::{DynamicsParams, Env, EnvSnapshot, RewardTerms, SimError, Task, flat_len};
+
+/// A vector env's state: its task and dynamics (checked on restore) and each env's
+/// replayable episode.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct VecEnvSnapshot {
+    /// Task name.
+    pub task: String,
+    /// `[n, flat_len]` dynamics parameters.
+    pub params_flat: Vec<f32>,
+    /// One per env.
+    pub envs: Vec<EnvSnapshot>,
+}
 
 /// N envs of one task, stepped together into preallocated, row-major buffers.
 ///
@@ -108,6 +120,45 @@ impl VecEnv {
         }
         self.ep_return.fill(0.0);
         self.ep_len.fill(0);
+        Ok(())
+    }
+
+    /// Every env's current episode, replayable by [`VecEnv::restore`].
+    pub fn snapshot(&self) -> Result<VecEnvSnapshot, SimError> {
+        Ok(VecEnvSnapshot {
+            task: self.task.name().into(),
+            params_flat: self.params_flat.clone(),
+            envs: self
+                .envs
+                .iter()
+                .map(|e| e.snapshot().ok_or(SimError::NeedsReset))
+                .collect::<Result<_, _>>()?,
+        })
+    }
+
+    /// Puts every env back into the state of `snap`, which must come from a vector
+    /// env of the same task, size and dynamics.
+    pub fn restore(&mut self, snap: &VecEnvSnapshot) -> Result<(), SimError> {
+        if snap.task != self.task.name() || snap.envs.len() != self.envs.len() {
+            return Err(SimError::InvalidParam(format!(
+                "snapshot of {} {} envs for a vector env of {} {} envs",
+                snap.envs.len(),
+                snap.task,
+                self.envs.len(),
+                self.task
+            )));
+        }
+        if snap.params_flat != self.params_flat {
+            return Err(SimError::InvalidParam(
+                "snapshot was taken with other dynamics parameters".into(),
+            ));
+        }
+        let od = self.task.obs_dim();
+        for (i, e) in snap.envs.iter().enumerate() {
+            let obs = &mut self.obs[i * od..(i + 1) * od];
+            self.ep_return[i] = self.envs[i].restore(e, obs)?;
+            self.ep_len[i] = (e.actions.len() / self.task.act_dim()) as u32;
+        }
         Ok(())
     }
 

@@ -1,0 +1,39 @@
+//! Reward learning math for DARL and its comparison methods (pure, no bus).
+//!
+//! - [`loss`]: stable GAIL BCE from logits and the training reward `−log(1 − D)`.
+//! - [`Discriminator`]: encoders `E_s`, `E_a` and head `D(z)` (DARL), or a plain
+//!   `D(s, a)` (GAIL family), with batched forward/backward over flat parameters;
+//!   [`DiscriminatorOptimizer`] steps them with RMSProp.
+//! - [`TransitionNet`]: `q(s' | z)`, a Gaussian with `tanh` log-variance, trained by
+//!   maximum likelihood; [`Vclub`]: the shuffled vCLUB bound on `I(z; s')`.
+//! - [`DiscriminatorUpdate`]: one update on Eq. 7 (GAIL loss + η · vCLUB).
+//! - [`Ensemble`]: frozen [`Member`]s and the exported reward of Eq. 8–11, saved as a
+//!   [`darl_protocol::FileKind::Ensemble`] file.
+//! - [`paper`]: the hyper-parameters of the paper's appendix tables.
+//!
+//! Every buffer is row-major `[rows, features]`; observations given to discriminators
+//! and `q` are normalized, the ensemble normalizes raw observations itself.
+#![deny(missing_docs)]
+
+mod discriminator;
+mod ensemble;
+mod error;
+pub mod loss;
+mod optimizer;
+pub mod paper;
+mod transition;
+mod update;
+mod vclub;
+
+pub use discriminator::{
+    Discriminator, DiscriminatorCache, DiscriminatorConfig, EncoderConfig, EncodersConfig,
+};
+pub use ensemble::{
+    DEGENERATE_GAP, Ensemble, EnsembleScratch, EnsembleSummary, Member, RewardForm,
+};
+pub use error::RewardError;
+pub use loss::{GailBce, bce_with_logits, gail_bce, sigmoid, softplus, training_reward};
+pub use optimizer::DiscriminatorOptimizer;
+pub use transition::{TransitionCache, TransitionConfig, TransitionNet, TransitionStats};
+pub use update::{DiscriminatorBatch, DiscriminatorUpdate, UpdateStats};
+pub use vclub::Vclub;
