@@ -117,6 +117,10 @@ fn expert_then_demos_then_eval_policy_and_rollout_with_the_file() {
     let policy = d("run/policy.bin");
     let metrics = std::fs::read_to_string(dir.join("run/metrics.jsonl")).expect("metrics written");
     assert_eq!(metrics.lines().count(), 2);
+    // By default the expert trains through the bus, recorded and audited.
+    let (ok, out, err) = darl(&["audit", &d("run/run.mcap")]);
+    assert!(ok, "{err}");
+    assert_eq!(last_json(&out)["topics"]["/darl/trajectory"], 4);
     assert!(
         std::fs::metadata(dir.join("run/learning_curve.png"))
             .expect("curve")
@@ -229,5 +233,52 @@ fn demo_runs_the_whole_current_story_and_learns_over_the_bus() {
     ] {
         assert!(dir.join(f).exists(), "{f} missing");
     }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn expert_in_process_at_tiny_scale_trains_without_a_bus() {
+    let dir = std::env::temp_dir().join(format!("darl-expert-ip-{}", std::process::id()));
+    let run = dir.join("run");
+    let (ok, out, err) = darl(&[
+        "expert",
+        "--task",
+        "hopper",
+        "--scale",
+        "tiny",
+        "--iterations",
+        "3",
+        "--in-process",
+        "--out",
+        run.to_str().expect("utf8"),
+    ]);
+    assert!(ok, "{err}");
+    assert_eq!(last_json(&out)["env_steps"], 3_000);
+    assert!(run.join("policy.bin").exists());
+    assert!(
+        !run.join("run.mcap").exists(),
+        "in-process runs record nothing"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn bench_pipeline_reports_throughput_and_bus_share() {
+    let dir = std::env::temp_dir().join(format!("darl-bench-pipe-{}", std::process::id()));
+    let (ok, out, err) = darl(&[
+        "bench",
+        "pipeline",
+        "--rounds",
+        "2",
+        "--out",
+        dir.to_str().expect("utf8"),
+    ]);
+    assert!(ok, "{err}");
+    let j = last_json(&out);
+    assert_eq!(j["samples_per_round"], 10_000);
+    assert_eq!(j["rounds_timed"], 1);
+    let f = j["bus_time_fraction"].as_f64().expect("fraction");
+    assert!(f > 0.0 && f < 1.0, "{j}");
+    assert!(j["env_steps_per_sec"].as_f64().expect("rate") > 0.0);
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -199,7 +199,7 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         while let Some(s) = policy_sub.receive().map_err(ipc("policy receive"))? {
             let h = *s.user_header();
             if h.policy_version > last_version {
-                newest = Some(unpack_policy(&h, s.payload()).map(|p| (h.policy_version, p)));
+                newest = Some(unpack_policy(&h, s.payload()).map(|p| (h, p)));
             }
         }
         let Some(msg) = newest else {
@@ -211,10 +211,14 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
                 Err(e) => return Err(ActorError::Ipc(format!("policy wait: {e:?}"))),
             }
         };
-        let (version, (policy, obs_norm)) = msg?;
+        let (ph, (policy, obs_norm)) = msg?;
+        let version = ph.policy_version;
+        let policy_bus_ns = bus::unix_ns().saturating_sub(ph.sent_unix_ns);
         let t0 = Instant::now();
         collector.collect(&policy, &obs_norm, cfg.steps, &mut ro)?;
-        let h = chunk_header(
+        let collect_ms = t0.elapsed().as_millis() as u64;
+        let t_pack = Instant::now();
+        let mut h = chunk_header(
             &ro,
             task.obs_dim(),
             task.act_dim(),
@@ -224,13 +228,16 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
             version,
             seq,
         );
-        let mut sample = publisher
+        let sample = publisher
             .loan_slice_uninit(chunk_len)
             .map_err(ipc("loan"))?;
-        *sample.user_header_mut() = h;
         // Pack straight into the loaned shared-memory slice: no heap buffer, no serialization.
         let mut sample = sample.write_from_fn(|_| 0.0);
         pack_chunk(&h, &ro, &params_flat, sample.payload_mut());
+        h.policy_bus_ns = policy_bus_ns;
+        h.pack_ns = t_pack.elapsed().as_nanos() as u64;
+        h.sent_unix_ns = bus::unix_ns();
+        *sample.user_header_mut() = h;
         match sample.send() {
             Ok(_) => {}
             Err(iceoryx2::port::SendError::UnableToDeliver) => {
@@ -243,7 +250,8 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
             actor = cfg.actor_id,
             version,
             seq,
-            ms = t0.elapsed().as_millis() as u64,
+            collect_ms,
+            pack_us = h.pack_ns / 1000,
             "chunk published"
         );
         last_version = version;

@@ -118,3 +118,97 @@ pub fn nn(batch: usize, reps: usize) -> Result<NnBench> {
         gemm_gflops: 2.0 * (n * n * n) as f64 / gemm_s / 1e9,
     })
 }
+
+/// The JSON line `bench pipeline` prints last.
+#[derive(Debug, Clone, Serialize)]
+pub struct PipelineBench {
+    /// Task.
+    pub task: String,
+    /// Actor processes of the bus run.
+    pub actors: usize,
+    /// Samples per round (both runs).
+    pub samples_per_round: usize,
+    /// Rounds timed (after one warm-up round) in each run.
+    pub rounds_timed: usize,
+    /// Bus run: env steps per second over the timed rounds (publish, gather, update).
+    pub env_steps_per_sec: f64,
+    /// Bus run: share of the timed rounds' wall time spent on the bus (see
+    /// `bus_seconds` in the learner's metrics).
+    pub bus_time_fraction: f64,
+    /// In-process trainer (one process, same PPO): env steps per second.
+    pub in_process_env_steps_per_sec: f64,
+    /// `env_steps_per_sec / in_process_env_steps_per_sec`.
+    pub ratio_to_in_process: f64,
+    /// Bus run wall time including process start and the recorder's audit.
+    pub bus_run_seconds: f64,
+}
+
+/// Times PPO rounds at paper scale in one process and through the bus (learner,
+/// `actors` actor processes, recorder), side by side in one invocation.
+pub fn pipeline(
+    task: Task,
+    actors: usize,
+    rounds: u32,
+    out: &std::path::Path,
+) -> Result<PipelineBench> {
+    anyhow::ensure!(
+        rounds >= 2,
+        "--rounds must be at least 2 (one is a warm-up)"
+    );
+    let (envs, steps, _) = crate::expert::Scale::Paper.shape(actors);
+    let samples = actors * envs * steps;
+    // In-process: the same PPO on one 20-env collector.
+    let mut cfg = darl_learner::expert::ExpertConfig::new(task, rounds, 0);
+    cfg.ppo.samples_per_iter = samples;
+    cfg.eval_every = u32::MAX;
+    cfg.eval_episodes = 1;
+    let (_, _, logs) = darl_learner::expert::train(&cfg, |l| {
+        println!(
+            "{}",
+            serde_json::json!({"run": "in_process", "iteration": l.iteration, "seconds": l.collect_seconds + l.update_seconds})
+        );
+    })?;
+    let timed = &logs[1..];
+    let in_secs: f64 = timed
+        .iter()
+        .map(|l| l.collect_seconds + l.update_seconds)
+        .sum();
+    let in_sps = (timed.len() * samples) as f64 / in_secs;
+
+    let mut topo = crate::launch::Topology::new(task, actors, envs, steps, rounds);
+    topo.checkpoint_every = 0;
+    let t0 = Instant::now();
+    crate::launch::run(&topo, out, crate::launch::RunOptions::default())?;
+    let bus_run_seconds = t0.elapsed().as_secs_f64();
+    let text = std::fs::read_to_string(out.join("metrics.jsonl"))?;
+    let rows: Vec<serde_json::Value> = text
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    anyhow::ensure!(
+        rows.len() == rounds as usize,
+        "the bus run logged {} of {rounds} rounds",
+        rows.len()
+    );
+    let (mut secs, mut bus) = (0.0, 0.0);
+    for r in &rows[1..] {
+        println!(
+            "{}",
+            serde_json::json!({"run": "bus", "iteration": r["iteration"], "seconds": r["round_seconds"], "bus_seconds": r["bus_seconds"]})
+        );
+        secs += r["round_seconds"].as_f64().unwrap_or(f64::NAN);
+        bus += r["bus_seconds"].as_f64().unwrap_or(f64::NAN);
+    }
+    let sps = ((rows.len() - 1) * samples) as f64 / secs;
+    Ok(PipelineBench {
+        task: task.name().into(),
+        actors,
+        samples_per_round: samples,
+        rounds_timed: rows.len() - 1,
+        env_steps_per_sec: sps,
+        bus_time_fraction: bus / secs,
+        in_process_env_steps_per_sec: in_sps,
+        ratio_to_in_process: sps / in_sps,
+        bus_run_seconds,
+    })
+}

@@ -252,6 +252,24 @@ fn spawn(bin: &Path, args: &[String], log: &Path) -> Result<Child> {
         .with_context(|| format!("starting {}", bin.display()))
 }
 
+/// Like [`spawn`], at a lower CPU priority (through `nice` when it exists): the
+/// recorder's compression must not take cores from the actors and the learner,
+/// whose rounds wait on each other.
+fn spawn_niced(bin: &Path, args: &[String], log: &Path) -> Result<Child> {
+    let nice = ["/usr/bin/nice", "/bin/nice"]
+        .into_iter()
+        .map(Path::new)
+        .find(|p| p.exists());
+    match nice {
+        Some(n) => {
+            let mut a = vec!["-n".to_string(), "10".into(), bin.display().to_string()];
+            a.extend_from_slice(args);
+            spawn(n, &a, log)
+        }
+        None => spawn(bin, args, log),
+    }
+}
+
 /// Runs the topology into `out`; returns when the learner has finished.
 pub fn run(topo: &Topology, out: &Path, opts: RunOptions) -> Result<RunSummary> {
     topo.validate()?;
@@ -463,7 +481,7 @@ async fn supervise(
     if topo.record {
         let ready = out.join(".recorder.ready");
         let _ = std::fs::remove_file(&ready);
-        let mut child = spawn(
+        let mut child = spawn_niced(
             &exe,
             &roles.recorder(&mcap_path, &ready),
             &out.join("recorder.log"),

@@ -169,6 +169,20 @@ enum BenchCommand {
         #[arg(long, default_value_t = 50)]
         reps: usize,
     },
+    /// PPO rounds at paper scale through the bus (learner, actors, recorder) next to
+    /// the in-process trainer; last line JSON with env_steps_per_sec, bus_time_fraction.
+    Pipeline {
+        #[arg(long, default_value = "hopper")]
+        task: Task,
+        #[arg(long, default_value_t = 2)]
+        actors: usize,
+        /// Rounds per run (the first is a warm-up and not timed).
+        #[arg(long, default_value_t = 6)]
+        rounds: u32,
+        /// Run folder of the bus run.
+        #[arg(long, default_value = "runs/bench-pipeline")]
+        out: PathBuf,
+    },
     /// Single-threaded vector-env steps/s with random actions, resets included.
     Sim {
         #[arg(long, default_value = "hopper")]
@@ -301,6 +315,15 @@ fn run(command: Command, command_line: String) -> Result<()> {
         Command::Bench {
             what: BenchCommand::Nn { batch, reps },
         } => print_json(&bench::nn(batch, reps)?),
+        Command::Bench {
+            what:
+                BenchCommand::Pipeline {
+                    task,
+                    actors,
+                    rounds,
+                    out,
+                },
+        } => print_json(&bench::pipeline(task, actors, rounds, &out)?),
         Command::Bench {
             what:
                 BenchCommand::Sim {

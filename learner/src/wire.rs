@@ -117,6 +117,7 @@ pub fn chunk_header(
         params_dim: params_dim as u32,
         policy_version: version,
         seq,
+        ..Default::default()
     }
 }
 

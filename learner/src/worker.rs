@@ -65,6 +65,11 @@ pub struct RoundLog {
     pub gather_seconds: f64,
     /// Seconds in the PPO update.
     pub update_seconds: f64,
+    /// Seconds of bus work on the round's critical path (policy publish and transit,
+    /// the slowest actor's packing and chunk transit, unpacking).
+    pub bus_seconds: f64,
+    /// Seconds of the whole round: publish, gather, update.
+    pub round_seconds: f64,
     /// PPO statistics.
     pub ppo: PpoStats,
 }
@@ -142,17 +147,25 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
     let mut payload = Vec::new();
     for round in first_round..=cfg.iterations {
         let version = round as u64;
-        let h = pack_policy(&ppo.agent, version, &mut payload)?;
-        let sample = policy_pub
+        let t_pub = Instant::now();
+        let mut h = pack_policy(&ppo.agent, version, &mut payload)?;
+        let mut sample = policy_pub
             .loan_slice_uninit(payload.len())
             .map_err(ipc("policy loan"))?;
-        let mut sample = sample;
+        h.sent_unix_ns = bus::unix_ns();
         *sample.user_header_mut() = h;
         sample
             .write_from_slice(&payload)
             .send()
             .map_err(ipc("policy send"))?;
+        // The wake-up is on the actors' side of the clock (their `policy_bus_ns` runs
+        // from `sent_unix_ns`): waking them may deschedule this thread on a busy
+        // machine, which delays nothing, so it is not counted here.
+        let publish_seconds = t_pub.elapsed().as_secs_f64();
         policy_notifier.notify().map_err(ipc("policy notify"))?;
+        // Bus time on this round's critical path: the slowest actor's policy transit,
+        // packing and chunk transit, plus the learner's publish and unpacking.
+        let (mut actor_bus_max, mut unpack_seconds) = (0.0f64, 0.0f64);
 
         ro.resize(cfg.steps, n_envs, od, ad);
         let mut got = vec![false; cfg.n_actors];
@@ -206,6 +219,8 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
                         cfg.envs_per_actor
                     )));
                 }
+                let transit_ns = bus::unix_ns().saturating_sub(ch.sent_unix_ns);
+                let t_unpack = Instant::now();
                 unpack_chunk(
                     &ch,
                     s.payload(),
@@ -213,6 +228,16 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
                     id * cfg.envs_per_actor,
                     &mut ro,
                 )?;
+                unpack_seconds += t_unpack.elapsed().as_secs_f64();
+                let actor_ns = ch.policy_bus_ns + ch.pack_ns + transit_ns;
+                tracing::debug!(
+                    actor = id,
+                    policy_us = ch.policy_bus_ns / 1000,
+                    pack_us = ch.pack_ns / 1000,
+                    transit_us = transit_ns / 1000,
+                    "chunk bus time"
+                );
+                actor_bus_max = actor_bus_max.max(actor_ns as f64 * 1e-9);
                 returns.extend(episode_returns(s.payload(), &ch));
                 got[id] = true;
             }
@@ -231,6 +256,13 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
             }
         }
         let gather = t0.elapsed().as_secs_f64();
+        tracing::debug!(
+            round,
+            publish_ms = publish_seconds * 1e3,
+            actor_bus_ms = actor_bus_max * 1e3,
+            unpack_ms = unpack_seconds * 1e3,
+            "bus time"
+        );
         let t1 = Instant::now();
         let stats = ppo.update(&ro);
         env_steps += ro.len() as u64;
@@ -243,6 +275,8 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
             duplicate_chunks: dup,
             gather_seconds: gather,
             update_seconds: t1.elapsed().as_secs_f64(),
+            bus_seconds: publish_seconds + actor_bus_max + unpack_seconds,
+            round_seconds: t_pub.elapsed().as_secs_f64(),
             ppo: stats,
         };
         heartbeat.beat(env_steps, version);

@@ -10,7 +10,7 @@ use std::path::Path;
 use thiserror::Error;
 
 /// Version of the header and payload layouts below.
-pub const WIRE_VERSION: u32 = 1;
+pub const WIRE_VERSION: u32 = 2;
 
 /// Service names. Each run isolates them further with its own prefix and root folder.
 pub mod service {
@@ -53,6 +53,9 @@ pub struct PolicyHeader {
     pub policy_version: u64,
     /// Number of mean-network parameters at the start of the payload.
     pub n_params: u64,
+    /// Wall clock (ns since the Unix epoch) when it was sent: receivers measure the
+    /// bus latency with it.
+    pub sent_unix_ns: u64,
 }
 
 impl PolicyHeader {
@@ -88,6 +91,13 @@ pub struct TrajectoryHeader {
     pub policy_version: u64,
     /// Per-actor sequence number.
     pub seq: u64,
+    /// Wall clock (ns since the Unix epoch) when it was sent.
+    pub sent_unix_ns: u64,
+    /// Nanoseconds the actor spent packing this chunk into shared memory and sending it.
+    pub pack_ns: u64,
+    /// Nanoseconds from the learner's send of this chunk's policy to the actor holding
+    /// it unpacked (transit plus unpacking).
+    pub policy_bus_ns: u64,
 }
 
 /// Offsets (in f32s) of the arrays of a trajectory payload, all time-major:
@@ -223,6 +233,13 @@ pub struct MetricsHeader {
     pub wire_version: u32,
     /// Who sent it (see [`role`]).
     pub role: u32,
+}
+
+/// Now, in ns since the Unix epoch (0 if the clock is before it).
+pub fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
 }
 
 /// Why a bus could not be set up or a message could not be read.

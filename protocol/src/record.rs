@@ -36,6 +36,7 @@ uint32 n_hidden
 uint32[4] hidden
 uint64 policy_version
 uint64 n_params
+uint64 sent_unix_ns
 float32[] params
 float32[] log_std
 float32[] obs_mean
@@ -56,6 +57,9 @@ uint32 act_dim
 uint32 params_dim
 uint64 policy_version
 uint64 seq
+uint64 sent_unix_ns
+uint64 pack_ns
+uint64 policy_bus_ns
 float32[] params
 float32[] obs
 float32[] actions
@@ -185,6 +189,7 @@ pub fn encode_policy(h: &PolicyHeader, payload: &[f32]) -> Vec<u8> {
     }
     w.u64(h.policy_version);
     w.u64(h.n_params);
+    w.u64(h.sent_unix_ns);
     let (np, ad, od) = (h.n_params as usize, h.act_dim as usize, h.obs_dim as usize);
     let mut at = 0;
     for n in [np, ad, od, od] {
@@ -210,6 +215,7 @@ pub fn decode_policy(data: &[u8]) -> Result<PolicyHeader, CdrError> {
     }
     h.policy_version = r.u64()?;
     h.n_params = r.u64()?;
+    h.sent_unix_ns = r.u64()?;
     let (od, ad) = (h.obs_dim as usize, h.act_dim as usize);
     for (name, want) in [
         ("params", h.n_params as usize),
@@ -246,6 +252,9 @@ pub fn encode_trajectory(h: &TrajectoryHeader, payload: &[f32]) -> Vec<u8> {
     }
     w.u64(h.policy_version);
     w.u64(h.seq);
+    w.u64(h.sent_unix_ns);
+    w.u64(h.pack_ns);
+    w.u64(h.policy_bus_ns);
     let l = TrajectoryLayout::new(h);
     let bounds = [
         l.params,
@@ -292,6 +301,9 @@ pub fn decode_trajectory(data: &[u8]) -> Result<RecordedChunk, CdrError> {
         params_dim: v[7],
         policy_version: r.u64()?,
         seq: r.u64()?,
+        sent_unix_ns: r.u64()?,
+        pack_ns: r.u64()?,
+        policy_bus_ns: r.u64()?,
     };
     let l = TrajectoryLayout::new(&header);
     let names = [
@@ -353,16 +365,19 @@ mod tests {
             params_dim: 5,
             policy_version: 7,
             seq: 9,
+            sent_unix_ns: 123,
+            pack_ns: 4,
+            policy_bus_ns: 5,
         };
         let l = TrajectoryLayout::new(&h);
         let payload: Vec<f32> = (0..l.len).map(|i| i as f32).collect();
         let bytes = encode_trajectory(&h, &payload);
-        // 4 header + 8 u32 + 2 u64 + 8 length prefixes + the floats.
-        assert_eq!(bytes.len(), 4 + 32 + 16 + 8 * 4 + 4 * l.len);
+        // 4 header + 8 u32 + 5 u64 + 8 length prefixes + the floats.
+        assert_eq!(bytes.len(), 4 + 32 + 40 + 8 * 4 + 4 * l.len);
         // The u64 policy_version sits 8-aligned right after the eight u32s.
         assert_eq!(&bytes[36..44], &7u64.to_le_bytes());
         // params array: length prefix then the first float.
-        assert_eq!(&bytes[52..56], &10u32.to_le_bytes());
+        assert_eq!(&bytes[76..80], &10u32.to_le_bytes());
         let c = decode_trajectory(&bytes).expect("decodes");
         assert_eq!(c.header, h);
         assert_eq!(c.non_finite, 0);
@@ -380,6 +395,7 @@ mod tests {
             hidden: [4, 0, 0, 0],
             policy_version: 5,
             n_params: 17,
+            sent_unix_ns: 99,
         };
         let payload = vec![0.5f32; h.payload_len()];
         let bytes = encode_policy(&h, &payload);

@@ -366,6 +366,7 @@ mod tests {
             hidden: [3, 0, 0, 0],
             policy_version: v,
             n_params: 13,
+            sent_unix_ns: 0,
         };
         record::encode_policy(&h, &vec![0.1; h.payload_len()])
     }

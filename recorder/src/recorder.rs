@@ -68,6 +68,9 @@ impl Mcap {
             .compression(Some(mcap::Compression::Zstd))
             // zstd's own worker threads would compete with the actors for the cores.
             .compression_threads(0)
+            // Level 1: float arrays compress about as well as at the default level, at
+            // a fraction of the CPU the actors and learner need.
+            .compression_level(1)
             .chunk_size(Some(4 << 20))
             .profile("darl")
             .create(BufWriter::new(file))?;
