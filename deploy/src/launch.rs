@@ -51,6 +51,13 @@ pub struct Topology {
     /// Initial log-std of the policy (default: PPO's).
     #[serde(default)]
     pub init_log_std: Option<f32>,
+    /// Learn a reward with this method (darl, gail, gail-b, gail-e, ...) instead of
+    /// training on the true reward; needs `demos`.
+    #[serde(default)]
+    pub algo: Option<String>,
+    /// Expert demonstrations for reward learning.
+    #[serde(default)]
+    pub demos: Option<PathBuf>,
 }
 
 fn default_envs() -> usize {
@@ -94,6 +101,8 @@ impl Topology {
             heartbeat_timeout_s: default_heartbeat_timeout(),
             record: true,
             init_log_std: None,
+            algo: None,
+            demos: None,
         }
     }
 
@@ -123,6 +132,27 @@ impl Topology {
             "heartbeat_timeout_s must be positive"
         );
         self.perturb.parse::<Perturb>()?;
+        match (&self.algo, &self.demos) {
+            (None, None) => {}
+            (None, Some(_)) => bail!("demos are given but no algo to learn a reward with"),
+            (Some(_), None) => bail!("algo {:?} needs demos", self.algo),
+            (Some(a), Some(d)) => {
+                let algo: darl_learner::Algo = a.parse().map_err(anyhow::Error::msg)?;
+                darl_learner::RewardConfig::paper(algo, self.task)?;
+                let demos = darl_learner::expert::Demos::load(d)
+                    .with_context(|| format!("loading demos {}", d.display()))?;
+                let (od, ad) = (self.task.obs_dim(), self.task.act_dim());
+                anyhow::ensure!(
+                    demos.task == self.task.name() && demos.obs_dim == od && demos.act_dim == ad,
+                    "{} holds demos of {} ({} obs, {} actions), the topology runs {} ({od} obs, {ad} actions)",
+                    d.display(),
+                    demos.task,
+                    demos.obs_dim,
+                    demos.act_dim,
+                    self.task
+                );
+            }
+        }
         Ok(())
     }
 
@@ -351,6 +381,14 @@ impl Roles<'_> {
         }
         if let Some(r) = self.resume {
             v.extend(["--resume-round".into(), r.to_string()]);
+        }
+        if let (Some(algo), Some(demos)) = (&t.algo, &t.demos) {
+            v.extend([
+                "--algo".into(),
+                algo.clone(),
+                "--demos".into(),
+                demos.display().to_string(),
+            ]);
         }
         self.common(&mut v);
         v

@@ -8,6 +8,7 @@ pub mod eval;
 pub mod expert;
 pub mod fonts;
 pub mod launch;
+pub mod learn;
 pub mod npz;
 pub mod plot;
 pub mod policy;

@@ -127,6 +127,38 @@ enum Command {
         #[arg(long)]
         resume: bool,
     },
+    /// Learn a reward from the shipped expert demonstrations with DARL or a comparison
+    /// method, through recorder + learner + actors; writes <out>/reward.ensemble.
+    Learn {
+        #[arg(long)]
+        task: Task,
+        /// darl, gail, gail-b, gail-e (gail-dac, vail, airl-sa, airl-so: not yet).
+        #[arg(long, default_value = "darl")]
+        algo: darl_learner::Algo,
+        /// tiny: 10 iterations of 1,000-sample rounds (about a minute); paper: 100
+        /// iterations of 10,000-sample rounds (each iteration is g_steps rounds).
+        #[arg(long, value_enum, default_value = "paper")]
+        scale: expert::Scale,
+        /// Iterations of Algorithm 2 (default by scale).
+        #[arg(long)]
+        iterations: Option<u32>,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Demonstrations (default data/experts/<task>/demos.bin).
+        #[arg(long)]
+        demos: Option<PathBuf>,
+        /// Run folder (default runs/learn-<algo>-<task>-s<seed>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Inspect reward ensemble files.
+    Ensemble {
+        #[command(subcommand)]
+        what: EnsembleCommand,
+    },
     /// Check a recorded run.mcap (CRCs, counts, policy versions, chunk references);
     /// the last line is a JSON report, the exit code 1 on a violation.
     Audit(darl_recorder::cli::AuditArgs),
@@ -157,6 +189,15 @@ enum Command {
         policy: PolicySpec,
         #[arg(long)]
         out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum EnsembleCommand {
+    /// Print a JSON summary (task, algo, members, dims, provenance) as the last line.
+    Info {
+        /// The ensemble file.
+        file: PathBuf,
     },
 }
 
@@ -275,6 +316,31 @@ fn run(command: Command, command_line: String) -> Result<()> {
                 resume,
             };
             print_json(&launch::run(&topo, &out, opts)?)
+        }
+        Command::Learn {
+            task,
+            algo,
+            scale,
+            iterations,
+            seed,
+            demos,
+            out,
+            quiet,
+        } => {
+            let demos =
+                demos.unwrap_or_else(|| PathBuf::from(format!("data/experts/{task}/demos.bin")));
+            let out =
+                out.unwrap_or_else(|| PathBuf::from(format!("runs/learn-{algo}-{task}-s{seed}")));
+            let topo = darl_deploy::learn::topology(task, algo, scale, iterations, seed, demos)?;
+            topo.validate()?;
+            print_json(&darl_deploy::learn::run(&topo, &out, !quiet)?)
+        }
+        Command::Ensemble {
+            what: EnsembleCommand::Info { file },
+        } => {
+            let e = darl_reward::Ensemble::load(&file)
+                .with_context(|| format!("reading {}", file.display()))?;
+            print_json(&e.summary())
         }
         Command::EvalPolicy {
             task,

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The learner's part of a checkpoint.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct LearnerCheckpoint {
     /// Task name.
     pub task: String,
@@ -31,6 +31,8 @@ pub struct LearnerCheckpoint {
     pub steps: usize,
     /// PPO state after the update of `round`.
     pub ppo: PpoState,
+    /// The reward learner after `round` (reward-learning runs).
+    pub reward: Option<crate::reward_learner::RewardLearner>,
 }
 
 /// One actor's part of a checkpoint.

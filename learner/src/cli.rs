@@ -46,6 +46,13 @@ pub struct LearnerArgs {
     /// Initial log-std of the policy (default: PPO's).
     #[arg(long, allow_hyphen_values = true)]
     pub init_log_std: Option<f32>,
+    /// Learn a reward with this method (darl, gail, ...) from --demos; without it PPO
+    /// trains on the true reward.
+    #[arg(long)]
+    pub algo: Option<crate::Algo>,
+    /// Expert demonstrations for reward learning.
+    #[arg(long)]
+    pub demos: Option<PathBuf>,
     /// Resume from the checkpoint of this round in <out>/checkpoints.
     #[arg(long)]
     pub resume_round: Option<u32>,
@@ -104,8 +111,21 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         checkpoint_dir: ckpt_dir,
         resume,
     };
+    let mut reward = match (&a.algo, &cfg.resume) {
+        (None, _) => None,
+        (Some(_), Some(c)) => Some(c.reward.clone().context(
+            "the checkpoint has no reward learner: it is from a run without --algo",
+        )?),
+        (Some(algo), None) => {
+            let path = a.demos.as_ref().context("--algo needs --demos")?;
+            let demos = crate::expert::Demos::load(path)
+                .with_context(|| format!("loading demos {}", path.display()))?;
+            let rc = crate::RewardConfig::paper(*algo, a.task)?;
+            Some(crate::RewardLearner::new(rc, a.task, &demos, a.seed)?)
+        }
+    };
     let mut err = None;
-    let ppo = run(&cfg, |log| {
+    let ppo = run(&cfg, reward.as_mut(), |log| {
         let line = serde_json::to_string(log)
             .map_err(anyhow::Error::from)
             .and_then(|l| Ok(writeln!(metrics, "{l}")?));
@@ -118,6 +138,29 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         return Err(e.context("writing metrics.jsonl"));
     }
     let task = cfg.task;
+    if let Some(r) = reward.as_mut() {
+        let provenance = vec![
+            format!("command: {}", std::env::args().collect::<Vec<_>>().join(" ")),
+            format!("seed: {}", cfg.seed),
+            format!(
+                "rounds: {} of {} samples; iterations: {}",
+                cfg.iterations,
+                cfg.ppo.samples_per_iter,
+                r.iteration()
+            ),
+            format!(
+                "demos: {}",
+                a.demos
+                    .as_ref()
+                    .map_or("(from checkpoint)".into(), |p| p.display().to_string())
+            ),
+        ];
+        let ens = r.export(provenance)?;
+        let path = a.out.join("reward.ensemble");
+        ens.save(&path)
+            .with_context(|| format!("writing {}", path.display()))?;
+        tracing::info!(members = ens.len(), path = %path.display(), "reward ensemble written");
+    }
     PolicyFile {
         task: task.name().into(),
         obs_dim: task.obs_dim(),

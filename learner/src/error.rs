@@ -17,6 +17,15 @@ pub enum LearnerError {
     /// From network construction.
     #[error(transparent)]
     Nn(#[from] darl_nn::NnError),
+    /// From reward learning.
+    #[error(transparent)]
+    Reward(#[from] darl_reward::RewardError),
+    /// SIGINT or SIGTERM arrived during this round.
+    #[error("interrupted during round {round}")]
+    Interrupted {
+        /// The round that was running.
+        round: u32,
+    },
     /// A file does not fit what it is used for.
     #[error("{0}")]
     Mismatch(String),

@@ -6,20 +6,27 @@
 //! - [`Collector`] / [`Rollout`]: in-process on-policy collection from a `VecEnv`.
 //! - [`Agent`] / [`PolicyFile`]: what is trained and what is saved.
 //! - [`expert`]: PPO on the true reward, evaluation, demonstrations.
+//! - [`reward_learner`]: DARL (Algorithm 2) and the GAIL family inside the PPO loop;
+//!   [`algo`] names the methods, [`memory`] is the buffer `R`.
 //! - [`checkpoint`]: learner and actor checkpoints of bus runs, for exact resume.
 
 pub mod agent;
+pub mod algo;
 pub mod checkpoint;
 pub mod cli;
 pub mod error;
 pub mod expert;
 pub mod gae;
+pub mod memory;
 pub mod ppo;
+pub mod reward_learner;
 pub mod rollout;
 pub mod wire;
 pub mod worker;
 
 pub use agent::{Agent, PolicyFile, Provenance};
+pub use algo::Algo;
+pub use reward_learner::{RewardConfig, RewardLearner, RewardStats};
 pub use error::LearnerError;
 pub use gae::gae;
 pub use ppo::{Ppo, PpoConfig, PpoState, PpoStats};

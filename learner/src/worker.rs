@@ -5,6 +5,7 @@
 
 use crate::checkpoint::LearnerCheckpoint;
 use crate::error::LearnerError;
+use crate::reward_learner::{RewardLearner, RewardStats};
 use crate::ppo::{Ppo, PpoConfig, PpoStats};
 use crate::rollout::Rollout;
 use crate::wire::{pack_policy, unpack_chunk};
@@ -72,6 +73,10 @@ pub struct RoundLog {
     pub round_seconds: f64,
     /// PPO statistics.
     pub ppo: PpoStats,
+    /// Mean learned reward `r̂` of this round's samples (reward learning only).
+    pub learned_reward: Option<f64>,
+    /// Reward-learning statistics, on rounds that complete an iteration.
+    pub reward: Option<RewardStats>,
 }
 
 fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> LearnerError + '_ {
@@ -79,8 +84,14 @@ fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> LearnerError + '_ {
 }
 
 /// Runs all rounds; `on_round` sees each log line. Returns the trained PPO state.
-/// Stops early (returning what it has) on SIGINT/SIGTERM.
-pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Ppo, LearnerError> {
+/// With a `reward` learner, PPO trains on its learned reward (relabelled before each
+/// update) and the learner is updated after each round. SIGINT/SIGTERM end the run
+/// with [`LearnerError::Interrupted`] (checkpoints and metrics so far stay).
+pub fn run(
+    cfg: &WorkerConfig,
+    mut reward: Option<&mut RewardLearner>,
+    mut on_round: impl FnMut(&RoundLog),
+) -> Result<Ppo, LearnerError> {
     let task = cfg.task;
     let (od, ad) = (task.obs_dim(), task.act_dim());
     let (mut ppo, first_round, mut env_steps) = match &cfg.resume {
@@ -179,7 +190,7 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
                 node.wait(Duration::ZERO)
             {
                 tracing::warn!(round, "signal: stopping early");
-                return Ok(ppo);
+                return Err(LearnerError::Interrupted { round });
             }
             // A subscriber that joined after the send (a restarted actor) gets the
             // kept policy only when the publisher updates its connections.
@@ -264,7 +275,15 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
             "bus time"
         );
         let t1 = Instant::now();
+        let learned_reward = match reward.as_deref_mut() {
+            Some(r) => Some(r.relabel(&mut ro)?),
+            None => None,
+        };
         let stats = ppo.update(&ro);
+        let reward_stats = match reward.as_deref_mut() {
+            Some(r) => r.after_round(&ro)?,
+            None => None,
+        };
         env_steps += ro.len() as u64;
         let log = RoundLog {
             iteration: round,
@@ -278,6 +297,8 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
             bus_seconds: publish_seconds + actor_bus_max + unpack_seconds,
             round_seconds: t_pub.elapsed().as_secs_f64(),
             ppo: stats,
+            learned_reward,
+            reward: reward_stats,
         };
         heartbeat.beat(env_steps, version);
         publish_metrics(&metrics_pub, &log)?;
@@ -290,6 +311,7 @@ pub fn run(cfg: &WorkerConfig, mut on_round: impl FnMut(&RoundLog)) -> Result<Pp
                 envs_per_actor: cfg.envs_per_actor,
                 steps: cfg.steps,
                 ppo: ppo.state(),
+                reward: reward.as_deref().cloned(),
             };
             let p = c.save(&cfg.checkpoint_dir)?;
             tracing::info!(round, path = %p.display(), "checkpoint written");

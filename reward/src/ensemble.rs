@@ -144,6 +144,8 @@ pub struct Ensemble {
 pub struct EnsembleScratch {
     /// `[tile, obs_dim]` normalized observations.
     norm: Vec<f32>,
+    /// `[tile, act_dim]` actions clipped to the action bounds.
+    act: Vec<f32>,
     cache: DiscriminatorCache,
     /// `[tile]` per-row accumulator over members.
     sum: Vec<f32>,
@@ -466,7 +468,15 @@ impl Ensemble {
             scratch.norm.resize(rows * od, 0.0);
             self.obs_norm
                 .normalize(&obs[r0 * od..(r0 + rows) * od], &mut scratch.norm);
-            let act_tile = &act[r0 * ad..(r0 + rows) * ad];
+            // Members were trained on actions as the env executes them: clipped to
+            // the robots' bounds [-1, 1] (a policy's raw Gaussian samples go beyond).
+            scratch.act.clear();
+            scratch.act.extend(
+                act[r0 * ad..(r0 + rows) * ad]
+                    .iter()
+                    .map(|a| a.clamp(-1.0, 1.0)),
+            );
+            let act_tile = &scratch.act[..];
             sum.clear();
             sum.resize(rows, 0.0);
             for (i, (m, nm)) in self.members.iter().zip(&norms).enumerate() {

@@ -1,0 +1,132 @@
+//! `darl learn`: reward learning (DARL or a comparison method) from the shipped
+//! demonstrations, through recorder + learner + actors; writes `reward.ensemble`.
+
+use crate::expert::Scale;
+use crate::launch::{RunOptions, Topology};
+use crate::plot::{Series, lines};
+use anyhow::{Context, Result};
+use darl_learner::{Algo, RewardConfig};
+use darl_sim::Task;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// What `learn` prints last.
+#[derive(Debug, Serialize)]
+pub struct LearnSummary {
+    /// Task.
+    pub task: String,
+    /// Method.
+    pub algo: String,
+    /// Iterations of Algorithm 2 (each `g_steps` PPO rounds).
+    pub iterations: u32,
+    /// PPO rounds.
+    pub rounds: u32,
+    /// Env steps.
+    pub env_steps: u64,
+    /// Mean true return of the training episodes of the last round that had any.
+    pub last_true_return: Option<f64>,
+    /// The learned reward.
+    pub ensemble: String,
+    /// Its members.
+    pub members: usize,
+    /// Whether the recording passed its audit.
+    pub audit_ok: Option<bool>,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// The topology of a reward-learning run: `iterations` of Algorithm 2 at `scale`
+/// (each `g_steps` PPO rounds of 1,000 or 10,000 samples).
+pub fn topology(
+    task: Task,
+    algo: Algo,
+    scale: Scale,
+    iterations: Option<u32>,
+    seed: u64,
+    demos: PathBuf,
+) -> Result<Topology> {
+    let rc = RewardConfig::paper(algo, task)?;
+    let actors = 2;
+    let (envs, steps, paper_iters) = scale.shape(actors);
+    let iterations = iterations.unwrap_or(match scale {
+        Scale::Tiny => 10,
+        Scale::Paper => paper_iters,
+    });
+    let rounds = iterations * rc.g_steps as u32;
+    let mut t = Topology::new(task, actors, envs, steps, rounds);
+    t.seed = seed;
+    t.algo = Some(algo.name().into());
+    t.demos = Some(demos);
+    // The memory buffer makes checkpoints large: take one about every 25 iterations.
+    t.checkpoint_every = (25 * rc.g_steps as u32).min(rounds);
+    Ok(t)
+}
+
+/// Runs it into `out`.
+pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> {
+    let t0 = std::time::Instant::now();
+    let ens_path = out.join("reward.ensemble");
+    // Never leave a previous run's ensemble looking like this run's result.
+    let _ = std::fs::remove_file(&ens_path);
+    let summary = crate::launch::run(
+        topo,
+        out,
+        RunOptions {
+            progress,
+            resume: false,
+        },
+    )?;
+    let ens = darl_reward::Ensemble::load_for(
+        &ens_path,
+        topo.task.name(),
+        topo.task.obs_dim(),
+        topo.task.act_dim(),
+    )
+    .with_context(|| format!("reading the learned reward {}", ens_path.display()))?;
+    let rows: Vec<serde_json::Value> = std::fs::read_to_string(out.join("metrics.jsonl"))?
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    let pts = |key: &str| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter_map(|r| Some((r["env_steps"].as_f64()?, r[key].as_f64()?)))
+            .collect()
+    };
+    let algo = topo.algo.clone().unwrap_or_default();
+    lines(
+        &out.join("learning_curve.png"),
+        &format!("{}: {algo} reward learning (seed {})", topo.task, topo.seed),
+        "env steps",
+        "mean per episode / per step",
+        &[
+            Series {
+                label: "true return of training episodes",
+                points: pts("train_return"),
+            },
+            Series {
+                label: "learned reward per step x 1000",
+                points: pts("learned_reward")
+                    .into_iter()
+                    .map(|(x, y)| (x, y * 1000.0))
+                    .collect(),
+            },
+        ],
+    )?;
+    let iterations = rows
+        .iter()
+        .filter_map(|r| r["reward"]["iteration"].as_u64())
+        .max()
+        .unwrap_or(0) as u32;
+    Ok(LearnSummary {
+        task: topo.task.name().into(),
+        algo,
+        iterations,
+        rounds: topo.iterations,
+        env_steps: rows.last().and_then(|r| r["env_steps"].as_u64()).unwrap_or(0),
+        last_true_return: summary.last_return,
+        ensemble: ens_path.display().to_string(),
+        members: ens.len(),
+        audit_ok: summary.audit.as_ref().map(|a| a.ok),
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
