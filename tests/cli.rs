@@ -282,3 +282,102 @@ fn bench_pipeline_reports_throughput_and_bus_share() {
     assert!(j["env_steps_per_sec"].as_f64().expect("rate") > 0.0);
     let _ = std::fs::remove_dir_all(dir);
 }
+
+fn shipped_demos(task: &str) -> String {
+    format!(
+        "{}/../data/experts/{task}/demos.bin",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+#[test]
+fn learn_writes_an_ensemble_that_ensemble_info_describes() {
+    let dir = std::env::temp_dir().join(format!("darl-learn-{}", std::process::id()));
+    let run = dir.join("run");
+    let (ok, out, err) = darl(&[
+        "learn",
+        "--task",
+        "hopper",
+        "--algo",
+        "darl",
+        "--scale",
+        "tiny",
+        "--iterations",
+        "2",
+        "--demos",
+        &shipped_demos("hopper"),
+        "--out",
+        run.to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    assert!(ok, "{err}");
+    let s = last_json(&out);
+    // DARL on hopper: g_steps = 5 PPO rounds per iteration, one member per iteration.
+    assert_eq!(s["rounds"], 10);
+    assert_eq!(s["iterations"], 2);
+    assert_eq!(s["members"], 2);
+    assert_eq!(s["audit_ok"], true);
+    let ens = run.join("reward.ensemble");
+    let (ok, out, err) = darl(&["ensemble", "info", ens.to_str().expect("utf8")]);
+    assert!(ok, "{err}");
+    let info = last_json(&out);
+    assert_eq!(info["task"], "hopper");
+    assert_eq!(info["algo"], "darl");
+    assert_eq!(info["members"], 2);
+    assert_eq!(
+        (info["obs_dim"].clone(), info["act_dim"].clone()),
+        (11.into(), 3.into())
+    );
+    assert_eq!(info["encoders"], true);
+    // A truncated ensemble is refused with a message, not read.
+    let bytes = std::fs::read(&ens).expect("ensemble");
+    let cut = dir.join("cut.ensemble");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).expect("write");
+    let (ok, _, err) = darl(&["ensemble", "info", cut.to_str().expect("utf8")]);
+    assert!(!ok);
+    assert!(err.contains("cut.ensemble"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn learn_refuses_demos_of_another_task_and_unknown_algos_without_leaving_output() {
+    let dir = std::env::temp_dir().join(format!("darl-learn-bad-{}", std::process::id()));
+    let run = dir.join("run");
+    let (ok, _, err) = darl(&[
+        "learn",
+        "--task",
+        "hopper",
+        "--scale",
+        "tiny",
+        "--demos",
+        &shipped_demos("walker2d"),
+        "--out",
+        run.to_str().expect("utf8"),
+    ]);
+    assert!(!ok);
+    assert!(err.contains("walker2d") && err.contains("hopper"), "{err}");
+    assert!(!run.join("reward.ensemble").exists());
+    let (ok, _, err) = darl(&["learn", "--task", "hopper", "--algo", "gial"]);
+    assert!(!ok);
+    assert!(err.contains("unknown algo 'gial'"), "{err}");
+    // Same through a topology file.
+    std::fs::create_dir_all(&dir).expect("dir");
+    let topo = dir.join("t.toml");
+    std::fs::write(
+        &topo,
+        format!(
+            "task = \"hopper\"\nactors = 1\nsteps = 10\niterations = 1\nalgo = \"gial\"\ndemos = \"{}\"\n",
+            shipped_demos("hopper")
+        ),
+    )
+    .expect("write");
+    let (ok, _, err) = darl(&[
+        "run",
+        topo.to_str().expect("utf8"),
+        "--out",
+        run.to_str().expect("utf8"),
+    ]);
+    assert!(!ok);
+    assert!(err.contains("unknown algo 'gial'"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}

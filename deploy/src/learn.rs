@@ -122,7 +122,10 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         algo,
         iterations,
         rounds: topo.iterations,
-        env_steps: rows.last().and_then(|r| r["env_steps"].as_u64()).unwrap_or(0),
+        env_steps: rows
+            .last()
+            .and_then(|r| r["env_steps"].as_u64())
+            .unwrap_or(0),
         last_true_return: summary.last_return,
         ensemble: ens_path.display().to_string(),
         members: ens.len(),

@@ -98,6 +98,9 @@ mod tests {
             assert_eq!(a.name().parse::<Algo>(), Ok(a));
         }
         let err = "gial".parse::<Algo>().expect_err("unknown");
-        assert!(err.contains("unknown algo 'gial'") && err.contains("darl"), "{err}");
+        assert!(
+            err.contains("unknown algo 'gial'") && err.contains("darl"),
+            "{err}"
+        );
     }
 }

@@ -111,19 +111,20 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         checkpoint_dir: ckpt_dir,
         resume,
     };
-    let mut reward = match (&a.algo, &cfg.resume) {
-        (None, _) => None,
-        (Some(_), Some(c)) => Some(c.reward.clone().context(
-            "the checkpoint has no reward learner: it is from a run without --algo",
-        )?),
-        (Some(algo), None) => {
-            let path = a.demos.as_ref().context("--algo needs --demos")?;
-            let demos = crate::expert::Demos::load(path)
-                .with_context(|| format!("loading demos {}", path.display()))?;
-            let rc = crate::RewardConfig::paper(*algo, a.task)?;
-            Some(crate::RewardLearner::new(rc, a.task, &demos, a.seed)?)
-        }
-    };
+    let mut reward =
+        match (&a.algo, &cfg.resume) {
+            (None, _) => None,
+            (Some(_), Some(c)) => Some(c.reward.clone().context(
+                "the checkpoint has no reward learner: it is from a run without --algo",
+            )?),
+            (Some(algo), None) => {
+                let path = a.demos.as_ref().context("--algo needs --demos")?;
+                let demos = crate::expert::Demos::load(path)
+                    .with_context(|| format!("loading demos {}", path.display()))?;
+                let rc = crate::RewardConfig::paper(*algo, a.task)?;
+                Some(crate::RewardLearner::new(rc, a.task, &demos, a.seed)?)
+            }
+        };
     let mut err = None;
     let ppo = run(&cfg, reward.as_mut(), |log| {
         let line = serde_json::to_string(log)
@@ -140,7 +141,10 @@ fn run_main(a: LearnerArgs) -> Result<()> {
     let task = cfg.task;
     if let Some(r) = reward.as_mut() {
         let provenance = vec![
-            format!("command: {}", std::env::args().collect::<Vec<_>>().join(" ")),
+            format!(
+                "command: {}",
+                std::env::args().collect::<Vec<_>>().join(" ")
+            ),
             format!("seed: {}", cfg.seed),
             format!(
                 "rounds: {} of {} samples; iterations: {}",

@@ -26,8 +26,8 @@ pub mod worker;
 
 pub use agent::{Agent, PolicyFile, Provenance};
 pub use algo::Algo;
-pub use reward_learner::{RewardConfig, RewardLearner, RewardStats};
 pub use error::LearnerError;
 pub use gae::gae;
 pub use ppo::{Ppo, PpoConfig, PpoState, PpoStats};
+pub use reward_learner::{RewardConfig, RewardLearner, RewardStats};
 pub use rollout::{Collector, CollectorState, EpisodeStats, Rollout};

@@ -353,7 +353,11 @@ impl RewardLearner {
     /// One discriminator update: `n` learner rows (this batch, or drawn from `R` for
     /// the replay methods) and `n` expert rows drawn with replacement, shuffled and
     /// split into `disc_minibatches` RMSProp steps.
-    fn discriminator_update(&mut self, n: usize, stats: &mut RewardStats) -> Result<(), LearnerError> {
+    fn discriminator_update(
+        &mut self,
+        n: usize,
+        stats: &mut RewardStats,
+    ) -> Result<(), LearnerError> {
         let (od, ad) = (self.obs_dim, self.act_dim);
         let s = &mut self.s;
         s.obs.clear();
@@ -373,9 +377,12 @@ impl RewardLearner {
         let n_e = self.expert_act.len() / ad;
         for _ in 0..n_l {
             let i = rand::Rng::random_range(&mut self.rng, 0..n_e);
-            s.obs.extend_from_slice(&self.expert_obs[i * od..(i + 1) * od]);
-            s.act.extend_from_slice(&self.expert_act[i * ad..(i + 1) * ad]);
-            s.next.extend_from_slice(&self.expert_next[i * od..(i + 1) * od]);
+            s.obs
+                .extend_from_slice(&self.expert_obs[i * od..(i + 1) * od]);
+            s.act
+                .extend_from_slice(&self.expert_act[i * ad..(i + 1) * ad]);
+            s.next
+                .extend_from_slice(&self.expert_next[i * od..(i + 1) * od]);
             s.is_expert.push(true);
         }
         let total = s.is_expert.len();
@@ -437,9 +444,12 @@ impl RewardLearner {
         let n_e = self.expert_act.len() / ad;
         for _ in 0..half {
             let i = rand::Rng::random_range(&mut self.rng, 0..n_e);
-            s.obs.extend_from_slice(&self.expert_obs[i * od..(i + 1) * od]);
-            s.act.extend_from_slice(&self.expert_act[i * ad..(i + 1) * ad]);
-            s.next.extend_from_slice(&self.expert_next[i * od..(i + 1) * od]);
+            s.obs
+                .extend_from_slice(&self.expert_obs[i * od..(i + 1) * od]);
+            s.act
+                .extend_from_slice(&self.expert_act[i * ad..(i + 1) * ad]);
+            s.next
+                .extend_from_slice(&self.expert_next[i * od..(i + 1) * od]);
         }
         let b = s.act.len() / ad;
         let Some(q) = self.q.as_mut() else {
@@ -480,9 +490,13 @@ impl RewardLearner {
                 RewardForm::MeanProbability,
             )
         };
-        Ok(
-            Ensemble::new(&self.task, self.config.algo.name(), self.norm.clone(), members, form)?
-                .with_provenance(provenance),
-        )
+        Ok(Ensemble::new(
+            &self.task,
+            self.config.algo.name(),
+            self.norm.clone(),
+            members,
+            form,
+        )?
+        .with_provenance(provenance))
     }
 }

@@ -5,8 +5,8 @@
 
 use crate::checkpoint::LearnerCheckpoint;
 use crate::error::LearnerError;
-use crate::reward_learner::{RewardLearner, RewardStats};
 use crate::ppo::{Ppo, PpoConfig, PpoStats};
+use crate::reward_learner::{RewardLearner, RewardStats};
 use crate::rollout::Rollout;
 use crate::wire::{pack_policy, unpack_chunk};
 use darl_protocol::bus::{

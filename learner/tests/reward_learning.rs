@@ -1,0 +1,127 @@
+//! Reward learning in one process, on the shipped Hopper demonstrations: the same
+//! `RewardLearner` the learner process runs, driven by `Collector` and `Ppo`.
+
+use darl_learner::expert::Demos;
+use darl_learner::{Algo, Collector, Ppo, PpoConfig, RewardConfig, RewardLearner, Rollout};
+use darl_sim::{EnvBuilder, Robot, Task, VecEnv};
+use std::path::PathBuf;
+
+fn demos(task: &str) -> Demos {
+    let p =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../data/experts/{task}/demos.bin"));
+    Demos::load(&p).expect("shipped demos")
+}
+
+/// Runs `iterations` iterations of Algorithm 2 with 8 envs x 64 steps per round.
+fn learn(
+    algo: Algo,
+    iterations: usize,
+    seed: u64,
+) -> (RewardLearner, Vec<darl_learner::RewardStats>) {
+    let task = Task::new(Robot::Hopper);
+    let mut rc = RewardConfig::paper(algo, task).expect("config");
+    rc.transition_steps = 10;
+    let mut rl = RewardLearner::new(rc.clone(), task, &demos("hopper"), seed).expect("learner");
+    let envs = (0..8)
+        .map(|_| EnvBuilder::new(task).build())
+        .collect::<Result<Vec<_>, _>>()
+        .expect("envs");
+    let mut collector = Collector::new(VecEnv::new(envs).expect("venv"), seed).expect("collector");
+    let cfg = PpoConfig {
+        samples_per_iter: 512,
+        ..PpoConfig::default()
+    };
+    let mut ppo = Ppo::new(cfg, task.obs_dim(), task.act_dim(), seed).expect("ppo");
+    let mut ro = Rollout::default();
+    let mut stats = Vec::new();
+    for _ in 0..iterations * rc.g_steps {
+        collector
+            .collect(&ppo.agent.policy, &ppo.agent.obs_norm, 64, &mut ro)
+            .expect("collect");
+        let true_rewards = ro.rewards.clone();
+        let mean = rl.relabel(&mut ro).expect("relabel");
+        assert!(mean.is_finite() && mean > 0.0, "r = -log(1-D) is positive");
+        assert_ne!(ro.rewards, true_rewards, "PPO must see the learned reward");
+        ppo.update(&ro);
+        stats.extend(rl.after_round(&ro).expect("after round"));
+    }
+    (rl, stats)
+}
+
+/// Reward of the exported ensemble on the demos and on a zero-action rollout.
+fn rewards_on_expert_and_idle(rl: &mut RewardLearner) -> (f64, f64, darl_reward::Ensemble) {
+    let e = rl.export(vec!["test".into()]).expect("export");
+    let d = demos("hopper");
+    let mut r = vec![0.0; d.len()];
+    e.rewards(&d.obs, &d.acts, &mut r).expect("rewards");
+    let expert = r.iter().map(|&v| v as f64).sum::<f64>() / r.len() as f64;
+    // A robot that does nothing: the same states with zero torques.
+    let zeros = vec![0.0; d.acts.len()];
+    e.rewards(&d.obs, &zeros, &mut r).expect("rewards");
+    let idle = r.iter().map(|&v| v as f64).sum::<f64>() / r.len() as f64;
+    (expert, idle, e)
+}
+
+#[test]
+fn gail_separates_expert_from_learner_and_exports_one_member() {
+    let (mut rl, stats) = learn(Algo::Gail, 6, 1);
+    assert_eq!(stats.len(), 6, "one statistics line per iteration");
+    let last = stats.last().expect("stats");
+    assert!(
+        last.d_expert > last.d_learner + 0.1,
+        "D on expert {} vs learner {}",
+        last.d_expert,
+        last.d_learner
+    );
+    let (expert, idle, e) = rewards_on_expert_and_idle(&mut rl);
+    assert_eq!(e.len(), 1);
+    assert_eq!(e.algo(), "gail");
+    assert!(
+        expert > idle,
+        "expert actions {expert} vs zero actions {idle}"
+    );
+}
+
+#[test]
+fn darl_snapshots_every_iteration_and_trains_its_transition_net() {
+    let (mut rl, stats) = learn(Algo::Darl, 3, 2);
+    assert_eq!(stats.len(), 3);
+    assert_eq!(
+        stats.last().expect("stats").members,
+        3,
+        "H = 1: one member per iteration"
+    );
+    assert!(stats.iter().all(|s| s.transition_mse.is_finite()));
+    assert!(
+        stats.iter().all(|s| s.mi.is_finite()),
+        "the MI term is computed"
+    );
+    // g_steps = 5 for DARL on hopper: 15 rounds of 512 samples went into R.
+    assert_eq!(stats.last().expect("stats").memory, 15 * 512);
+    let (expert, _, e) = rewards_on_expert_and_idle(&mut rl);
+    assert_eq!(e.len(), 3);
+    // Eq. 8-11 with c = 0.5 bounds the reward by -log(1 - 0.5) = ln 2.
+    assert!(
+        expert > 0.0 && expert <= std::f64::consts::LN_2 + 1e-6,
+        "{expert}"
+    );
+}
+
+#[test]
+fn same_seed_same_reward() {
+    let (mut a, _) = learn(Algo::GailE, 2, 5);
+    let (mut b, _) = learn(Algo::GailE, 2, 5);
+    let (ea, ia, _) = rewards_on_expert_and_idle(&mut a);
+    let (eb, ib, _) = rewards_on_expert_and_idle(&mut b);
+    assert_eq!((ea, ia), (eb, ib));
+}
+
+#[test]
+fn demos_of_another_task_and_unimplemented_methods_are_refused() {
+    let task = Task::new(Robot::Hopper);
+    let rc = RewardConfig::paper(Algo::Gail, task).expect("config");
+    let err = RewardLearner::new(rc, task, &demos("walker2d"), 0).expect_err("wrong demos");
+    assert!(err.to_string().contains("walker2d"), "{err}");
+    let err = RewardConfig::paper(Algo::Vail, task).expect_err("not implemented");
+    assert!(err.to_string().contains("not implemented"), "{err}");
+}
