@@ -215,7 +215,7 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         let version = ph.policy_version;
         let policy_bus_ns = bus::unix_ns().saturating_sub(ph.sent_unix_ns);
         let t0 = Instant::now();
-        collector.collect(&policy, &obs_norm, cfg.steps, &mut ro)?;
+        let episodes = collector.collect(&policy, &obs_norm, cfg.steps, &mut ro)?;
         let collect_ms = t0.elapsed().as_millis() as u64;
         let t_pack = Instant::now();
         let mut h = chunk_header(
@@ -235,6 +235,9 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         let mut sample = sample.write_from_fn(|_| 0.0);
         pack_chunk(&h, &ro, &params_flat, sample.payload_mut());
         h.policy_bus_ns = policy_bus_ns;
+        h.finished_episodes = episodes.returns.len() as u64;
+        h.finished_return_sum = episodes.returns.iter().sum();
+        h.finished_length_sum = episodes.lengths.iter().map(|&l| l as u64).sum();
         h.pack_ns = t_pack.elapsed().as_nanos() as u64;
         h.sent_unix_ns = bus::unix_ns();
         *sample.user_header_mut() = h;

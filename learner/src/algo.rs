@@ -64,7 +64,10 @@ impl Algo {
 
     /// Whether this build implements it (the others are refused with a message).
     pub fn implemented(self) -> bool {
-        matches!(self, Algo::Darl | Algo::Gail | Algo::GailB | Algo::GailE)
+        matches!(
+            self,
+            Algo::Darl | Algo::Gail | Algo::GailB | Algo::GailDac | Algo::GailE
+        )
     }
 }
 

@@ -67,7 +67,7 @@ impl RewardConfig {
     pub fn paper(algo: Algo, task: Task) -> Result<Self, LearnerError> {
         if !algo.implemented() {
             return Err(LearnerError::Mismatch(format!(
-                "algo {algo} is not implemented in this build (implemented: darl, gail, gail-b, gail-e)"
+                "algo {algo} is not implemented in this build (implemented: darl, gail, gail-b, gail-dac, gail-e)"
             )));
         }
         let name = task.name();
@@ -158,6 +158,8 @@ struct Scratch {
     mb_next: Vec<f32>,
     mb_is_expert: Vec<bool>,
     rewards: Vec<f32>,
+    /// Real (non-absorbing) rows of the last prepared batch.
+    n_real: usize,
 }
 
 /// The reward learner of one run: discriminator (with encoders for DARL), optimizer,
@@ -168,6 +170,11 @@ pub struct RewardLearner {
     task: String,
     obs_dim: usize,
     act_dim: usize,
+    /// Observation width as the discriminator sees it: `obs_dim`, plus one absorbing
+    /// flag for GAIL-DAC.
+    d_obs_dim: usize,
+    /// Expert rows that are real transitions (GAIL-DAC appends absorbing rows after them).
+    n_expert: usize,
     /// Fixed normalizer (expert statistics).
     norm: RunningNorm,
     /// `B^E`, normalized, actions clipped.
@@ -186,9 +193,74 @@ pub struct RewardLearner {
     s: Scratch,
 }
 
-fn clip_actions(a: &[f32], out: &mut Vec<f32>) {
-    out.clear();
-    out.extend(a.iter().map(|x| x.clamp(-1.0, 1.0)));
+/// Rows `(s, a, s')` in the discriminator's space.
+#[derive(Debug, Default)]
+struct Transitions {
+    obs: Vec<f32>,
+    act: Vec<f32>,
+    next: Vec<f32>,
+}
+
+impl Transitions {
+    /// Appends raw rows normalized by `norm`, actions clipped to [-1, 1]; with
+    /// `flag`, each state gets a trailing absorbing indicator 0.
+    fn push_normalized(
+        &mut self,
+        norm: &RunningNorm,
+        obs: &[f32],
+        act: &[f32],
+        next: &[f32],
+        flag: bool,
+    ) {
+        let od = norm.dim();
+        let mut row = vec![0.0; od];
+        for (dst, src) in [(&mut self.obs, obs), (&mut self.next, next)] {
+            for x in src.chunks_exact(od) {
+                norm.normalize(x, &mut row);
+                dst.extend_from_slice(&row);
+                if flag {
+                    dst.push(0.0);
+                }
+            }
+        }
+        self.act.extend(act.iter().map(|x| x.clamp(-1.0, 1.0)));
+    }
+
+    /// GAIL-DAC: one absorbing row `(s_abs, 0, s_abs)` per terminal transition, where
+    /// `s_abs` is all zeros with the absorbing flag set.
+    fn push_absorbing(&mut self, terminated: &[bool], od: usize, ad: usize) {
+        let mut s_abs = vec![0.0; od + 1];
+        s_abs[od] = 1.0;
+        for _ in terminated.iter().filter(|&&t| t) {
+            self.obs.extend_from_slice(&s_abs);
+            self.next.extend_from_slice(&s_abs);
+            self.act.extend(std::iter::repeat_n(0.0, ad));
+        }
+    }
+}
+
+/// GAIL-DAC's discriminator without its absorbing-flag input: for real states the
+/// flag is 0, so removing its row of the first weight matrix changes no output.
+fn drop_absorbing_input(disc: &Discriminator, od: usize) -> Result<Discriminator, LearnerError> {
+    let head = disc.head();
+    let sizes = head.sizes();
+    let (inp, out0) = (sizes[0], sizes[1]);
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut net = darl_nn::Mlp::new(
+        inp - 1,
+        &sizes[1..sizes.len() - 1],
+        sizes[sizes.len() - 1],
+        head.activations(),
+        1.0,
+        &mut rng,
+    )?;
+    let src = head.params();
+    // W_0 is [in, out] row-major: input row `od` is the flag (inputs are [s | flag | a]).
+    let mut dst = Vec::with_capacity(net.n_params());
+    dst.extend_from_slice(&src[..od * out0]);
+    dst.extend_from_slice(&src[(od + 1) * out0..]);
+    net.params_mut().copy_from_slice(&dst);
+    Ok(Discriminator::from_nets(od, disc.act_dim(), net, None)?)
 }
 
 impl RewardLearner {
@@ -214,21 +286,20 @@ impl RewardLearner {
         }
         let mut norm = RunningNorm::new(od);
         norm.update(&demos.obs);
-        let normalize = |x: &[f32]| {
-            let mut out = vec![0.0; x.len()];
-            norm.normalize(x, &mut out);
-            out
-        };
-        let expert_obs = normalize(&demos.obs);
-        let expert_next = normalize(&demos.next_obs);
-        let mut expert_act = Vec::new();
-        clip_actions(&demos.acts, &mut expert_act);
+        let absorbing = config.algo == Algo::GailDac;
+        let d_obs_dim = od + usize::from(absorbing);
+        let mut expert = Transitions::default();
+        expert.push_normalized(&norm, &demos.obs, &demos.acts, &demos.next_obs, absorbing);
+        let n_expert = demos.len();
+        if absorbing {
+            expert.push_absorbing(&demos.terminated, od, ad);
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_D15C);
         let disc_cfg = match config.algo {
             Algo::Darl => DiscriminatorConfig::darl(),
             _ => DiscriminatorConfig::gail(),
         };
-        let disc = Discriminator::new(od, ad, &disc_cfg, &mut rng)?;
+        let disc = Discriminator::new(d_obs_dim, ad, &disc_cfg, &mut rng)?;
         let opt = DiscriminatorOptimizer::new(&disc, config.disc_lr);
         let q = if config.eta > 0.0 {
             Some(TransitionNet::new(
@@ -241,15 +312,17 @@ impl RewardLearner {
             None
         };
         Ok(Self {
-            memory: Memory::new(od, ad, config.memory_capacity),
+            memory: Memory::new(d_obs_dim, ad, config.memory_capacity),
             config,
             task: task.name().into(),
             obs_dim: od,
             act_dim: ad,
+            d_obs_dim,
+            n_expert,
             norm,
-            expert_obs,
-            expert_act,
-            expert_next,
+            expert_obs: expert.obs,
+            expert_act: expert.act,
+            expert_next: expert.next,
             disc,
             opt,
             q,
@@ -271,37 +344,61 @@ impl RewardLearner {
         self.iteration
     }
 
-    /// Converts `ro` into the discriminator's space (normalized, clipped).
+    /// Converts `ro` into the discriminator's space (normalized, clipped); for
+    /// GAIL-DAC every terminal transition adds one absorbing row after the `ro.len()`
+    /// real ones.
     fn prepare(&mut self, ro: &Rollout) {
-        let n = ro.len();
-        let od = self.obs_dim;
-        self.s.l_obs.resize(n * od, 0.0);
-        self.s.l_next.resize(n * od, 0.0);
-        self.norm.normalize(&ro.obs, &mut self.s.l_obs);
-        self.norm.normalize(&ro.next_obs, &mut self.s.l_next);
-        clip_actions(&ro.actions, &mut self.s.l_act);
+        let absorbing = self.config.algo == Algo::GailDac;
+        let mut t = Transitions {
+            obs: std::mem::take(&mut self.s.l_obs),
+            act: std::mem::take(&mut self.s.l_act),
+            next: std::mem::take(&mut self.s.l_next),
+        };
+        t.obs.clear();
+        t.act.clear();
+        t.next.clear();
+        t.push_normalized(&self.norm, &ro.obs, &ro.actions, &ro.next_obs, absorbing);
+        if absorbing {
+            t.push_absorbing(&ro.terminated, self.obs_dim, self.act_dim);
+        }
+        (self.s.l_obs, self.s.l_act, self.s.l_next) = (t.obs, t.act, t.next);
+        self.s.n_real = ro.len();
     }
 
     /// Replaces the rewards of `ro` with `r̂ = −log(1 − D(E(s, a)))`; returns their mean.
     pub fn relabel(&mut self, ro: &mut Rollout) -> Result<f64, LearnerError> {
         self.prepare(ro);
         let n = ro.len();
-        self.s.rewards.resize(n, 0.0);
+        let rows = self.s.l_act.len() / self.act_dim;
+        self.s.rewards.resize(rows, 0.0);
         self.disc.training_rewards(
             &self.s.l_obs,
             &self.s.l_act,
-            n,
+            rows,
             &mut self.s.rewards,
             &mut self.s.cache,
         )?;
-        ro.rewards.copy_from_slice(&self.s.rewards);
-        Ok(self.s.rewards.iter().map(|&r| r as f64).sum::<f64>() / n.max(1) as f64)
+        ro.rewards.copy_from_slice(&self.s.rewards[..n]);
+        if self.config.algo == Algo::GailDac && rows > n {
+            // DAC: a terminal step leads into the absorbing state, which loops on itself
+            // forever: add its discounted reward instead of cutting the return to 0.
+            let r_abs = self.s.rewards[n];
+            let gamma = 0.99f32;
+            let bonus = gamma * r_abs / (1.0 - gamma);
+            for (r, &t) in ro.rewards.iter_mut().zip(&ro.terminated) {
+                if t {
+                    *r += bonus;
+                }
+            }
+        }
+        let rewards = &ro.rewards;
+        Ok(rewards.iter().map(|&r| r as f64).sum::<f64>() / n.max(1) as f64)
     }
 
     /// Call after the PPO update on `ro` (the batch [`RewardLearner::relabel`] saw).
     /// Returns the iteration's statistics when this round completed one.
     pub fn after_round(&mut self, ro: &Rollout) -> Result<Option<RewardStats>, LearnerError> {
-        if self.s.l_act.len() != ro.len() * self.act_dim {
+        if self.s.l_act.len() < ro.len() * self.act_dim {
             self.prepare(ro);
         }
         self.memory
@@ -324,17 +421,20 @@ impl RewardLearner {
                 stats.transition_mse = self.transition_step()?;
             }
         }
-        let n = ro.len();
-        let n_e = self.expert_act.len() / self.act_dim;
+        let (dod, ad) = (self.d_obs_dim, self.act_dim);
+        let (n, n_e) = (ro.len(), self.n_expert);
         stats.d_expert = self.disc.mean_probability(
-            &self.expert_obs,
-            &self.expert_act,
+            &self.expert_obs[..n_e * dod],
+            &self.expert_act[..n_e * ad],
             n_e,
             &mut self.s.cache,
         )?;
-        stats.d_learner =
-            self.disc
-                .mean_probability(&self.s.l_obs, &self.s.l_act, n, &mut self.s.cache)?;
+        stats.d_learner = self.disc.mean_probability(
+            &self.s.l_obs[..n * dod],
+            &self.s.l_act[..n * ad],
+            n,
+            &mut self.s.cache,
+        )?;
         if self.config.algo.uses_ensemble()
             && (self.iteration as usize - 1) % self.config.backup_interval == 0
         {
@@ -358,7 +458,7 @@ impl RewardLearner {
         n: usize,
         stats: &mut RewardStats,
     ) -> Result<(), LearnerError> {
-        let (od, ad) = (self.obs_dim, self.act_dim);
+        let (od, ad) = (self.d_obs_dim, self.act_dim);
         let s = &mut self.s;
         s.obs.clear();
         s.act.clear();
@@ -433,7 +533,7 @@ impl RewardLearner {
     /// One maximum-likelihood step of `q(s'|z)` on half `R`, half `B^E`, with `z` from
     /// the current encoders. Returns the step's transition loss.
     fn transition_step(&mut self) -> Result<f32, LearnerError> {
-        let (od, ad) = (self.obs_dim, self.act_dim);
+        let (od, ad) = (self.d_obs_dim, self.act_dim);
         let half = self.config.transition_batch / 2;
         let s = &mut self.s;
         s.obs.clear();
@@ -471,22 +571,32 @@ impl RewardLearner {
             }
             (self.members.clone(), RewardForm::darl())
         } else {
-            let n_e = self.expert_act.len() / self.act_dim;
+            let (dod, ad) = (self.d_obs_dim, self.act_dim);
+            let n_e = self.n_expert;
             let d_e = self.disc.mean_probability(
-                &self.expert_obs,
-                &self.expert_act,
+                &self.expert_obs[..n_e * dod],
+                &self.expert_act[..n_e * ad],
                 n_e,
                 &mut self.s.cache,
             )?;
-            let n_l = self.s.l_act.len() / self.act_dim;
+            let n_l = self.s.n_real;
             let d_l = if n_l > 0 {
-                self.disc
-                    .mean_probability(&self.s.l_obs, &self.s.l_act, n_l, &mut self.s.cache)?
+                self.disc.mean_probability(
+                    &self.s.l_obs[..n_l * dod],
+                    &self.s.l_act[..n_l * ad],
+                    n_l,
+                    &mut self.s.cache,
+                )?
             } else {
                 0.5
             };
+            let disc = if self.d_obs_dim > self.obs_dim {
+                drop_absorbing_input(&self.disc, self.obs_dim)?
+            } else {
+                self.disc.clone()
+            };
             (
-                vec![Member::new(self.disc.clone(), d_e, d_l, self.iteration)?],
+                vec![Member::new(disc, d_e, d_l, self.iteration)?],
                 RewardForm::MeanProbability,
             )
         };
@@ -498,5 +608,84 @@ impl RewardLearner {
             form,
         )?
         .with_provenance(provenance))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use darl_sim::Robot;
+
+    fn demos() -> Demos {
+        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../data/experts/hopper/demos.bin");
+        Demos::load(&p).expect("shipped demos")
+    }
+
+    #[test]
+    fn dac_export_without_the_flag_input_gives_the_same_outputs_on_real_states() {
+        let task = Task::new(Robot::Hopper);
+        let rc = RewardConfig::paper(Algo::GailDac, task).expect("config");
+        let d = demos();
+        let mut rl = RewardLearner::new(rc, task, &d, 3).expect("learner");
+        // Expert rows carry the flag; terminal demo steps added absorbing rows.
+        let terminals = d.terminated.iter().filter(|&&t| t).count();
+        assert!(terminals > 0, "the hopper demos have falls");
+        assert_eq!(rl.expert_act.len() / 3, d.len() + terminals);
+        assert_eq!(rl.expert_obs.len(), (d.len() + terminals) * 12);
+        let n = 64;
+        let mut with_flag = vec![0.0; n];
+        rl.disc
+            .probabilities(
+                &rl.expert_obs[..n * 12],
+                &rl.expert_act[..n * 3],
+                n,
+                &mut with_flag,
+                &mut DiscriminatorCache::default(),
+            )
+            .expect("D");
+        let e = rl.export(vec![]).expect("export");
+        assert_eq!(e.obs_dim(), 11);
+        let member = &e.members()[0];
+        let mut plain = vec![0.0; n];
+        let obs: Vec<f32> = rl.expert_obs[..n * 12]
+            .chunks_exact(12)
+            .flat_map(|r| r[..11].to_vec())
+            .collect();
+        member
+            .discriminator()
+            .probabilities(
+                &obs,
+                &rl.expert_act[..n * 3],
+                n,
+                &mut plain,
+                &mut DiscriminatorCache::default(),
+            )
+            .expect("D");
+        for (a, b) in with_flag.iter().zip(&plain) {
+            assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn dac_adds_the_absorbing_value_to_terminal_steps_only() {
+        let task = Task::new(Robot::Hopper);
+        let rc = RewardConfig::paper(Algo::GailDac, task).expect("config");
+        let mut rl = RewardLearner::new(rc, task, &demos(), 3).expect("learner");
+        let mut ro = Rollout::default();
+        ro.resize(2, 2, 11, 3);
+        ro.obs
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = (i as f32 * 0.1).sin());
+        ro.next_obs.clone_from(&ro.obs);
+        ro.terminated[1] = true;
+        ro.done[1] = true;
+        rl.relabel(&mut ro).expect("relabel");
+        let r_abs = rl.s.rewards[4];
+        let plain = rl.s.rewards[1];
+        assert!((ro.rewards[1] - (plain + 0.99 * r_abs / 0.01)).abs() < 1e-3);
+        assert_eq!(ro.rewards[0], rl.s.rewards[0]);
+        assert_eq!(rl.s.l_act.len(), 5 * 3, "4 real rows + 1 absorbing row");
     }
 }

@@ -56,8 +56,13 @@ pub struct RoundLog {
     pub iteration: u32,
     /// Env steps so far.
     pub env_steps: u64,
-    /// Mean return of the episodes that finished in this round's chunks.
+    /// Mean true return of the episodes that ended in this round (whole episodes:
+    /// the actors track returns across rounds).
     pub train_return: Option<f64>,
+    /// Their mean length.
+    pub train_length: Option<f64>,
+    /// How many ended.
+    pub episodes: u64,
     /// Chunks of an older policy version that were dropped this round.
     pub stale_chunks: u64,
     /// Duplicate chunks (same actor, same version) that were dropped this round.
@@ -181,7 +186,7 @@ pub fn run(
         ro.resize(cfg.steps, n_envs, od, ad);
         let mut got = vec![false; cfg.n_actors];
         let (mut stale, mut dup) = (0u64, 0u64);
-        let mut returns = Vec::new();
+        let (mut episodes, mut return_sum, mut length_sum) = (0u64, 0.0f64, 0u64);
         let t0 = Instant::now();
         let mut last_warn = Instant::now();
         while got.iter().any(|g| !g) {
@@ -249,7 +254,9 @@ pub fn run(
                     "chunk bus time"
                 );
                 actor_bus_max = actor_bus_max.max(actor_ns as f64 * 1e-9);
-                returns.extend(episode_returns(s.payload(), &ch));
+                episodes += ch.finished_episodes;
+                return_sum += ch.finished_return_sum;
+                length_sum += ch.finished_length_sum;
                 got[id] = true;
             }
             if !any {
@@ -288,8 +295,9 @@ pub fn run(
         let log = RoundLog {
             iteration: round,
             env_steps,
-            train_return: (!returns.is_empty())
-                .then(|| returns.iter().sum::<f64>() / returns.len() as f64),
+            train_return: (episodes > 0).then(|| return_sum / episodes as f64),
+            train_length: (episodes > 0).then(|| length_sum as f64 / episodes as f64),
+            episodes,
             stale_chunks: stale,
             duplicate_chunks: dup,
             gather_seconds: gather,
@@ -351,26 +359,4 @@ fn publish_metrics(
         .send()
         .map_err(ipc("metrics send"))?;
     Ok(())
-}
-
-/// Returns of the episodes that both started and ended inside a chunk, per env.
-fn episode_returns(payload: &[f32], h: &darl_protocol::bus::TrajectoryHeader) -> Vec<f64> {
-    let l = darl_protocol::bus::TrajectoryLayout::new(h);
-    let (t, e) = (h.steps as usize, h.env_count as usize);
-    let mut out = Vec::new();
-    for j in 0..e {
-        let (mut ret, mut started) = (0.0f64, false);
-        for s in 0..t {
-            let k = s * e + j;
-            ret += payload[l.reward + k] as f64;
-            if payload[l.terminated + k] != 0.0 || payload[l.truncated + k] != 0.0 {
-                if started {
-                    out.push(ret);
-                }
-                started = true;
-                ret = 0.0;
-            }
-        }
-    }
-    out
 }

@@ -125,3 +125,25 @@ fn demos_of_another_task_and_unimplemented_methods_are_refused() {
     let err = RewardConfig::paper(Algo::Vail, task).expect_err("not implemented");
     assert!(err.to_string().contains("not implemented"), "{err}");
 }
+
+#[test]
+fn gail_b_and_gail_dac_learn_from_the_replay_buffer() {
+    for algo in [Algo::GailB, Algo::GailDac] {
+        let (mut rl, stats) = learn(algo, 4, 3);
+        let last = stats.last().expect("stats");
+        // d_steps = 2 on batches drawn from R, which holds every round so far.
+        if algo == Algo::GailB {
+            assert_eq!(last.memory, 4 * 512);
+        } else {
+            // A young hopper falls: every fall adds an absorbing row.
+            assert!(last.memory > 4 * 512, "{}", last.memory);
+        }
+        assert!(last.d_expert > last.d_learner, "{algo}: {last:?}");
+        let (expert, idle, e) = rewards_on_expert_and_idle(&mut rl);
+        assert_eq!((e.len(), e.obs_dim()), (1, 11), "{algo}");
+        assert!(
+            expert > idle,
+            "{algo}: expert {expert} vs zero actions {idle}"
+        );
+    }
+}

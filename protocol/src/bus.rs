@@ -10,7 +10,7 @@ use std::path::Path;
 use thiserror::Error;
 
 /// Version of the header and payload layouts below.
-pub const WIRE_VERSION: u32 = 2;
+pub const WIRE_VERSION: u32 = 3;
 
 /// Service names. Each run isolates them further with its own prefix and root folder.
 pub mod service {
@@ -98,6 +98,12 @@ pub struct TrajectoryHeader {
     /// Nanoseconds from the learner's send of this chunk's policy to the actor holding
     /// it unpacked (transit plus unpacking).
     pub policy_bus_ns: u64,
+    /// Episodes that ended during this chunk (their starts may lie in earlier chunks).
+    pub finished_episodes: u64,
+    /// Sum of those episodes' true returns.
+    pub finished_return_sum: f64,
+    /// Sum of their lengths.
+    pub finished_length_sum: u64,
 }
 
 /// Offsets (in f32s) of the arrays of a trajectory payload, all time-major:

@@ -60,6 +60,9 @@ uint64 seq
 uint64 sent_unix_ns
 uint64 pack_ns
 uint64 policy_bus_ns
+uint64 finished_episodes
+float64 finished_return_sum
+uint64 finished_length_sum
 float32[] params
 float32[] obs
 float32[] actions
@@ -255,6 +258,9 @@ pub fn encode_trajectory(h: &TrajectoryHeader, payload: &[f32]) -> Vec<u8> {
     w.u64(h.sent_unix_ns);
     w.u64(h.pack_ns);
     w.u64(h.policy_bus_ns);
+    w.u64(h.finished_episodes);
+    w.u64(h.finished_return_sum.to_bits());
+    w.u64(h.finished_length_sum);
     let l = TrajectoryLayout::new(h);
     let bounds = [
         l.params,
@@ -304,6 +310,9 @@ pub fn decode_trajectory(data: &[u8]) -> Result<RecordedChunk, CdrError> {
         sent_unix_ns: r.u64()?,
         pack_ns: r.u64()?,
         policy_bus_ns: r.u64()?,
+        finished_episodes: r.u64()?,
+        finished_return_sum: f64::from_bits(r.u64()?),
+        finished_length_sum: r.u64()?,
     };
     let l = TrajectoryLayout::new(&header);
     let names = [
@@ -368,16 +377,19 @@ mod tests {
             sent_unix_ns: 123,
             pack_ns: 4,
             policy_bus_ns: 5,
+            finished_episodes: 2,
+            finished_return_sum: 12.5,
+            finished_length_sum: 300,
         };
         let l = TrajectoryLayout::new(&h);
         let payload: Vec<f32> = (0..l.len).map(|i| i as f32).collect();
         let bytes = encode_trajectory(&h, &payload);
-        // 4 header + 8 u32 + 5 u64 + 8 length prefixes + the floats.
-        assert_eq!(bytes.len(), 4 + 32 + 40 + 8 * 4 + 4 * l.len);
+        // 4 header + 8 u32 + 8 u64/f64 + 8 length prefixes + the floats.
+        assert_eq!(bytes.len(), 4 + 32 + 64 + 8 * 4 + 4 * l.len);
         // The u64 policy_version sits 8-aligned right after the eight u32s.
         assert_eq!(&bytes[36..44], &7u64.to_le_bytes());
         // params array: length prefix then the first float.
-        assert_eq!(&bytes[76..80], &10u32.to_le_bytes());
+        assert_eq!(&bytes[100..104], &10u32.to_le_bytes());
         let c = decode_trajectory(&bytes).expect("decodes");
         assert_eq!(c.header, h);
         assert_eq!(c.non_finite, 0);

@@ -39,6 +39,10 @@ pub struct DiscriminatorConfig {
     /// Hidden widths of the head `D(z)` (ReLU after each; the output is one linear
     /// logit, the sigmoid of the paper's tables is applied by the loss).
     pub head_hidden: Vec<usize>,
+    /// A state-only plain head: `z = s` (`[B, obs_dim]`), the action is accepted and
+    /// ignored (AIRL-SO's exported `g(s)`). Only without encoders.
+    #[serde(default)]
+    pub state_only: bool,
 }
 
 impl DiscriminatorConfig {
@@ -57,6 +61,7 @@ impl DiscriminatorConfig {
                 },
             }),
             head_hidden: vec![128, 128],
+            state_only: false,
         }
     }
 
@@ -71,6 +76,15 @@ impl DiscriminatorConfig {
         Self {
             encoders: None,
             head_hidden: hidden.to_vec(),
+            state_only: false,
+        }
+    }
+
+    /// A plain state-only `D(s)` with the given hidden widths (the action is ignored).
+    pub fn state_only(hidden: &[usize]) -> Self {
+        Self {
+            state_only: true,
+            ..Self::plain(hidden)
         }
     }
 }
@@ -82,7 +96,9 @@ struct Encoders {
 }
 
 /// A discriminator: `logit = D(z)`, `z = [E_s(s) | E_a(a)]` (`[B, z_s + z_a]`), or
-/// `z = [s | a]` without encoders.
+/// `z = [s | a]` without encoders, or `z = s` for the state-only plain variant (which
+/// still takes, checks and ignores `[B, act_dim]` actions, so ensembles treat every
+/// member alike).
 ///
 /// Observations are expected normalized (the [`crate::Ensemble`] stores the normalizer
 /// and applies it; the learner must apply the same one while training).
@@ -96,6 +112,9 @@ pub struct Discriminator {
     act_dim: usize,
     encoders: Option<Encoders>,
     head: Mlp,
+    /// `z = s` (plain variant only).
+    #[serde(default)]
+    state_only: bool,
 }
 
 /// Reusable scratch of a [`Discriminator`]'s forward and backward passes.
@@ -142,7 +161,12 @@ fn expected_params(sizes: &[usize]) -> usize {
 
 /// Checks a (possibly deserialized) network: consistent sizes, activations, parameter
 /// count and finite parameters, input width `input`, output width `output`.
-fn check_mlp(what: &str, net: &Mlp, input: usize, output: usize) -> Result<(), RewardError> {
+pub(crate) fn check_mlp(
+    what: &str,
+    net: &Mlp,
+    input: usize,
+    output: usize,
+) -> Result<(), RewardError> {
     let sizes = net.sizes();
     let bad = |why: String| Err(RewardError::Config(format!("{what}: {why}")));
     if sizes.len() < 2 || sizes.contains(&0) {
@@ -189,6 +213,11 @@ impl Discriminator {
                 "obs_dim {obs_dim} and act_dim {act_dim} must be positive"
             )));
         }
+        if config.state_only && config.encoders.is_some() {
+            return Err(RewardError::Config(
+                "a state-only discriminator has no encoders".into(),
+            ));
+        }
         let encoders = match &config.encoders {
             None => None,
             Some(c) => {
@@ -207,7 +236,8 @@ impl Discriminator {
                 Some(Encoders { state, action })
             }
         };
-        let z_dim = encoders.as_ref().map_or(obs_dim + act_dim, |e| {
+        let plain_width = obs_dim + if config.state_only { 0 } else { act_dim };
+        let z_dim = encoders.as_ref().map_or(plain_width, |e| {
             e.state.output_dim() + e.action.output_dim()
         });
         let head = Mlp::new(
@@ -223,6 +253,7 @@ impl Discriminator {
             act_dim,
             encoders,
             head,
+            state_only: config.state_only,
         })
     }
 
@@ -239,6 +270,26 @@ impl Discriminator {
             act_dim,
             encoders: encoders.map(|(state, action)| Encoders { state, action }),
             head,
+            state_only: false,
+        };
+        d.validate()?;
+        Ok(d)
+    }
+
+    /// A state-only plain discriminator from an existing network (e.g. AIRL-SO's
+    /// `g(s)`): `head` maps `[B, obs_dim]` states to one logit; actions
+    /// (`[B, act_dim]`) are accepted and ignored.
+    pub fn state_only_from_net(
+        obs_dim: usize,
+        act_dim: usize,
+        head: Mlp,
+    ) -> Result<Self, RewardError> {
+        let d = Self {
+            obs_dim,
+            act_dim,
+            encoders: None,
+            head,
+            state_only: true,
         };
         d.validate()?;
         Ok(d)
@@ -248,6 +299,11 @@ impl Discriminator {
     pub fn validate(&self) -> Result<(), RewardError> {
         if self.obs_dim == 0 || self.act_dim == 0 {
             return Err(RewardError::Config("zero obs or act width".into()));
+        }
+        if self.state_only && self.encoders.is_some() {
+            return Err(RewardError::Config(
+                "a state-only discriminator has no encoders".into(),
+            ));
         }
         if let Some(e) = &self.encoders {
             check_mlp(
@@ -276,12 +332,19 @@ impl Discriminator {
         self.act_dim
     }
 
-    /// Width of `z`, the head's input: `z_s + z_a`, or `obs_dim + act_dim` without encoders.
+    /// Width of `z`, the head's input: `z_s + z_a`, or `obs_dim + act_dim` without
+    /// encoders, or `obs_dim` for the state-only variant.
     pub fn z_dim(&self) -> usize {
         match &self.encoders {
             Some(e) => e.state.output_dim() + e.action.output_dim(),
+            None if self.state_only => self.obs_dim,
             None => self.obs_dim + self.act_dim,
         }
+    }
+
+    /// Whether the head reads the state only (`z = s`, actions ignored).
+    pub fn is_state_only(&self) -> bool {
+        self.state_only
     }
 
     /// Whether `z` comes from learned encoders (only then can the MI penalty act).
@@ -381,6 +444,7 @@ impl Discriminator {
                     zr[zs..].copy_from_slice(ar);
                 }
             }
+            None if self.state_only => cache.z.copy_from_slice(obs),
             None => {
                 let (od, ad) = (self.obs_dim, self.act_dim);
                 for ((zr, o), a) in cache
@@ -569,6 +633,7 @@ mod tests {
                 },
             }),
             head_hidden: vec![7, 6],
+            state_only: false,
         }
     }
 

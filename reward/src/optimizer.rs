@@ -5,8 +5,10 @@ use crate::{Discriminator, RewardError};
 use darl_nn::RmsProp;
 use serde::{Deserialize, Serialize};
 
-/// One RMSProp state per net of a [`Discriminator`] (head, then encoders), stepping
-/// from a gradient in the discriminator's flat layout.
+/// One RMSProp state per net of a discriminator (a [`Discriminator`]'s head, then its
+/// encoders; or the parts of [`crate::AirlDiscriminator`] and
+/// [`crate::VailDiscriminator`]), stepping from a gradient in the discriminator's
+/// flat layout.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DiscriminatorOptimizer {
     parts: Vec<RmsProp>,
@@ -19,16 +21,26 @@ impl DiscriminatorOptimizer {
     /// every net of `disc`; the paper uses [`crate::paper::DISCRIMINATOR_LR`].
     pub fn new(disc: &Discriminator, lr: f32) -> Self {
         let sizes: Vec<usize> = disc.param_parts().iter().map(|p| p.len()).collect();
+        Self::for_parts(&sizes, lr)
+    }
+
+    /// RMSProp with learning rate `lr` for parameter vectors of `sizes` (one state per
+    /// part, in flat-layout order).
+    pub fn for_parts(sizes: &[usize], lr: f32) -> Self {
         Self {
             parts: sizes.iter().map(|&n| RmsProp::new(n, lr)).collect(),
-            sizes,
+            sizes: sizes.to_vec(),
         }
     }
 
     /// One step with `grads` (flat layout, `disc.n_params()`).
     pub fn step(&mut self, disc: &mut Discriminator, grads: &[f32]) -> Result<(), RewardError> {
-        check_len("DiscriminatorOptimizer grads", grads.len(), disc.n_params())?;
-        let parts = disc.param_parts_mut();
+        self.step_parts(disc.param_parts_mut(), grads)
+    }
+
+    /// One step of the parameter vectors `parts` (the sizes this optimizer was built
+    /// for, in order) with `grads`, their concatenated gradient.
+    pub fn step_parts(&mut self, parts: Vec<&mut [f32]>, grads: &[f32]) -> Result<(), RewardError> {
         if parts.len() != self.sizes.len()
             || parts.iter().zip(&self.sizes).any(|(p, &n)| p.len() != n)
         {
@@ -36,6 +48,11 @@ impl DiscriminatorOptimizer {
                 "DiscriminatorOptimizer built for another discriminator".into(),
             ));
         }
+        check_len(
+            "DiscriminatorOptimizer grads",
+            grads.len(),
+            self.sizes.iter().sum(),
+        )?;
         let mut rest = grads;
         for (p, o) in parts.into_iter().zip(&mut self.parts) {
             let (g, later) = rest.split_at(p.len());

@@ -3,7 +3,9 @@
 //! Table names are the captions of the paper's appendix ("Shared hyper-parameters for
 //! GAIL variants and DARL", "g_steps and d_steps for GAIL variants and DARL",
 //! "Particular hyper-parameters for DARL", "Particular hyper-parameters for GAIL",
-//! "Values of η and the corresponding average transition loss in DARL").
+//! "Particular hyper-parameters for AIRL-SA and AIRL-SO", "Particular
+//! hyper-parameters for VAIL", "Values of η and the corresponding average transition
+//! loss in DARL").
 
 /// Discriminator learning rate, RMSProp (table "Shared hyper-parameters").
 pub const DISCRIMINATOR_LR: f32 = 5e-4;
@@ -20,6 +22,21 @@ pub const CLIP_C: f32 = 0.5;
 pub const STATE_EMBED_DIM: usize = 32;
 /// `Dim(Z_a)` (table "Particular hyper-parameters for DARL").
 pub const ACTION_EMBED_DIM: usize = 8;
+
+/// Hidden widths of AIRL's reward net `g` and potential `h` (ReLU ×3, linear output;
+/// table "Particular hyper-parameters for AIRL-SA and AIRL-SO").
+pub const AIRL_HIDDEN: [usize; 3] = [128, 256, 128];
+/// Hidden widths of VAIL's encoders `E^μ`, `E^σ` (ReLU, ReLU, linear output; table
+/// "Particular hyper-parameters for VAIL").
+pub const VAIL_HIDDEN: [usize; 2] = [256, 128];
+/// VAIL's embedding width (table "Particular hyper-parameters for VAIL").
+pub const VAIL_EMBED_DIM: usize = 128;
+/// VAIL's information constraint `I_c` of the adaptive β (table "Particular
+/// hyper-parameters for VAIL").
+pub const VAIL_I_C: f32 = 0.5;
+/// VAIL's dual step size `α_β` of `β ← max(0, β + α_β (E[KL] − I_c))`. The paper
+/// does not give it; this is the value of Peng et al. (2019), the VAIL paper.
+pub const VAIL_ALPHA_BETA: f32 = 1e-5;
 
 /// Discriminator backup interval `H`: 1, or 10 for Humanoid (table "Particular
 /// hyper-parameters for DARL").

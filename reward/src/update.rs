@@ -187,6 +187,7 @@ mod tests {
                 },
             }),
             head_hidden: vec![width, width],
+            state_only: false,
         }
     }
 
