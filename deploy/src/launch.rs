@@ -58,6 +58,9 @@ pub struct Topology {
     /// Expert demonstrations for reward learning.
     #[serde(default)]
     pub demos: Option<PathBuf>,
+    /// Keep every discriminator of a single-discriminator method (snapshots.ensemble).
+    #[serde(default)]
+    pub keep_snapshots: bool,
 }
 
 fn default_envs() -> usize {
@@ -103,6 +106,7 @@ impl Topology {
             init_log_std: None,
             algo: None,
             demos: None,
+            keep_snapshots: false,
         }
     }
 
@@ -389,6 +393,9 @@ impl Roles<'_> {
                 "--demos".into(),
                 demos.display().to_string(),
             ]);
+            if t.keep_snapshots {
+                v.push("--keep-snapshots".into());
+            }
         }
         self.common(&mut v);
         v

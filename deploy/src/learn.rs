@@ -25,6 +25,8 @@ pub struct LearnSummary {
     pub env_steps: u64,
     /// Mean true return of the training episodes of the last round that had any.
     pub last_true_return: Option<f64>,
+    /// True return of the final policy, deterministic, 5 episodes of the original task.
+    pub eval_true_return: Option<f64>,
     /// The learned reward.
     pub ensemble: String,
     /// Its members.
@@ -93,6 +95,14 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
             .collect()
     };
     let algo = topo.algo.clone().unwrap_or_default();
+    let policy = darl_learner::PolicyFile::load(&out.join("policy.bin"))?;
+    let eval = darl_learner::expert::evaluate(
+        &policy.agent,
+        topo.task,
+        &[darl_sim::DynamicsParams::default()],
+        5,
+        topo.seed.wrapping_add(1_000_003),
+    )?;
     lines(
         &out.join("learning_curve.png"),
         &format!("{}: {algo} reward learning (seed {})", topo.task, topo.seed),
@@ -127,6 +137,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
             .and_then(|r| r["env_steps"].as_u64())
             .unwrap_or(0),
         last_true_return: summary.last_return,
+        eval_true_return: eval.mean_return(),
         ensemble: ens_path.display().to_string(),
         members: ens.len(),
         audit_ok: summary.audit.as_ref().map(|a| a.ok),

@@ -12,5 +12,6 @@ pub mod learn;
 pub mod npz;
 pub mod plot;
 pub mod policy;
+pub mod policy_dependency;
 pub mod render;
 pub mod rollout;

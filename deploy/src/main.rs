@@ -154,6 +154,33 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// The paper's policy-dependency observation (Section 6.2): precision and derived
+    /// reward of every saved GAIL discriminator and of DARL's growing ensemble on the
+    /// data of every iteration of a true-reward PPO run; heat maps and JSON.
+    PolicyDependency {
+        #[arg(long, default_value = "halfcheetah")]
+        task: Task,
+        /// Iterations of each run.
+        #[arg(long, default_value_t = 50)]
+        iterations: u32,
+        /// Rows of each iteration's data that are evaluated.
+        #[arg(long, default_value_t = 1000)]
+        rows: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Demonstrations (default data/experts/<task>/demos.bin).
+        #[arg(long)]
+        demos: Option<PathBuf>,
+        /// Folder of the runs (default runs/policy-dependency-<task>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Folder of the report and pictures.
+        #[arg(long, default_value = "results/policy-dependency")]
+        results: PathBuf,
+        /// Hide progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Inspect reward ensemble files.
     Ensemble {
         #[command(subcommand)]
@@ -334,6 +361,35 @@ fn run(command: Command, command_line: String) -> Result<()> {
             let topo = darl_deploy::learn::topology(task, algo, scale, iterations, seed, demos)?;
             topo.validate()?;
             print_json(&darl_deploy::learn::run(&topo, &out, !quiet)?)
+        }
+        Command::PolicyDependency {
+            task,
+            iterations,
+            rows,
+            seed,
+            demos,
+            out,
+            results,
+            quiet,
+        } => {
+            let cfg = darl_deploy::policy_dependency::Config {
+                task,
+                iterations,
+                seed,
+                rows,
+                demos: demos
+                    .unwrap_or_else(|| PathBuf::from(format!("data/experts/{task}/demos.bin"))),
+                out: out.unwrap_or_else(|| PathBuf::from(format!("runs/policy-dependency-{task}"))),
+                results,
+            };
+            let r = darl_deploy::policy_dependency::run(&cfg, !quiet)?;
+            print_json(&serde_json::json!({
+                "task": r.task,
+                "iterations": r.iterations,
+                "gail_final_rank_correlation": r.gail.final_rank_correlation,
+                "darl_final_rank_correlation": r.darl.final_rank_correlation,
+                "results": cfg.results,
+            }))
         }
         Command::Ensemble {
             what: EnsembleCommand::Info { file },

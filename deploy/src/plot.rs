@@ -91,3 +91,88 @@ fn compact(v: f64) -> String {
     };
     s.replace(".0M", "M")
 }
+
+/// Draws `values[row][col]` (each in [0, 1]) as a heat map into a PNG at `path`:
+/// columns left to right, rows bottom to top, dark blue 0 to yellow 1.
+pub fn heat_map(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    values: &[Vec<f64>],
+) -> Result<()> {
+    crate::fonts::register()?;
+    let e = |err: DrawingAreaErrorKind<_>| anyhow!("drawing {}: {err:?}", path.display());
+    let rows = values.len();
+    let cols = values.first().map_or(0, Vec::len);
+    if rows == 0 || cols == 0 || values.iter().any(|r| r.len() != cols) {
+        return Err(anyhow!(
+            "{}: a heat map needs a full, non-empty grid",
+            path.display()
+        ));
+    }
+    let root = BitMapBackend::new(path, (900, 760)).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let (main, bar) = root.split_horizontally(820);
+    let mut chart = ChartBuilder::on(&main)
+        .caption(title, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.5f64..cols as f64 + 0.5, 0.5f64..rows as f64 + 0.5)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .draw()
+        .map_err(e)?;
+    let color = viridis;
+    chart
+        .draw_series(values.iter().enumerate().flat_map(|(r, row)| {
+            row.iter().enumerate().map(move |(c, &v)| {
+                let (x, y) = (c as f64 + 1.0, r as f64 + 1.0);
+                Rectangle::new([(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)], color(v).filled())
+            })
+        }))
+        .map_err(e)?;
+    // Colour bar.
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(40)
+        .margin_bottom(50)
+        .y_label_area_size(30)
+        .build_cartesian_2d(0f64..1f64, 0f64..1f64)
+        .map_err(e)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_labels(5)
+        .draw()
+        .map_err(e)?;
+    cb.draw_series((0..100).map(|i| {
+        let v = i as f64 / 100.0;
+        Rectangle::new([(0.0, v), (1.0, v + 0.01)], color(v).filled())
+    }))
+    .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// A five-stop approximation of the viridis colour map (perceptually ordered,
+/// readable in grey and by colour-blind readers).
+fn viridis(v: f64) -> RGBColor {
+    const STOPS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = v.clamp(0.0, 1.0) * 4.0;
+    let i = (t.floor() as usize).min(3);
+    let f = t - i as f64;
+    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    let mix = |x: f64, y: f64| (x + (y - x) * f).round() as u8;
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}

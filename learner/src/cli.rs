@@ -53,6 +53,10 @@ pub struct LearnerArgs {
     /// Expert demonstrations for reward learning.
     #[arg(long)]
     pub demos: Option<PathBuf>,
+    /// Keep every discriminator snapshot of a single-discriminator method in
+    /// <out>/snapshots.ensemble (for the policy-dependency analysis).
+    #[arg(long)]
+    pub keep_snapshots: bool,
     /// Resume from the checkpoint of this round in <out>/checkpoints.
     #[arg(long)]
     pub resume_round: Option<u32>,
@@ -121,7 +125,8 @@ fn run_main(a: LearnerArgs) -> Result<()> {
                 let path = a.demos.as_ref().context("--algo needs --demos")?;
                 let demos = crate::expert::Demos::load(path)
                     .with_context(|| format!("loading demos {}", path.display()))?;
-                let rc = crate::RewardConfig::paper(*algo, a.task)?;
+                let mut rc = crate::RewardConfig::paper(*algo, a.task)?;
+                rc.keep_snapshots = a.keep_snapshots;
                 Some(crate::RewardLearner::new(rc, a.task, &demos, a.seed)?)
             }
         };
@@ -159,6 +164,15 @@ fn run_main(a: LearnerArgs) -> Result<()> {
                     .map_or("(from checkpoint)".into(), |p| p.display().to_string())
             ),
         ];
+        if !r.config().algo.uses_ensemble() {
+            if let Some(snaps) = r.snapshots()? {
+                let p = a.out.join("snapshots.ensemble");
+                snaps
+                    .with_provenance(provenance.clone())
+                    .save(&p)
+                    .with_context(|| format!("writing {}", p.display()))?;
+            }
+        }
         let ens = r.export(provenance)?;
         let path = a.out.join("reward.ensemble");
         ens.save(&path)

@@ -60,6 +60,10 @@ pub struct RewardConfig {
     pub backup_interval: usize,
     /// Capacity of the memory buffer `R`, in transitions.
     pub memory_capacity: usize,
+    /// Also snapshot the single-discriminator methods every H iterations (for the
+    /// policy-dependency analysis; their reward stays the current discriminator's).
+    #[serde(default)]
+    pub keep_snapshots: bool,
 }
 
 impl RewardConfig {
@@ -88,6 +92,7 @@ impl RewardConfig {
             transition_batch: paper::TRANSITION_BATCH,
             backup_interval: paper::backup_interval(name),
             memory_capacity: 5_000_000,
+            keep_snapshots: false,
         })
     }
 
@@ -435,7 +440,7 @@ impl RewardLearner {
             n,
             &mut self.s.cache,
         )?;
-        if self.config.algo.uses_ensemble()
+        if (self.config.algo.uses_ensemble() || self.config.keep_snapshots)
             && (self.iteration as usize - 1) % self.config.backup_interval == 0
         {
             self.members.push(Member::new(
@@ -557,6 +562,21 @@ impl RewardLearner {
         };
         let z = self.disc.encode(&s.obs, &s.act, b, &mut s.cache)?.to_vec();
         Ok(q.train_step(&z, &s.next, b, &mut s.q_cache)?.mse)
+    }
+
+    /// Every snapshot so far as an ensemble with the mean-probability form (for
+    /// analyses of single-discriminator runs made with `keep_snapshots`).
+    pub fn snapshots(&self) -> Result<Option<Ensemble>, LearnerError> {
+        if self.members.is_empty() || self.d_obs_dim != self.obs_dim {
+            return Ok(None);
+        }
+        Ok(Some(Ensemble::new(
+            &self.task,
+            format!("{}-snapshots", self.config.algo),
+            self.norm.clone(),
+            self.members.clone(),
+            RewardForm::MeanProbability,
+        )?))
     }
 
     /// The learned reward as a frozen ensemble: DARL and GAIL-E export their

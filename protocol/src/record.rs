@@ -291,6 +291,16 @@ pub struct RecordedChunk {
 
 /// Decodes a recorded trajectory chunk and checks every array against its header.
 pub fn decode_trajectory(data: &[u8]) -> Result<RecordedChunk, CdrError> {
+    let (header, payload) = decode_trajectory_payload(data)?;
+    Ok(RecordedChunk {
+        header,
+        non_finite: payload.iter().filter(|v| !v.is_finite()).count(),
+    })
+}
+
+/// Decodes a recorded trajectory chunk into its header and the payload as the bus
+/// carried it (arrays in [`TrajectoryLayout`] order), checking every array's length.
+pub fn decode_trajectory_payload(data: &[u8]) -> Result<(TrajectoryHeader, Vec<f32>), CdrError> {
     let mut r = CdrReader::new(data)?;
     let mut v = [0u32; 8];
     for slot in v.iter_mut() {
@@ -336,7 +346,14 @@ pub fn decode_trajectory(data: &[u8]) -> Result<RecordedChunk, CdrError> {
         l.next_obs,
         l.len,
     ];
-    let mut non_finite = 0;
+    if l.len > data.len() {
+        return Err(CdrError(format!(
+            "chunk header promises {} floats in {} bytes",
+            l.len,
+            data.len()
+        )));
+    }
+    let mut payload = Vec::with_capacity(l.len);
     for (i, name) in names.iter().enumerate() {
         let bytes = r.f32s()?;
         let want = bounds[i + 1] - bounds[i];
@@ -348,13 +365,14 @@ pub fn decode_trajectory(data: &[u8]) -> Result<RecordedChunk, CdrError> {
                 bytes.len() / 4
             )));
         }
-        non_finite += bytes
-            .chunks_exact(4)
-            .filter(|b| !f32::from_le_bytes([b[0], b[1], b[2], b[3]]).is_finite())
-            .count();
+        payload.extend(
+            bytes
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+        );
     }
     r.done()?;
-    Ok(RecordedChunk { header, non_finite })
+    Ok((header, payload))
 }
 
 #[cfg(test)]
@@ -393,6 +411,8 @@ mod tests {
         let c = decode_trajectory(&bytes).expect("decodes");
         assert_eq!(c.header, h);
         assert_eq!(c.non_finite, 0);
+        let (h2, p2) = decode_trajectory_payload(&bytes).expect("decodes");
+        assert_eq!((h2, p2), (h, payload.clone()));
         // A cut message is refused, not misread.
         assert!(decode_trajectory(&bytes[..bytes.len() - 8]).is_err());
     }

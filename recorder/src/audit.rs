@@ -261,6 +261,41 @@ fn check_message(
     }
 }
 
+/// Calls `f` with every trajectory chunk of a recording, in file order: its header
+/// and its payload in `TrajectoryLayout` order (for analyses of recorded data).
+pub fn for_each_chunk(
+    path: &Path,
+    mut f: impl FnMut(&darl_protocol::bus::TrajectoryHeader, &[f32]),
+) -> Result<u64, RecorderError> {
+    let mut channels: HashMap<u16, String> = HashMap::new();
+    let mut n = 0;
+    let opts = LinearReaderOptions::default()
+        .with_skip_end_magic(true)
+        .with_validate_chunk_crcs(true);
+    let err = walk(path, opts, |r| {
+        match r {
+            Record::Channel(c) => {
+                channels.insert(c.id, c.topic.clone());
+            }
+            Record::Message { header, data }
+                if channels.get(&header.channel_id).map(String::as_str)
+                    == Some(topic::TRAJECTORY) =>
+            {
+                let (h, payload) = record::decode_trajectory_payload(&data)
+                    .map_err(|e| RecorderError::Usage(format!("{}: {e}", path.display())))?;
+                f(&h, &payload);
+                n += 1;
+            }
+            _ => {}
+        }
+        Ok(())
+    })?;
+    match err {
+        Some(e) => Err(RecorderError::Mcap(e)),
+        None => Ok(n),
+    }
+}
+
 /// What [`repair`] kept.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct RepairReport {

@@ -11,6 +11,6 @@ pub mod cli;
 mod error;
 pub mod recorder;
 
-pub use audit::{AuditReport, RepairReport, audit, repair};
+pub use audit::{AuditReport, RepairReport, audit, for_each_chunk, repair};
 pub use error::RecorderError;
 pub use recorder::{RecordStats, RecorderConfig, run};

@@ -731,4 +731,39 @@ mod tests {
         let wrong_head = Mlp::new(7, &[], 1, &[Activation::Linear], 1.0, &mut rng).expect("ok");
         assert!(Discriminator::from_nets(3, 2, wrong_head, None).is_err());
     }
+
+    #[test]
+    fn state_only_variant_reads_the_state_and_ignores_the_action() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let cfg = DiscriminatorConfig::state_only(&[8]);
+        let d = Discriminator::new(3, 2, &cfg, &mut rng).expect("ok");
+        assert!(d.is_state_only() && !d.has_encoders());
+        assert_eq!((d.z_dim(), d.head().sizes()), (3, &[3, 8, 1][..]));
+        let obs = rand_vec(4 * 3, &mut rng);
+        let (a1, a2) = (rand_vec(4 * 2, &mut rng), rand_vec(4 * 2, &mut rng));
+        let mut c = DiscriminatorCache::default();
+        d.forward(&obs, &a1, 4, &mut c).expect("ok");
+        assert_eq!(c.z(), &obs[..]);
+        let first = c.logits().to_vec();
+        d.forward(&obs, &a2, 4, &mut c).expect("ok");
+        assert_eq!(c.logits(), &first[..]);
+        // The action is still checked, so every member of an ensemble reads alike.
+        assert!(d.forward(&obs, &a1[..6], 4, &mut c).is_err());
+        let mut grads = vec![0.0; d.n_params()];
+        d.backward(&obs, &a1, &mut c, &[1.0; 4], None, &mut grads)
+            .expect("ok");
+        assert!(grads.iter().any(|g| *g != 0.0));
+        let with_encoders = DiscriminatorConfig {
+            state_only: true,
+            ..small()
+        };
+        assert!(Discriminator::new(3, 2, &with_encoders, &mut rng).is_err());
+        let head = d.head().clone();
+        assert!(Discriminator::state_only_from_net(3, 2, head.clone()).is_ok());
+        assert!(Discriminator::state_only_from_net(4, 2, head.clone()).is_err());
+        assert!(
+            Discriminator::from_nets(3, 2, head, None).is_err(),
+            "needs [s | a]"
+        );
+    }
 }

@@ -2,8 +2,14 @@
 //!
 //! - [`loss`]: stable GAIL BCE from logits and the training reward `−log(1 − D)`.
 //! - [`Discriminator`]: encoders `E_s`, `E_a` and head `D(z)` (DARL), or a plain
-//!   `D(s, a)` (GAIL family), with batched forward/backward over flat parameters;
-//!   [`DiscriminatorOptimizer`] steps them with RMSProp.
+//!   `D(s, a)` (GAIL family), or a plain state-only `D(s)` (AIRL-SO's exported `g`),
+//!   with batched forward/backward over flat parameters; [`DiscriminatorOptimizer`]
+//!   steps them (and the AIRL / VAIL nets) with RMSProp.
+//! - [`AirlDiscriminator`]: AIRL-SA / AIRL-SO, logit `g + γ (1 − done) h(s') − h(s) −
+//!   log π(a|s)`; exports `g` as a member for [`RewardForm::MeanLogit`].
+//! - [`VailDiscriminator`]: VAIL's stochastic encoder `N(μ, σ²)`, linear `D(z)`, KL
+//!   bottleneck with adaptive `β`; exports `D ∘ E^μ` as a plain member for
+//!   [`RewardForm::MeanProbability`].
 //! - [`TransitionNet`]: `q(s' | z)`, a Gaussian with `tanh` log-variance, trained by
 //!   maximum likelihood; [`Vclub`]: the shuffled vCLUB bound on `I(z; s')`.
 //! - [`DiscriminatorUpdate`]: one update on Eq. 7 (GAIL loss + η · vCLUB).
@@ -15,6 +21,7 @@
 //! and `q` are normalized, the ensemble normalizes raw observations itself.
 #![deny(missing_docs)]
 
+mod airl;
 mod discriminator;
 mod ensemble;
 mod error;
@@ -23,8 +30,10 @@ mod optimizer;
 pub mod paper;
 mod transition;
 mod update;
+mod vail;
 mod vclub;
 
+pub use airl::{AirlBatch, AirlCache, AirlConfig, AirlDiscriminator};
 pub use discriminator::{
     Discriminator, DiscriminatorCache, DiscriminatorConfig, EncoderConfig, EncodersConfig,
 };
@@ -36,4 +45,5 @@ pub use loss::{GailBce, bce_with_logits, gail_bce, sigmoid, softplus, training_r
 pub use optimizer::DiscriminatorOptimizer;
 pub use transition::{TransitionCache, TransitionConfig, TransitionNet, TransitionStats};
 pub use update::{DiscriminatorBatch, DiscriminatorUpdate, UpdateStats};
+pub use vail::{VailCache, VailConfig, VailDiscriminator, VailStats};
 pub use vclub::Vclub;
