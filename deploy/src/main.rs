@@ -132,7 +132,7 @@ enum Command {
     Learn {
         #[arg(long)]
         task: Task,
-        /// darl, gail, gail-b, gail-e (gail-dac, vail, airl-sa, airl-so: not yet).
+        /// darl, gail, gail-b, gail-dac, gail-e, vail, airl-sa, airl-so.
         #[arg(long, default_value = "darl")]
         algo: darl_learner::Algo,
         /// tiny: 10 iterations of 1,000-sample rounds (about a minute); paper: 100

@@ -62,12 +62,9 @@ impl Algo {
         matches!(self, Algo::GailB | Algo::GailDac)
     }
 
-    /// Whether this build implements it (the others are refused with a message).
+    /// Whether this build implements it (all of them do).
     pub fn implemented(self) -> bool {
-        matches!(
-            self,
-            Algo::Darl | Algo::Gail | Algo::GailB | Algo::GailDac | Algo::GailE
-        )
+        true
     }
 }
 

@@ -20,6 +20,7 @@ pub mod gae;
 pub mod memory;
 pub mod ppo;
 pub mod reward_learner;
+mod reward_model;
 pub mod rollout;
 pub mod wire;
 pub mod worker;

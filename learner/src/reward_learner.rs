@@ -18,15 +18,16 @@
 //! exceed the bounds, the expert's never do: unclipped, D could tell them apart by
 //! magnitude alone). `q` predicts the normalized next state.
 
+use crate::agent::Agent;
 use crate::algo::Algo;
 use crate::error::LearnerError;
 use crate::expert::Demos;
 use crate::memory::Memory;
+use crate::reward_model::{Model, ModelCache, Rows};
 use crate::rollout::Rollout;
 use darl_nn::RunningNorm;
 use darl_reward::{
-    Discriminator, DiscriminatorBatch, DiscriminatorCache, DiscriminatorConfig,
-    DiscriminatorOptimizer, DiscriminatorUpdate, Ensemble, Member, RewardForm, TransitionCache,
+    Discriminator, DiscriminatorOptimizer, Ensemble, Member, RewardForm, TransitionCache,
     TransitionConfig, TransitionNet, paper,
 };
 use darl_sim::Task;
@@ -145,9 +146,19 @@ pub struct RewardStats {
 /// Scratch buffers (not part of a checkpoint).
 #[derive(Debug, Default, Clone)]
 struct Scratch {
-    update: DiscriminatorUpdate,
-    cache: DiscriminatorCache,
+    model: ModelCache,
     q_cache: TransitionCache,
+    /// This round's terminal flags and `log π` (AIRL), aligned with `l_*`.
+    l_done: Vec<bool>,
+    l_logp: Vec<f32>,
+    /// `log π` of the expert rows under the current policy (AIRL).
+    e_logp: Vec<f32>,
+    done: Vec<bool>,
+    logp: Vec<f32>,
+    mb_done: Vec<bool>,
+    mb_logp: Vec<f32>,
+    pi_cache: darl_nn::MlpCache,
+    pi_norm: Vec<f32>,
     /// This round's `B^π` as the discriminator sees it.
     l_obs: Vec<f32>,
     l_act: Vec<f32>,
@@ -186,7 +197,12 @@ pub struct RewardLearner {
     expert_obs: Vec<f32>,
     expert_act: Vec<f32>,
     expert_next: Vec<f32>,
-    disc: Discriminator,
+    /// Terminal flags of the expert rows (absorbing rows count as terminal).
+    expert_done: Vec<bool>,
+    /// Raw observations and actions of the real expert rows, for `log π` (AIRL).
+    expert_raw_obs: Vec<f32>,
+    expert_raw_act: Vec<f32>,
+    model: Model,
     opt: DiscriminatorOptimizer,
     q: Option<TransitionNet>,
     members: Vec<Member>,
@@ -196,6 +212,31 @@ pub struct RewardLearner {
     rounds: u32,
     #[serde(skip)]
     s: Scratch,
+}
+
+/// Discount of PPO (and of AIRL's shaping and DAC's absorbing value).
+const GAMMA: f32 = 0.99;
+
+/// `log π(a|s)` of raw `obs` (`[n, od]`) and `act` (`[n, ad]`) under `agent`.
+fn log_pi(
+    agent: &Agent,
+    obs: &[f32],
+    act: &[f32],
+    out: &mut Vec<f32>,
+    norm: &mut Vec<f32>,
+    cache: &mut darl_nn::MlpCache,
+) {
+    let ad = agent.policy.act_dim();
+    let n = act.len() / ad;
+    norm.resize(obs.len(), 0.0);
+    agent.obs_norm.normalize(obs, norm);
+    let mean = agent.policy.mean(norm, n, cache);
+    out.clear();
+    out.extend(
+        mean.chunks_exact(ad)
+            .zip(act.chunks_exact(ad))
+            .map(|(m, a)| agent.policy.log_prob(m, a)),
+    );
 }
 
 /// Rows `(s, a, s')` in the discriminator's space.
@@ -299,22 +340,24 @@ impl RewardLearner {
         if absorbing {
             expert.push_absorbing(&demos.terminated, od, ad);
         }
+        let mut expert_done = demos.terminated.clone();
+        expert_done.resize(expert.act.len() / ad, true);
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_D15C);
-        let disc_cfg = match config.algo {
-            Algo::Darl => DiscriminatorConfig::darl(),
-            _ => DiscriminatorConfig::gail(),
-        };
-        let disc = Discriminator::new(d_obs_dim, ad, &disc_cfg, &mut rng)?;
-        let opt = DiscriminatorOptimizer::new(&disc, config.disc_lr);
-        let q = if config.eta > 0.0 {
-            Some(TransitionNet::new(
-                disc.z_dim(),
+        let model = Model::new(config.algo, d_obs_dim, ad, GAMMA, &mut rng)?;
+        let opt = model.optimizer(config.disc_lr);
+        let q = match (config.eta > 0.0, model.encoders()) {
+            (true, Some(d)) => Some(TransitionNet::new(
+                d.z_dim(),
                 od,
                 &TransitionConfig::paper(),
                 &mut rng,
-            )?)
-        } else {
-            None
+            )?),
+            (true, None) => {
+                return Err(LearnerError::Mismatch(
+                    "η > 0 needs a model with encoders (darl)".into(),
+                ));
+            }
+            (false, _) => None,
         };
         Ok(Self {
             memory: Memory::new(d_obs_dim, ad, config.memory_capacity),
@@ -328,7 +371,10 @@ impl RewardLearner {
             expert_obs: expert.obs,
             expert_act: expert.act,
             expert_next: expert.next,
-            disc,
+            expert_done,
+            expert_raw_obs: demos.obs.clone(),
+            expert_raw_act: demos.acts.clone(),
+            model,
             opt,
             q,
             members: Vec::new(),
@@ -368,6 +414,13 @@ impl RewardLearner {
         }
         (self.s.l_obs, self.s.l_act, self.s.l_next) = (t.obs, t.act, t.next);
         self.s.n_real = ro.len();
+        let rows = self.s.l_act.len() / self.act_dim;
+        self.s.l_done.clear();
+        self.s.l_done.extend_from_slice(&ro.terminated);
+        self.s.l_done.resize(rows, true);
+        self.s.l_logp.clear();
+        self.s.l_logp.extend_from_slice(&ro.logp);
+        self.s.l_logp.resize(rows, 0.0);
     }
 
     /// Replaces the rewards of `ro` with `r̂ = −log(1 − D(E(s, a)))`; returns their mean.
@@ -376,20 +429,22 @@ impl RewardLearner {
         let n = ro.len();
         let rows = self.s.l_act.len() / self.act_dim;
         self.s.rewards.resize(rows, 0.0);
-        self.disc.training_rewards(
-            &self.s.l_obs,
-            &self.s.l_act,
-            rows,
-            &mut self.s.rewards,
-            &mut self.s.cache,
-        )?;
+        let s = &mut self.s;
+        let batch = Rows {
+            obs: &s.l_obs,
+            act: &s.l_act,
+            next: &s.l_next,
+            done: &s.l_done,
+            log_pi: &s.l_logp,
+        };
+        self.model
+            .training_rewards(&batch, &mut s.rewards, &mut s.model)?;
         ro.rewards.copy_from_slice(&self.s.rewards[..n]);
         if self.config.algo == Algo::GailDac && rows > n {
             // DAC: a terminal step leads into the absorbing state, which loops on itself
             // forever: add its discounted reward instead of cutting the return to 0.
             let r_abs = self.s.rewards[n];
-            let gamma = 0.99f32;
-            let bonus = gamma * r_abs / (1.0 - gamma);
+            let bonus = GAMMA * r_abs / (1.0 - GAMMA);
             for (r, &t) in ro.rewards.iter_mut().zip(&ro.terminated) {
                 if t {
                     *r += bonus;
@@ -400,9 +455,14 @@ impl RewardLearner {
         Ok(rewards.iter().map(|&r| r as f64).sum::<f64>() / n.max(1) as f64)
     }
 
-    /// Call after the PPO update on `ro` (the batch [`RewardLearner::relabel`] saw).
+    /// Call after the PPO update on `ro` (the batch [`RewardLearner::relabel`] saw)
+    /// with the updated `agent` (AIRL's discriminator contains its `log π`).
     /// Returns the iteration's statistics when this round completed one.
-    pub fn after_round(&mut self, ro: &Rollout) -> Result<Option<RewardStats>, LearnerError> {
+    pub fn after_round(
+        &mut self,
+        ro: &Rollout,
+        agent: &Agent,
+    ) -> Result<Option<RewardStats>, LearnerError> {
         if self.s.l_act.len() < ro.len() * self.act_dim {
             self.prepare(ro);
         }
@@ -413,6 +473,26 @@ impl RewardLearner {
             return Ok(None);
         }
         self.iteration += 1;
+        if self.model.needs_log_pi() {
+            // log π of both classes under the current policy.
+            let s = &mut self.s;
+            log_pi(
+                agent,
+                &ro.obs,
+                &ro.actions,
+                &mut s.l_logp,
+                &mut s.pi_norm,
+                &mut s.pi_cache,
+            );
+            log_pi(
+                agent,
+                &self.expert_raw_obs,
+                &self.expert_raw_act,
+                &mut s.e_logp,
+                &mut s.pi_norm,
+                &mut s.pi_cache,
+            );
+        }
         let mut stats = RewardStats {
             iteration: self.iteration,
             transition_mse: f32::NAN,
@@ -426,25 +506,11 @@ impl RewardLearner {
                 stats.transition_mse = self.transition_step()?;
             }
         }
-        let (dod, ad) = (self.d_obs_dim, self.act_dim);
-        let (n, n_e) = (ro.len(), self.n_expert);
-        stats.d_expert = self.disc.mean_probability(
-            &self.expert_obs[..n_e * dod],
-            &self.expert_act[..n_e * ad],
-            n_e,
-            &mut self.s.cache,
-        )?;
-        stats.d_learner = self.disc.mean_probability(
-            &self.s.l_obs[..n * dod],
-            &self.s.l_act[..n * ad],
-            n,
-            &mut self.s.cache,
-        )?;
+        (stats.d_expert, stats.d_learner) = self.mean_outputs()?;
         if (self.config.algo.uses_ensemble() || self.config.keep_snapshots)
             && (self.iteration as usize - 1) % self.config.backup_interval == 0
         {
-            self.members.push(Member::new(
-                self.disc.clone(),
+            self.members.push(self.model.member(
                 stats.d_expert,
                 stats.d_learner,
                 self.iteration,
@@ -453,6 +519,35 @@ impl RewardLearner {
         stats.members = self.members.len();
         stats.memory = self.memory.len();
         Ok(Some(stats))
+    }
+
+    /// Mean D on the real expert rows and on the last batch's real rows.
+    fn mean_outputs(&mut self) -> Result<(f32, f32), LearnerError> {
+        let (dod, ad) = (self.d_obs_dim, self.act_dim);
+        let (n, n_e) = (self.s.n_real, self.n_expert);
+        self.s.e_logp.resize(self.expert_done.len(), 0.0);
+        let s = &mut self.s;
+        let expert = Rows {
+            obs: &self.expert_obs[..n_e * dod],
+            act: &self.expert_act[..n_e * ad],
+            next: &self.expert_next[..n_e * dod],
+            done: &self.expert_done[..n_e],
+            log_pi: &s.e_logp[..n_e],
+        };
+        let d_e = self.model.mean_probability(&expert, &mut s.model)?;
+        let d_l = if n == 0 {
+            0.5
+        } else {
+            let learner = Rows {
+                obs: &s.l_obs[..n * dod],
+                act: &s.l_act[..n * ad],
+                next: &s.l_next[..n * dod],
+                done: &s.l_done[..n],
+                log_pi: &s.l_logp[..n],
+            };
+            self.model.mean_probability(&learner, &mut s.model)?
+        };
+        Ok((d_e, d_l))
     }
 
     /// One discriminator update: `n` learner rows (this batch, or drawn from `R` for
@@ -469,19 +564,29 @@ impl RewardLearner {
         s.act.clear();
         s.next.clear();
         s.is_expert.clear();
+        s.done.clear();
+        s.logp.clear();
         if self.config.algo.uses_replay() {
+            // The replay methods are GAIL variants: no done flags or log π needed.
             self.memory
                 .sample_into(n, &mut self.rng, &mut s.obs, &mut s.act, &mut s.next);
+            s.done.resize(s.act.len() / ad, false);
+            s.logp.resize(s.act.len() / ad, 0.0);
         } else {
             s.obs.extend_from_slice(&s.l_obs);
             s.act.extend_from_slice(&s.l_act);
             s.next.extend_from_slice(&s.l_next);
+            s.done.extend_from_slice(&s.l_done);
+            s.logp.extend_from_slice(&s.l_logp);
         }
         let n_l = s.act.len() / ad;
         s.is_expert.resize(n_l, false);
         let n_e = self.expert_act.len() / ad;
+        s.e_logp.resize(n_e, 0.0);
         for _ in 0..n_l {
             let i = rand::Rng::random_range(&mut self.rng, 0..n_e);
+            s.done.push(self.expert_done[i]);
+            s.logp.push(s.e_logp[i]);
             s.obs
                 .extend_from_slice(&self.expert_obs[i * od..(i + 1) * od]);
             s.act
@@ -501,31 +606,37 @@ impl RewardLearner {
             s.mb_act.clear();
             s.mb_next.clear();
             s.mb_is_expert.clear();
+            s.mb_done.clear();
+            s.mb_logp.clear();
             for &r in chunk {
                 let r = r as usize;
                 s.mb_obs.extend_from_slice(&s.obs[r * od..(r + 1) * od]);
                 s.mb_act.extend_from_slice(&s.act[r * ad..(r + 1) * ad]);
                 s.mb_next.extend_from_slice(&s.next[r * od..(r + 1) * od]);
                 s.mb_is_expert.push(s.is_expert[r]);
+                s.mb_done.push(s.done[r]);
+                s.mb_logp.push(s.logp[r]);
             }
             // A minibatch needs both classes for the GAIL loss; with shuffled halves
             // that fails only for absurdly small batches.
             if s.mb_is_expert.iter().all(|&e| e) || s.mb_is_expert.iter().all(|&e| !e) {
                 continue;
             }
-            let batch = DiscriminatorBatch {
+            let batch = Rows {
                 obs: &s.mb_obs,
                 act: &s.mb_act,
-                next_obs: (eta > 0.0).then_some(&s.mb_next[..]),
-                is_expert: &s.mb_is_expert,
+                next: &s.mb_next,
+                done: &s.mb_done,
+                log_pi: &s.mb_logp,
             };
-            let u = s.update.step(
-                &mut self.disc,
+            let u = self.model.step(
                 &mut self.opt,
                 self.q.as_ref(),
                 &batch,
+                &s.mb_is_expert,
                 eta,
                 &mut self.rng,
+                &mut s.model,
             )?;
             stats.bce = u.bce;
             stats.mi = u.mi;
@@ -557,10 +668,10 @@ impl RewardLearner {
                 .extend_from_slice(&self.expert_next[i * od..(i + 1) * od]);
         }
         let b = s.act.len() / ad;
-        let Some(q) = self.q.as_mut() else {
+        let (Some(q), Some(enc)) = (self.q.as_mut(), self.model.encoders()) else {
             return Ok(f32::NAN);
         };
-        let z = self.disc.encode(&s.obs, &s.act, b, &mut s.cache)?.to_vec();
+        let z = enc.encode(&s.obs, &s.act, b, &mut s.model.disc)?.to_vec();
         Ok(q.train_step(&z, &s.next, b, &mut s.q_cache)?.mse)
     }
 
@@ -575,7 +686,7 @@ impl RewardLearner {
             format!("{}-snapshots", self.config.algo),
             self.norm.clone(),
             self.members.clone(),
-            RewardForm::MeanProbability,
+            self.model.single_form(),
         )?))
     }
 
@@ -591,34 +702,17 @@ impl RewardLearner {
             }
             (self.members.clone(), RewardForm::darl())
         } else {
-            let (dod, ad) = (self.d_obs_dim, self.act_dim);
-            let n_e = self.n_expert;
-            let d_e = self.disc.mean_probability(
-                &self.expert_obs[..n_e * dod],
-                &self.expert_act[..n_e * ad],
-                n_e,
-                &mut self.s.cache,
-            )?;
-            let n_l = self.s.n_real;
-            let d_l = if n_l > 0 {
-                self.disc.mean_probability(
-                    &self.s.l_obs[..n_l * dod],
-                    &self.s.l_act[..n_l * ad],
-                    n_l,
-                    &mut self.s.cache,
-                )?
-            } else {
-                0.5
+            let (d_e, d_l) = self.mean_outputs()?;
+            let member = match (self.d_obs_dim > self.obs_dim, self.model.discriminator()) {
+                (true, Some(d)) => Member::new(
+                    drop_absorbing_input(d, self.obs_dim)?,
+                    d_e,
+                    d_l,
+                    self.iteration,
+                )?,
+                _ => self.model.member(d_e, d_l, self.iteration)?,
             };
-            let disc = if self.d_obs_dim > self.obs_dim {
-                drop_absorbing_input(&self.disc, self.obs_dim)?
-            } else {
-                self.disc.clone()
-            };
-            (
-                vec![Member::new(disc, d_e, d_l, self.iteration)?],
-                RewardForm::MeanProbability,
-            )
+            (vec![member], self.model.single_form())
         };
         Ok(Ensemble::new(
             &self.task,
@@ -634,6 +728,7 @@ impl RewardLearner {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use darl_reward::DiscriminatorCache;
     use darl_sim::Robot;
 
     fn demos() -> Demos {
@@ -655,7 +750,9 @@ mod tests {
         assert_eq!(rl.expert_obs.len(), (d.len() + terminals) * 12);
         let n = 64;
         let mut with_flag = vec![0.0; n];
-        rl.disc
+        rl.model
+            .discriminator()
+            .expect("plain")
             .probabilities(
                 &rl.expert_obs[..n * 12],
                 &rl.expert_act[..n * 3],

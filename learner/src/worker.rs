@@ -288,7 +288,7 @@ pub fn run(
         };
         let stats = ppo.update(&ro);
         let reward_stats = match reward.as_deref_mut() {
-            Some(r) => r.after_round(&ro)?,
+            Some(r) => r.after_round(&ro, &ppo.agent)?,
             None => None,
         };
         env_steps += ro.len() as u64;

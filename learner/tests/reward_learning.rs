@@ -40,10 +40,13 @@ fn learn(
             .expect("collect");
         let true_rewards = ro.rewards.clone();
         let mean = rl.relabel(&mut ro).expect("relabel");
-        assert!(mean.is_finite() && mean > 0.0, "r = -log(1-D) is positive");
+        assert!(mean.is_finite());
+        if !matches!(algo, Algo::AirlSa | Algo::AirlSo) {
+            assert!(mean > 0.0, "r = -log(1-D) is positive");
+        }
         assert_ne!(ro.rewards, true_rewards, "PPO must see the learned reward");
         ppo.update(&ro);
-        stats.extend(rl.after_round(&ro).expect("after round"));
+        stats.extend(rl.after_round(&ro, &ppo.agent).expect("after round"));
     }
     (rl, stats)
 }
@@ -117,13 +120,15 @@ fn same_seed_same_reward() {
 }
 
 #[test]
-fn demos_of_another_task_and_unimplemented_methods_are_refused() {
+fn demos_of_another_task_and_bad_configs_are_refused() {
     let task = Task::new(Robot::Hopper);
     let rc = RewardConfig::paper(Algo::Gail, task).expect("config");
     let err = RewardLearner::new(rc, task, &demos("walker2d"), 0).expect_err("wrong demos");
     assert!(err.to_string().contains("walker2d"), "{err}");
-    let err = RewardConfig::paper(Algo::Vail, task).expect_err("not implemented");
-    assert!(err.to_string().contains("not implemented"), "{err}");
+    let mut rc = RewardConfig::paper(Algo::Gail, task).expect("config");
+    rc.eta = 0.1;
+    let err = RewardLearner::new(rc, task, &demos("hopper"), 0).expect_err("eta for gail");
+    assert!(err.to_string().contains("only darl uses eta"), "{err}");
 }
 
 #[test]
@@ -145,5 +150,27 @@ fn gail_b_and_gail_dac_learn_from_the_replay_buffer() {
             expert > idle,
             "{algo}: expert {expert} vs zero actions {idle}"
         );
+    }
+}
+
+#[test]
+fn airl_and_vail_learn_and_export_their_transfer_rewards() {
+    for algo in [Algo::AirlSo, Algo::AirlSa, Algo::Vail] {
+        let (mut rl, stats) = learn(algo, 4, 4);
+        let last = stats.last().expect("stats");
+        assert!(last.d_expert > last.d_learner, "{algo}: {last:?}");
+        let (expert, idle, e) = rewards_on_expert_and_idle(&mut rl);
+        assert_eq!(e.len(), 1, "{algo}");
+        match algo {
+            // AIRL-SO's transfer reward g(s) cannot see the action.
+            Algo::AirlSo => assert!((expert - idle).abs() < 1e-6, "{expert} vs {idle}"),
+            _ => assert!(expert != idle, "{algo}: the reward reads the action"),
+        }
+        let form = format!("{:?}", e.form());
+        if algo == Algo::Vail {
+            assert!(form.contains("MeanProbability"), "{form}");
+        } else {
+            assert!(form.contains("MeanLogit"), "{form}");
+        }
     }
 }

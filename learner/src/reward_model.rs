@@ -1,0 +1,255 @@
+//! The trainable reward model behind each method, with one interface for the
+//! reward learner: DARL's encoders + discriminator and the GAIL family's plain
+//! discriminator, AIRL's `g + γh(s') − h(s)`, and VAIL's stochastic bottleneck.
+
+use crate::algo::Algo;
+use crate::error::LearnerError;
+use darl_reward::{
+    AirlBatch, AirlCache, AirlDiscriminator, Discriminator, DiscriminatorBatch, DiscriminatorCache,
+    DiscriminatorConfig, DiscriminatorOptimizer, DiscriminatorUpdate, Member, RewardForm,
+    TransitionNet, VailCache, VailConfig, VailDiscriminator, sigmoid,
+};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+/// Rows in the model's space; `done` and `log_pi` matter to AIRL only.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Rows<'a> {
+    /// `[B, d_obs_dim]` normalized states.
+    pub obs: &'a [f32],
+    /// `[B, act_dim]` clipped actions.
+    pub act: &'a [f32],
+    /// `[B, d_obs_dim]` normalized next states.
+    pub next: &'a [f32],
+    /// `[B]` true terminations.
+    pub done: &'a [bool],
+    /// `[B]` `log π(a|s)` of the current policy.
+    pub log_pi: &'a [f32],
+}
+
+impl Rows<'_> {
+    fn len(&self) -> usize {
+        self.done.len()
+    }
+
+    fn airl(&self) -> AirlBatch<'_> {
+        AirlBatch {
+            obs: self.obs,
+            act: self.act,
+            next_obs: self.next,
+            done: self.done,
+            log_pi: self.log_pi,
+        }
+    }
+}
+
+/// What one minibatch step measured.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct StepStats {
+    pub bce: f32,
+    pub mi: f32,
+    pub acc_expert: f32,
+    pub acc_learner: f32,
+}
+
+/// Scratch of every model kind.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct ModelCache {
+    pub disc: DiscriminatorCache,
+    airl: AirlCache,
+    vail: VailCache,
+    update: DiscriminatorUpdate,
+    logits: Vec<f32>,
+}
+
+/// One method's trainable model.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) enum Model {
+    /// DARL (encoders) and GAIL, GAIL-B, GAIL-DAC, GAIL-E (plain D(s, a)).
+    Disc(Discriminator),
+    /// AIRL-SA / AIRL-SO.
+    Airl(AirlDiscriminator),
+    /// VAIL.
+    Vail(VailDiscriminator),
+}
+
+impl Model {
+    /// The paper's model of `algo` for `d_obs_dim`-wide states.
+    pub fn new(
+        algo: Algo,
+        d_obs_dim: usize,
+        act_dim: usize,
+        gamma: f32,
+        rng: &mut impl Rng,
+    ) -> Result<Self, LearnerError> {
+        Ok(match algo {
+            Algo::Darl => Model::Disc(Discriminator::new(
+                d_obs_dim,
+                act_dim,
+                &DiscriminatorConfig::darl(),
+                rng,
+            )?),
+            Algo::Gail | Algo::GailB | Algo::GailDac | Algo::GailE => Model::Disc(
+                Discriminator::new(d_obs_dim, act_dim, &DiscriminatorConfig::gail(), rng)?,
+            ),
+            Algo::AirlSa | Algo::AirlSo => Model::Airl(AirlDiscriminator::new(
+                d_obs_dim,
+                act_dim,
+                algo == Algo::AirlSo,
+                gamma,
+                rng,
+            )?),
+            Algo::Vail => Model::Vail(VailDiscriminator::new(
+                d_obs_dim,
+                act_dim,
+                &VailConfig::paper(),
+                rng,
+            )?),
+        })
+    }
+
+    /// RMSProp over its parameters.
+    pub fn optimizer(&self, lr: f32) -> DiscriminatorOptimizer {
+        match self {
+            Model::Disc(d) => DiscriminatorOptimizer::new(d, lr),
+            Model::Airl(a) => a.optimizer(lr),
+            Model::Vail(v) => v.optimizer(lr),
+        }
+    }
+
+    /// Whether it needs `log π` of its rows (AIRL's discriminator contains π).
+    pub fn needs_log_pi(&self) -> bool {
+        matches!(self, Model::Airl(_))
+    }
+
+    /// The discriminator whose encoders the transition net reads (DARL).
+    pub fn encoders(&self) -> Option<&Discriminator> {
+        match self {
+            Model::Disc(d) if d.has_encoders() => Some(d),
+            _ => None,
+        }
+    }
+
+    /// The reward PPO trains on while the reward is learned (`[B]` into `out`).
+    pub fn training_rewards(
+        &self,
+        rows: &Rows<'_>,
+        out: &mut [f32],
+        c: &mut ModelCache,
+    ) -> Result<(), LearnerError> {
+        let n = rows.len();
+        match self {
+            Model::Disc(d) => d.training_rewards(rows.obs, rows.act, n, out, &mut c.disc)?,
+            Model::Airl(a) => a.policy_rewards(&rows.airl(), out, &mut c.airl)?,
+            Model::Vail(v) => v.policy_rewards(rows.obs, rows.act, n, out, &mut c.vail)?,
+        }
+        Ok(())
+    }
+
+    /// Mean discriminator output `D` over `rows` (the `D_expert_i`, `D_learner_i` of
+    /// a snapshot; for AIRL, `D_AIRL = σ(f − log π)`).
+    pub fn mean_probability(
+        &self,
+        rows: &Rows<'_>,
+        c: &mut ModelCache,
+    ) -> Result<f32, LearnerError> {
+        let n = rows.len();
+        if n == 0 {
+            return Err(LearnerError::Mismatch("mean D over zero rows".into()));
+        }
+        Ok(match self {
+            Model::Disc(d) => d.mean_probability(rows.obs, rows.act, n, &mut c.disc)?,
+            Model::Airl(a) => {
+                c.logits.resize(n, 0.0);
+                a.policy_rewards(&rows.airl(), &mut c.logits, &mut c.airl)?;
+                c.logits.iter().map(|&l| sigmoid(l) as f64).sum::<f64>() as f32 / n as f32
+            }
+            Model::Vail(v) => {
+                c.logits.resize(n, 0.0);
+                v.deterministic_logits(rows.obs, rows.act, n, &mut c.logits, &mut c.vail)?;
+                c.logits.iter().map(|&l| sigmoid(l) as f64).sum::<f64>() as f32 / n as f32
+            }
+        })
+    }
+
+    /// One RMSProp step on a minibatch of both classes (DARL: Eq. 7 with `eta` and
+    /// `q`; VAIL: its bottleneck loss with adaptive β).
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        opt: &mut DiscriminatorOptimizer,
+        q: Option<&TransitionNet>,
+        rows: &Rows<'_>,
+        is_expert: &[bool],
+        eta: f32,
+        rng: &mut impl Rng,
+        c: &mut ModelCache,
+    ) -> Result<StepStats, LearnerError> {
+        let batch = DiscriminatorBatch {
+            obs: rows.obs,
+            act: rows.act,
+            next_obs: (eta > 0.0).then_some(rows.next),
+            is_expert,
+        };
+        Ok(match self {
+            Model::Disc(d) => {
+                let u = c.update.step(d, opt, q, &batch, eta, rng)?;
+                StepStats {
+                    bce: u.bce,
+                    mi: u.mi,
+                    acc_expert: u.acc_expert,
+                    acc_learner: u.acc_learner,
+                }
+            }
+            Model::Airl(a) => {
+                let u = a.update(opt, &rows.airl(), is_expert, &mut c.airl)?;
+                StepStats {
+                    bce: u.loss,
+                    mi: 0.0,
+                    acc_expert: u.acc_expert,
+                    acc_learner: u.acc_learner,
+                }
+            }
+            Model::Vail(v) => {
+                let u = v.update(opt, &batch, rng, &mut c.vail)?;
+                StepStats {
+                    bce: u.bce,
+                    // The bottleneck's KL takes the MI column for VAIL.
+                    mi: u.kl,
+                    acc_expert: u.acc_expert,
+                    acc_learner: u.acc_learner,
+                }
+            }
+        })
+    }
+
+    /// A frozen member for the exported ensemble.
+    pub fn member(
+        &self,
+        d_expert: f32,
+        d_learner: f32,
+        iteration: u32,
+    ) -> Result<Member, LearnerError> {
+        Ok(match self {
+            Model::Disc(d) => Member::new(d.clone(), d_expert, d_learner, iteration)?,
+            Model::Airl(a) => a.export_member(d_expert, d_learner, iteration)?,
+            Model::Vail(v) => v.export_member(d_expert, d_learner, iteration)?,
+        })
+    }
+
+    /// The plain discriminator (for GAIL-DAC's export), if it is one.
+    pub fn discriminator(&self) -> Option<&Discriminator> {
+        match self {
+            Model::Disc(d) => Some(d),
+            _ => None,
+        }
+    }
+
+    /// How a single exported member becomes a reward: `−log(1 − D)`, or AIRL's `g`.
+    pub fn single_form(&self) -> RewardForm {
+        match self {
+            Model::Airl(_) => RewardForm::MeanLogit,
+            _ => RewardForm::MeanProbability,
+        }
+    }
+}
