@@ -248,10 +248,10 @@ impl Bus {
         #[cfg(unix)]
         for p in self.segments() {
             use std::os::unix::fs::PermissionsExt;
-            if let Ok(m) = std::fs::metadata(&p) {
-                if m.permissions().mode() & 0o077 != 0 {
-                    let _ = std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600));
-                }
+            if let Ok(m) = std::fs::metadata(&p)
+                && m.permissions().mode() & 0o077 != 0
+            {
+                let _ = std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600));
             }
         }
     }
@@ -610,33 +610,33 @@ async fn supervise(
                 tracing::warn!(actor = i, "no heartbeat for {silence:?}: killing it");
                 let _ = a.kill().await;
             }
-            if let Some(st) = a.try_wait()? {
-                if !st.success() {
-                    restarts += 1;
-                    if restarts > topo.max_restarts {
-                        let _ = learner.kill().await;
-                        bail!(
-                            "actors crashed {restarts} times (see {}/actor-*.log); giving up",
-                            out.display()
-                        );
-                    }
-                    tracing::warn!(actor = i, %st, "actor crashed; restarting");
-                    *a = spawn(
-                        &exe,
-                        &roles.actor(i, true),
-                        &out.join(format!("actor-{i}.log")),
-                    )?;
-                    started[i] = Instant::now();
-                    watch.last_beat.remove(&role);
-                    restarted = true;
+            if let Some(st) = a.try_wait()?
+                && !st.success()
+            {
+                restarts += 1;
+                if restarts > topo.max_restarts {
+                    let _ = learner.kill().await;
+                    bail!(
+                        "actors crashed {restarts} times (see {}/actor-*.log); giving up",
+                        out.display()
+                    );
                 }
+                tracing::warn!(actor = i, %st, "actor crashed; restarting");
+                *a = spawn(
+                    &exe,
+                    &roles.actor(i, true),
+                    &out.join(format!("actor-{i}.log")),
+                )?;
+                started[i] = Instant::now();
+                watch.last_beat.remove(&role);
+                restarted = true;
             }
         }
-        if let Some(r) = recorder.as_mut() {
-            if let Some(st) = r.try_wait()? {
-                tracing::error!(%st, "the recorder died; {} is cut short (darl audit --repair)", mcap_path.display());
-                recorder = None;
-            }
+        if let Some(r) = recorder.as_mut()
+            && let Some(st) = r.try_wait()?
+        {
+            tracing::error!(%st, "the recorder died; {} is cut short (darl audit --repair)", mcap_path.display());
+            recorder = None;
         }
         if restarted {
             write_pids(out, &bus, &learner, &actors, recorder.as_ref())?;

@@ -61,7 +61,7 @@ pub fn load_for(task: Task, path: &std::path::Path) -> Result<PolicyFile> {
 
 enum Kind {
     Zero,
-    Random(ChaCha8Rng),
+    Random(Box<ChaCha8Rng>),
     Agent {
         agent: Box<Agent>,
         cache: MlpCache,
@@ -84,7 +84,7 @@ impl Actor {
                 let mut rng = ChaCha8Rng::seed_from_u64(seed);
                 // A separate stream from the env's reset noise drawn from the same seed.
                 rng.set_stream(7);
-                Kind::Random(rng)
+                Kind::Random(Box::new(rng))
             }
             PolicySpec::File(path) => {
                 let f = load_for(task, path)?;

@@ -164,14 +164,14 @@ fn run_main(a: LearnerArgs) -> Result<()> {
                     .map_or("(from checkpoint)".into(), |p| p.display().to_string())
             ),
         ];
-        if !r.config().algo.uses_ensemble() {
-            if let Some(snaps) = r.snapshots()? {
-                let p = a.out.join("snapshots.ensemble");
-                snaps
-                    .with_provenance(provenance.clone())
-                    .save(&p)
-                    .with_context(|| format!("writing {}", p.display()))?;
-            }
+        if !r.config().algo.uses_ensemble()
+            && let Some(snaps) = r.snapshots()?
+        {
+            let p = a.out.join("snapshots.ensemble");
+            snaps
+                .with_provenance(provenance.clone())
+                .save(&p)
+                .with_context(|| format!("writing {}", p.display()))?;
         }
         let ens = r.export(provenance)?;
         let path = a.out.join("reward.ensemble");

@@ -479,6 +479,8 @@ fn value_loss_and_grad(val: &Mlp, sc: &mut Scratch) -> f32 {
 }
 
 #[cfg(test)]
+// Finite-difference checks perturb parameter k and compare with gradient entry k.
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
 

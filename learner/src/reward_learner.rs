@@ -469,7 +469,7 @@ impl RewardLearner {
         self.memory
             .push(&self.s.l_obs, &self.s.l_act, &self.s.l_next);
         self.rounds += 1;
-        if self.rounds as usize % self.config.g_steps != 0 {
+        if !(self.rounds as usize).is_multiple_of(self.config.g_steps) {
             return Ok(None);
         }
         self.iteration += 1;
@@ -508,7 +508,7 @@ impl RewardLearner {
         }
         (stats.d_expert, stats.d_learner) = self.mean_outputs()?;
         if (self.config.algo.uses_ensemble() || self.config.keep_snapshots)
-            && (self.iteration as usize - 1) % self.config.backup_interval == 0
+            && (self.iteration as usize - 1).is_multiple_of(self.config.backup_interval)
         {
             self.members.push(self.model.member(
                 stats.d_expert,

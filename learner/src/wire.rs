@@ -96,6 +96,7 @@ pub fn unpack_policy(
 }
 
 /// The header of a chunk holding all of `ro` (one actor's envs).
+#[allow(clippy::too_many_arguments)] // one argument per header field the caller knows
 pub fn chunk_header(
     ro: &Rollout,
     obs_dim: usize,

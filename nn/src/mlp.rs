@@ -217,6 +217,8 @@ impl Mlp {
 }
 
 #[cfg(test)]
+// Finite-difference checks perturb parameter k and compare with gradient entry k.
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
     use rand::SeedableRng;

@@ -92,7 +92,7 @@ impl CdrWriter {
         Self { buf }
     }
     fn align(&mut self, n: usize) {
-        while (self.buf.len() - 4) % n != 0 {
+        while !(self.buf.len() - 4).is_multiple_of(n) {
             self.buf.push(0);
         }
     }
@@ -131,7 +131,7 @@ impl<'a> CdrReader<'a> {
         Ok(Self { data, pos: 4 })
     }
     fn align(&mut self, n: usize) {
-        while (self.pos - 4) % n != 0 {
+        while !(self.pos - 4).is_multiple_of(n) {
             self.pos += 1;
         }
     }

@@ -118,10 +118,8 @@ pub fn audit(path: &Path) -> Result<AuditReport, RecorderError> {
             Record::DataEnd(_) => in_summary = true,
             Record::Footer(_) => rep.complete = true,
             Record::Statistics(s) => stats_count = Some(s.message_count),
-            Record::Metadata(m) => {
-                if !in_summary {
-                    rep.metadata.insert(m.name.clone(), m.metadata.clone());
-                }
+            Record::Metadata(m) if !in_summary => {
+                rep.metadata.insert(m.name.clone(), m.metadata.clone());
             }
             Record::Message { header, data } => {
                 let Some(t) = channels.get(&header.channel_id).cloned() else {
@@ -163,13 +161,13 @@ pub fn audit(path: &Path) -> Result<AuditReport, RecorderError> {
     } else if !rep.complete {
         rep.violation("file has no footer (recorder killed?)".into());
     }
-    if let Some(n) = stats_count {
-        if n != rep.messages {
-            rep.violation(format!(
-                "summary statistics count {n} messages, the data section holds {}",
-                rep.messages
-            ));
-        }
+    if let Some(n) = stats_count
+        && n != rep.messages
+    {
+        rep.violation(format!(
+            "summary statistics count {n} messages, the data section holds {}",
+            rep.messages
+        ));
     }
     if rep.messages == 0 {
         rep.violation("no messages recorded".into());
@@ -340,21 +338,17 @@ pub fn repair(input: &Path, out: &Path) -> Result<RepairReport, RecorderError> {
         match r {
             Record::DataEnd(_) => in_summary = true,
             _ if in_summary => {}
-            Record::Schema { header, data } => {
-                if schemas.insert(header.id) {
-                    w.add_schema_with_id(header.id, &header.name, &header.encoding, &data)?;
-                }
+            Record::Schema { header, data } if schemas.insert(header.id) => {
+                w.add_schema_with_id(header.id, &header.name, &header.encoding, &data)?;
             }
-            Record::Channel(c) => {
-                if chans.insert(c.id) {
-                    w.add_channel_with_id(
-                        c.id,
-                        c.schema_id,
-                        &c.topic,
-                        &c.message_encoding,
-                        &c.metadata,
-                    )?;
-                }
+            Record::Channel(c) if chans.insert(c.id) => {
+                w.add_channel_with_id(
+                    c.id,
+                    c.schema_id,
+                    &c.topic,
+                    &c.message_encoding,
+                    &c.metadata,
+                )?;
             }
             Record::Message { header, data } => {
                 w.write_to_known_channel(&header, &data)?;

@@ -233,7 +233,7 @@ impl Env {
     /// far (summed in step order, as the vector env does).
     pub fn restore(&mut self, snap: &EnvSnapshot, obs: &mut [f32]) -> Result<f32, SimError> {
         let ad = self.task.act_dim();
-        if snap.actions.len() % ad != 0
+        if !snap.actions.len().is_multiple_of(ad)
             || snap.actions.len() / ad >= self.max_episode_steps as usize
         {
             return Err(SimError::InvalidParam(format!(
