@@ -3,7 +3,9 @@
 //! 1. PPO on the true reward through the bus, recorded: the recording holds every
 //!    iteration's data `B_i`.
 //! 2. GAIL with every iteration's discriminator kept (`snapshots.ensemble`); DARL
-//!    (`reward.ensemble`, one member per iteration).
+//!    (`reward.ensemble`, one member per iteration). All three runs get the same
+//!    env-step budget (DARL's iterations × its g_steps rounds), and the matrices
+//!    compare them at the same env steps: the end of each DARL iteration.
 //! 3. For every saved discriminator `D_k` (GAIL) or ensemble of the first `k` members
 //!    (DARL) and every `B_i`: the classification precision `P = 1 − mean D` and the
 //!    derived reward `R = mean −log(1 − D)` (for DARL, D is the ensemble's mean clipped
@@ -29,8 +31,9 @@ use std::path::{Path, PathBuf};
 pub struct Config {
     /// Task (the paper uses halfcheetah: fixed-length episodes).
     pub task: Task,
-    /// Iterations of each run (PPO rounds of the true-reward run; iterations of
-    /// Algorithm 2 for GAIL and DARL).
+    /// Iterations of DARL's Algorithm 2. Every run gets the same env-step budget:
+    /// `iterations × g_steps(darl)` PPO rounds of 10,000 samples (true-reward PPO
+    /// and GAIL, whose g_steps is 1, run that many rounds too).
     pub iterations: u32,
     /// Seed of all runs.
     pub seed: u64,
@@ -65,12 +68,17 @@ pub struct Matrices {
 pub struct Report {
     /// Task.
     pub task: String,
-    /// Iterations per run.
+    /// DARL iterations (see [`Config::iterations`]).
     pub iterations: u32,
+    /// PPO rounds of 10,000 samples of every run.
+    pub rounds: u32,
+    /// Env steps at which the data and the reward models are taken (columns and rows
+    /// of the matrices): the end of every DARL iteration.
+    pub env_steps: Vec<u64>,
     /// Rows evaluated per data iteration.
     pub rows_per_iteration: usize,
-    /// True return of each data iteration, estimated as 1000 × the mean true reward
-    /// per step (episodes of the task have a fixed length of 1000).
+    /// True return of the data at each of `env_steps`, estimated as 1000 × the mean
+    /// true reward per step of that round (the task's episodes last 1000 steps).
     pub true_return: Vec<f64>,
     /// GAIL's saved discriminators.
     pub gail: Matrices,
@@ -80,8 +88,10 @@ pub struct Report {
     pub commands: Vec<String>,
 }
 
-fn done(run: &Path, file: &str) -> bool {
+/// Whether `run` holds `file` and all `rounds` rounds (a stage to skip on resume).
+fn done(run: &Path, file: &str, rounds: u32) -> bool {
     run.join(file).exists()
+        && crate::launch::read_progress(&run.join("metrics.jsonl")).0 == rounds as usize
 }
 
 /// Runs (or resumes) the analysis; returns the report (also written to
@@ -90,16 +100,19 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
     std::fs::create_dir_all(&cfg.out)?;
     let (envs, steps, _) = Scale::Paper.shape(2);
     let mut commands = Vec::new();
+    let g_darl = darl_learner::RewardConfig::paper(Algo::Darl, cfg.task)?.g_steps as u32;
+    let g_gail = darl_learner::RewardConfig::paper(Algo::Gail, cfg.task)?.g_steps as u32;
+    let rounds = cfg.iterations * g_darl;
     // 1. True-reward PPO, recorded.
     let ppo_dir = cfg.out.join("true-reward");
-    let mut topo = Topology::new(cfg.task, 2, envs, steps, cfg.iterations);
+    let mut topo = Topology::new(cfg.task, 2, envs, steps, rounds);
     topo.seed = cfg.seed;
     topo.checkpoint_every = 0;
     commands.push(format!(
         "true-reward PPO: {}",
         toml::to_string(&topo)?.replace('\n', "; ")
     ));
-    if !done(&ppo_dir, "policy.bin") {
+    if !done(&ppo_dir, "policy.bin", rounds) {
         crate::launch::run(
             &topo,
             &ppo_dir,
@@ -115,7 +128,7 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
         cfg.task,
         Algo::Gail,
         Scale::Paper,
-        Some(cfg.iterations),
+        Some(rounds / g_gail),
         cfg.seed,
         cfg.demos.clone(),
     )?;
@@ -124,7 +137,7 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
         "gail: {}",
         toml::to_string(&gail)?.replace('\n', "; ")
     ));
-    if !done(&gail_dir, "snapshots.ensemble") {
+    if !done(&gail_dir, "snapshots.ensemble", rounds) {
         crate::learn::run(&gail, &gail_dir, progress)?;
     }
     let darl_dir = cfg.out.join("darl");
@@ -140,16 +153,12 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
         "darl: {}",
         toml::to_string(&darl)?.replace('\n', "; ")
     ));
-    if !done(&darl_dir, "reward.ensemble") {
+    if !done(&darl_dir, "reward.ensemble", rounds) {
         crate::learn::run(&darl, &darl_dir, progress)?;
     }
-    // 3. The data of every iteration of the true-reward run.
-    let data = Data::read(
-        &ppo_dir.join("run.mcap"),
-        cfg.task,
-        cfg.iterations,
-        cfg.rows,
-    )?;
+    // 3. The data at the end of every DARL iteration (every g_darl-th round).
+    let versions: Vec<u64> = (1..=cfg.iterations).map(|t| (t * g_darl) as u64).collect();
+    let data = Data::read(&ppo_dir.join("run.mcap"), cfg.task, &versions, cfg.rows)?;
     let (od, ad) = (cfg.task.obs_dim(), cfg.task.act_dim());
     let load = |p: PathBuf| {
         Ensemble::load_for(&p, cfg.task.name(), od, ad)
@@ -157,12 +166,28 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
     };
     let gail_snaps = load(gail_dir.join("snapshots.ensemble"))?;
     let darl_ens = load(darl_dir.join("reward.ensemble"))?;
-    // GAIL: each saved discriminator alone; DARL: the ensemble of the first k members.
-    let gail_m = matrices(&data, gail_snaps.len(), |k| window(&gail_snaps, k - 1..k))?;
-    let darl_m = matrices(&data, darl_ens.len(), |k| window(&darl_ens, 0..k))?;
+    anyhow::ensure!(
+        gail_snaps.len() == rounds as usize && darl_ens.len() == cfg.iterations as usize,
+        "expected {rounds} GAIL snapshots and {} DARL members, found {} and {}",
+        cfg.iterations,
+        gail_snaps.len(),
+        darl_ens.len()
+    );
+    // At the same env steps: GAIL's discriminator of that round alone; DARL's
+    // ensemble of the members up to that iteration.
+    let per = (g_darl / g_gail) as usize;
+    let gail_m = matrices(&data, cfg.iterations as usize, |k| {
+        window(&gail_snaps, k * per - 1..k * per)
+    })?;
+    let darl_m = matrices(&data, cfg.iterations as usize, |k| window(&darl_ens, 0..k))?;
     let report = Report {
         task: cfg.task.name().into(),
         iterations: cfg.iterations,
+        rounds,
+        env_steps: versions
+            .iter()
+            .map(|&v| v * (envs * steps * 2) as u64)
+            .collect(),
         rows_per_iteration: cfg.rows,
         true_return: data.true_return.clone(),
         gail: gail_m,
@@ -190,21 +215,24 @@ struct Data {
 }
 
 impl Data {
-    fn read(mcap: &Path, task: Task, iterations: u32, rows: usize) -> Result<Self> {
+    /// The batches of policy `versions` (in that order) from a recording.
+    fn read(mcap: &Path, task: Task, versions: &[u64], rows: usize) -> Result<Self> {
         let (od, ad) = (task.obs_dim(), task.act_dim());
-        let n_it = iterations as usize;
-        let mut per: Vec<(Vec<f32>, Vec<f32>, f64, usize)> = (0..n_it)
+        let mut per: Vec<(Vec<f32>, Vec<f32>, f64, usize)> = versions
+            .iter()
             .map(|_| (Vec::new(), Vec::new(), 0.0, 0))
             .collect();
         let per_chunk_rows = rows.div_ceil(2).max(1);
         darl_recorder::for_each_chunk(mcap, |h, p| {
-            let v = h.policy_version as usize;
-            if v == 0 || v > n_it || h.obs_dim as usize != od {
+            let Some(v) = versions.iter().position(|&v| v == h.policy_version) else {
+                return;
+            };
+            if h.obs_dim as usize != od {
                 return;
             }
             let l = TrajectoryLayout::new(h);
             let te = (h.steps * h.env_count) as usize;
-            let slot = &mut per[v - 1];
+            let slot = &mut per[v];
             let stride = (te / per_chunk_rows).max(1);
             for k in (0..te).step_by(stride).take(per_chunk_rows) {
                 slot.0
@@ -226,7 +254,12 @@ impl Data {
             true_return: Vec::new(),
         };
         for (i, (o, a, r, n)) in per.into_iter().enumerate() {
-            anyhow::ensure!(n > 0, "{}: no data of iteration {}", mcap.display(), i + 1);
+            anyhow::ensure!(
+                n > 0,
+                "{}: no data of policy version {}",
+                mcap.display(),
+                versions[i]
+            );
             let start = d.act.len() / ad;
             d.obs.extend(o);
             d.act.extend(a);
@@ -337,9 +370,9 @@ fn spearman(a: &[f64], b: &[f64]) -> f64 {
 fn write_pictures(out: &Path, r: &Report) -> Result<()> {
     for (name, m) in [("gail", &r.gail), ("darl", &r.darl)] {
         let who = if name == "gail" {
-            "GAIL discriminator saved at iteration k"
+            "GAIL discriminator at iteration k"
         } else {
-            "DARL ensemble of the first k members"
+            "DARL ensemble at iteration k"
         };
         heat_map(
             &out.join(format!("{name}_precision.png")),
@@ -347,15 +380,15 @@ fn write_pictures(out: &Path, r: &Report) -> Result<()> {
                 "{}: classification precision of the {who} (min-max per row)",
                 r.task
             ),
-            "iteration i of the true-reward PPO run (data B_i)",
-            "k",
+            "data of the true-reward PPO run at iteration i (x 50,000 env steps)",
+            "reward model at iteration k (x 50,000 env steps)",
             &m.precision_normalized,
         )?;
         heat_map(
             &out.join(format!("{name}_derived_reward.png")),
             &format!("{}: derived reward of the {who} (min-max per row)", r.task),
-            "iteration i of the true-reward PPO run (data B_i)",
-            "k",
+            "data of the true-reward PPO run at iteration i (x 50,000 env steps)",
+            "reward model at iteration k (x 50,000 env steps)",
             &m.derived_reward_normalized,
         )?;
     }
