@@ -69,7 +69,7 @@ pub struct NnBench {
 /// Times a Hopper-sized policy step ([11] → 256 → 128 → [3]) at `batch` rows against a
 /// large square GEMM, both single-threaded through `darl_nn::matmul`.
 pub fn nn(batch: usize, reps: usize) -> Result<NnBench> {
-    use darl_nn::{Activation, Adam, Mlp, MlpCache, Trans, matmul};
+    use darl_nn::{Activation, Adam, Mlp, MlpCache};
     use rand::{Rng, SeedableRng};
     anyhow::ensure!(batch > 0 && reps > 0, "--batch and --reps must be positive");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
@@ -101,21 +101,195 @@ pub fn nn(batch: usize, reps: usize) -> Result<NnBench> {
     }
     let step_s = t0.elapsed().as_secs_f64() / reps as f64;
     let flops = 3.0 * net.flops_per_row() as f64 * batch as f64;
-    let n = 1024;
-    let a: Vec<f32> = (0..n * n).map(|_| rng.random_range(-1.0..1.0)).collect();
-    let mut c = vec![0.0; n * n];
-    matmul(&mut c, &a, Trans::No, &a, Trans::No, n, n, n, false);
-    let t0 = Instant::now();
-    let gemm_reps = 5;
-    for _ in 0..gemm_reps {
-        matmul(&mut c, &a, Trans::No, &a, Trans::No, n, n, n, false);
-    }
-    let gemm_s = t0.elapsed().as_secs_f64() / gemm_reps as f64;
     Ok(NnBench {
         batch,
         policy_step_ms: step_s * 1e3,
         policy_step_gflops: flops / step_s / 1e9,
-        gemm_gflops: 2.0 * (n * n * n) as f64 / gemm_s / 1e9,
+        gemm_gflops: gemm_rate(1),
+    })
+}
+
+/// GFLOP/s of 1024×1024×1024 f32 products through `darl_nn::matmul`, one per thread
+/// on `threads` threads at once (the machine's large-GEMM rate on that many cores).
+pub fn gemm_rate(threads: usize) -> f64 {
+    use darl_nn::{Trans, matmul};
+    let n = 1024;
+    let a: Vec<f32> = (0..n * n)
+        .map(|i| ((i % 97) as f32 - 48.0) / 97.0)
+        .collect();
+    let reps = 5;
+    let run = || {
+        let mut c = vec![0.0; n * n];
+        matmul(&mut c, &a, Trans::No, &a, Trans::No, n, n, n, false);
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            matmul(&mut c, &a, Trans::No, &a, Trans::No, n, n, n, false);
+        }
+        t0.elapsed().as_secs_f64()
+    };
+    let secs: Vec<f64> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..threads.max(1)).map(|_| s.spawn(run)).collect();
+        hs.into_iter()
+            .map(|h| h.join().unwrap_or(f64::NAN))
+            .collect()
+    });
+    let slowest = secs.iter().copied().fold(0.0, f64::max);
+    threads.max(1) as f64 * reps as f64 * 2.0 * (n * n * n) as f64 / slowest / 1e9
+}
+
+/// The JSON line `bench reward` prints last.
+#[derive(Debug, Clone, Serialize)]
+pub struct RewardBench {
+    /// Task of the synthetic ensemble.
+    pub task: String,
+    /// Members (DARL-shaped: E_s, E_a, D).
+    pub members: usize,
+    /// Pairs per request.
+    pub pairs: usize,
+    /// Concurrent clients (threads, one connection each).
+    pub clients: usize,
+    /// Requests per client.
+    pub requests: usize,
+    /// Client-side round-trip latency, median, ms.
+    pub p50_ms: f64,
+    /// 99th percentile, ms.
+    pub p99_ms: f64,
+    /// Pairs answered per second over all clients.
+    pub pairs_per_sec: f64,
+    /// FLOPs of the member networks per second (`pairs_per_sec` × FLOPs per pair).
+    pub gflops: f64,
+    /// The machine's large f32 GEMM rate on the server's threads (reference).
+    pub gemm_gflops: f64,
+    /// `gflops / gemm_gflops`.
+    pub gemm_fraction: f64,
+    /// Server evaluation threads.
+    pub server_threads: usize,
+}
+
+/// Starts a reward server (a `darl serve` child on an isolated bus) with a synthetic
+/// ensemble of `members`, drives it with `clients` clients sending `requests`
+/// requests of `pairs` pairs each, and prints one JSON line per client, then the
+/// summary.
+pub fn reward(
+    task: Task,
+    members: usize,
+    pairs: usize,
+    clients: usize,
+    requests: usize,
+    threads: usize,
+) -> Result<RewardBench> {
+    use anyhow::Context;
+    anyhow::ensure!(
+        members > 0 && pairs > 0 && clients > 0 && requests > 0,
+        "--members, --pairs, --clients and --requests must be positive"
+    );
+    let id = format!("rb{}", std::process::id());
+    let root = std::env::temp_dir().join(format!("darl-{id}"));
+    std::fs::create_dir_all(&root)?;
+    let file = root.join("synth.ensemble");
+    let ens =
+        darl_reward::Ensemble::synth(task.name(), task.obs_dim(), task.act_dim(), members, 1)?;
+    ens.save(&file)?;
+    let flops_per_pair = darl_reward_server::Evaluator::new(ens, 1).flops_per_pair() as f64;
+    let gemm = gemm_rate(threads);
+    let ready = root.join("ready");
+    let iox_root = root.join("iox");
+    let mut server = std::process::Command::new(std::env::current_exe()?)
+        .args(["serve", "--ensemble"])
+        .arg(&file)
+        .args(["--prefix", &id, "--root"])
+        .arg(&iox_root)
+        .args([
+            "--audit-every",
+            "0",
+            "--threads",
+            &threads.to_string(),
+            "--ready-file",
+        ])
+        .arg(&ready)
+        .args(["--max-pairs", &pairs.max(1).to_string()])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .context("starting darl serve")?;
+    let t_ready = Instant::now();
+    while !ready.exists() {
+        anyhow::ensure!(
+            t_ready.elapsed() < std::time::Duration::from_secs(30),
+            "the reward server did not start"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let (od, ad) = (task.obs_dim(), task.act_dim());
+    let t0 = Instant::now();
+    let per_client: Vec<Result<Vec<f64>>> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..clients)
+            .map(|c| {
+                let (id, iox_root) = (id.clone(), iox_root.clone());
+                s.spawn(move || -> Result<Vec<f64>> {
+                    let mut client = darl_reward_server::RewardClient::connect(
+                        darl_protocol::bus::service::REWARD,
+                        Some((id, iox_root)),
+                        std::time::Duration::from_secs(30),
+                    )?;
+                    let obs: Vec<f32> = (0..pairs * od)
+                        .map(|i| ((i * 7 + c) as f32 * 0.013).sin())
+                        .collect();
+                    let act: Vec<f32> = (0..pairs * ad)
+                        .map(|i| ((i * 3 + c) as f32 * 0.029).cos())
+                        .collect();
+                    let mut out = Vec::new();
+                    // One warm-up request (page faults, allocation growth).
+                    client.rewards(&obs, &act, od, ad, &mut out)?;
+                    let mut lat = Vec::with_capacity(requests);
+                    for _ in 0..requests {
+                        let t = Instant::now();
+                        client.rewards(&obs, &act, od, ad, &mut out)?;
+                        lat.push(t.elapsed().as_secs_f64() * 1e3);
+                    }
+                    Ok(lat)
+                })
+            })
+            .collect();
+        hs.into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("client thread panicked")))
+            })
+            .collect()
+    });
+    let wall = t0.elapsed().as_secs_f64();
+    let _ = server.kill();
+    let _ = server.wait();
+    let _ = std::fs::remove_dir_all(&root);
+    let mut all = Vec::new();
+    for (c, l) in per_client.into_iter().enumerate() {
+        let l = l?;
+        let mean = l.iter().sum::<f64>() / l.len() as f64;
+        println!(
+            "{}",
+            serde_json::json!({"client": c, "requests": l.len(), "mean_ms": mean})
+        );
+        all.extend(l);
+    }
+    all.sort_by(f64::total_cmp);
+    let pct = |p: f64| all[((all.len() - 1) as f64 * p).round() as usize];
+    // Each client's warm-up request is outside the timed window's count but inside
+    // its wall time only at the start; count the timed pairs.
+    let pairs_per_sec = (clients * requests * pairs) as f64 / wall;
+    let gflops = pairs_per_sec * flops_per_pair / 1e9;
+    Ok(RewardBench {
+        task: task.name().into(),
+        members,
+        pairs,
+        clients,
+        requests,
+        p50_ms: pct(0.5),
+        p99_ms: pct(0.99),
+        pairs_per_sec,
+        gflops,
+        gemm_gflops: gemm,
+        gemm_fraction: gflops / gemm,
+        server_threads: threads,
     })
 }
 

@@ -186,6 +186,9 @@ enum Command {
         #[command(subcommand)]
         what: EnsembleCommand,
     },
+    /// Serve a frozen reward ensemble to any agent over iceoryx2 (same as
+    /// `darl-reward-server`); prints its stats as JSON when it exits.
+    Serve(darl_reward_server::cli::ServeArgs),
     /// Check a recorded run.mcap (CRCs, counts, policy versions, chunk references);
     /// the last line is a JSON report, the exit code 1 on a violation.
     Audit(darl_recorder::cli::AuditArgs),
@@ -226,6 +229,17 @@ enum EnsembleCommand {
         /// The ensemble file.
         file: PathBuf,
     },
+    /// Write a valid ensemble with random DARL-shaped members (for tests and benches).
+    Synth {
+        #[arg(long)]
+        task: Task,
+        #[arg(long)]
+        members: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -251,6 +265,26 @@ enum BenchCommand {
         #[arg(long, default_value = "runs/bench-pipeline")]
         out: PathBuf,
     },
+    /// A reward server with a synthetic ensemble, driven by concurrent clients; last
+    /// line JSON with p50_ms, p99_ms, pairs_per_sec, gflops and gemm_gflops.
+    Reward {
+        #[arg(long, default_value = "hopper")]
+        task: Task,
+        #[arg(long, default_value_t = 100)]
+        members: usize,
+        /// Pairs per request.
+        #[arg(long, default_value_t = 128)]
+        pairs: usize,
+        /// Concurrent clients.
+        #[arg(long, default_value_t = 1)]
+        clients: usize,
+        /// Requests per client.
+        #[arg(long, default_value_t = 50)]
+        requests: usize,
+        /// Server evaluation threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+    },
     /// Single-threaded vector-env steps/s with random actions, resets included.
     Sim {
         #[arg(long, default_value = "hopper")]
@@ -272,7 +306,11 @@ fn print_json(v: &impl serde::Serialize) -> Result<()> {
 
 fn run(command: Command, command_line: String) -> Result<()> {
     match command {
-        Command::Actor(_) | Command::Learner(_) | Command::Recorder(_) | Command::Audit(_) => {
+        Command::Actor(_)
+        | Command::Learner(_)
+        | Command::Recorder(_)
+        | Command::Audit(_)
+        | Command::Serve(_) => {
             anyhow::bail!("role commands are dispatched in main")
         }
         Command::Demo { task, seed, out } => print_json(&demo::run(task, seed, &out)?),
@@ -392,6 +430,28 @@ fn run(command: Command, command_line: String) -> Result<()> {
             }))
         }
         Command::Ensemble {
+            what:
+                EnsembleCommand::Synth {
+                    task,
+                    members,
+                    seed,
+                    out,
+                },
+        } => {
+            anyhow::ensure!(members >= 1, "--members must be at least 1");
+            let e = darl_reward::Ensemble::synth(
+                task.name(),
+                task.obs_dim(),
+                task.act_dim(),
+                members,
+                seed,
+            )?
+            .with_provenance(vec![format!("synthetic: {command_line}")]);
+            e.save(&out)
+                .with_context(|| format!("writing {}", out.display()))?;
+            print_json(&e.summary())
+        }
+        Command::Ensemble {
             what: EnsembleCommand::Info { file },
         } => {
             let e = darl_reward::Ensemble::load(&file)
@@ -439,6 +499,19 @@ fn run(command: Command, command_line: String) -> Result<()> {
         } => print_json(&bench::nn(batch, reps)?),
         Command::Bench {
             what:
+                BenchCommand::Reward {
+                    task,
+                    members,
+                    pairs,
+                    clients,
+                    requests,
+                    threads,
+                },
+        } => print_json(&bench::reward(
+            task, members, pairs, clients, requests, threads,
+        )?),
+        Command::Bench {
+            what:
                 BenchCommand::Pipeline {
                     task,
                     actors,
@@ -484,6 +557,7 @@ fn main() -> ExitCode {
         Command::Learner(a) => return darl_learner::cli::main(a),
         Command::Recorder(a) => return darl_recorder::cli::main(a),
         Command::Audit(a) => return darl_recorder::cli::audit_main(a),
+        Command::Serve(a) => return darl_reward_server::cli::main(a),
         other => other,
     };
     match run(command, command_line) {

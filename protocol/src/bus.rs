@@ -28,6 +28,14 @@ pub mod service {
     pub const HEARTBEAT: &str = "darl/heartbeat";
     /// Learner → recorder: one JSON metrics object per round.
     pub const METRICS: &str = "darl/metrics";
+    /// Reward server: request-response (the default name; `--service` overrides).
+    pub const REWARD: &str = "darl/reward";
+    /// Reward server → anyone: JSON stats about once a second (suffix of the service).
+    pub const REWARD_STATS_SUFFIX: &str = "/stats";
+    /// Reward server → recorder: each request and its response (suffix of the service).
+    pub const REWARD_AUDIT_SUFFIX: &str = "/audit";
+    /// Wakes the reward server when a request is sent (suffix of the service).
+    pub const REWARD_EVENT_SUFFIX: &str = "/event";
 }
 
 /// Most hidden layers a policy message can describe.
@@ -211,12 +219,180 @@ pub struct HeartbeatHeader {
     pub policy_version: u64,
 }
 
+/// Bits of [`RewardRequestHeader::flags`].
+pub mod reward_flags {
+    /// Also return each member's normalized output (`[N, members]` after the rewards).
+    pub const PER_MEMBER: u32 = 1;
+}
+
+/// Header of a reward request. Payload: `obs [count, obs_dim] | act [count, act_dim]`.
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("darl::RewardRequestHeader")]
+pub struct RewardRequestHeader {
+    /// [`WIRE_VERSION`].
+    pub wire_version: u32,
+    /// Observation width.
+    pub obs_dim: u32,
+    /// Action width.
+    pub act_dim: u32,
+    /// State-action pairs.
+    pub count: u32,
+    /// [`reward_flags`].
+    pub flags: u32,
+    /// Padding (0).
+    pub reserved: u32,
+    /// The client's number for this request (echoed in the response).
+    pub request_id: u64,
+}
+
+impl RewardRequestHeader {
+    /// Payload length in f32s.
+    pub fn payload_len(&self) -> usize {
+        self.count as usize * (self.obs_dim as usize + self.act_dim as usize)
+    }
+}
+
+/// Whether a request was answered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum RewardStatus {
+    /// Rewards follow.
+    Ok = 0,
+    /// Refused; see the reason.
+    Error = 1,
+}
+
+/// Why a request was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum RewardReason {
+    /// Not refused.
+    None = 0,
+    /// The header's wire version is not this build's.
+    WireVersion = 1,
+    /// `obs_dim` or `act_dim` differ from the ensemble's.
+    Dims = 2,
+    /// `count` is 0.
+    Empty = 3,
+    /// `count` is above the server's maximum.
+    TooMany = 4,
+    /// A value is NaN or infinite.
+    NonFinite = 5,
+    /// The payload length does not match the header.
+    PayloadLength = 6,
+    /// The server failed internally (logged on its side).
+    Internal = 7,
+}
+
+impl RewardReason {
+    /// All reasons, by code.
+    pub const ALL: [RewardReason; 8] = [
+        RewardReason::None,
+        RewardReason::WireVersion,
+        RewardReason::Dims,
+        RewardReason::Empty,
+        RewardReason::TooMany,
+        RewardReason::NonFinite,
+        RewardReason::PayloadLength,
+        RewardReason::Internal,
+    ];
+
+    /// The reason a code stands for (unknown codes read as `Internal`).
+    pub fn from_u32(v: u32) -> Self {
+        Self::ALL
+            .get(v as usize)
+            .copied()
+            .unwrap_or(RewardReason::Internal)
+    }
+
+    /// Snake-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RewardReason::None => "none",
+            RewardReason::WireVersion => "wire_version",
+            RewardReason::Dims => "dims",
+            RewardReason::Empty => "empty",
+            RewardReason::TooMany => "too_many",
+            RewardReason::NonFinite => "non_finite",
+            RewardReason::PayloadLength => "payload_length",
+            RewardReason::Internal => "internal",
+        }
+    }
+}
+
+/// Header of a reward response. Payload: `rewards [count]`, then with
+/// [`reward_flags::PER_MEMBER`] `per_member [count, members]`; empty on an error.
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("darl::RewardResponseHeader")]
+pub struct RewardResponseHeader {
+    /// [`WIRE_VERSION`].
+    pub wire_version: u32,
+    /// A [`RewardStatus`] as u32.
+    pub status: u32,
+    /// A [`RewardReason`] as u32.
+    pub reason: u32,
+    /// Ensemble members.
+    pub members: u32,
+    /// Rewards in the payload.
+    pub count: u32,
+    /// The request's flags.
+    pub flags: u32,
+    /// The request's id.
+    pub request_id: u64,
+    /// Hash of the ensemble file's contents (which reward answered).
+    pub ensemble_hash: u64,
+    /// Microseconds between the server receiving the request and answering it.
+    pub server_us: u64,
+}
+
+/// Kinds of [`RewardAuditHeader`].
+pub mod audit_kind {
+    /// A request: payload `obs | act`.
+    pub const REQUEST: u32 = 1;
+    /// Its response: payload `rewards` (empty on an error).
+    pub const RESPONSE: u32 = 2;
+}
+
+/// Header of a reward-audit message (the server publishes every request and its
+/// response, or a sample of them, so that the recorder can keep them).
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("darl::RewardAuditHeader")]
+pub struct RewardAuditHeader {
+    /// [`WIRE_VERSION`].
+    pub wire_version: u32,
+    /// [`audit_kind`].
+    pub kind: u32,
+    /// Observation width of the request.
+    pub obs_dim: u32,
+    /// Action width of the request.
+    pub act_dim: u32,
+    /// Pairs.
+    pub count: u32,
+    /// A [`RewardStatus`] as u32 (responses).
+    pub status: u32,
+    /// A [`RewardReason`] as u32 (responses).
+    pub reason: u32,
+    /// Padding (0).
+    pub reserved: u32,
+    /// Server-wide sequence number of the request (pairs request and response).
+    pub seq: u64,
+    /// The client's request id.
+    pub request_id: u64,
+    /// Hash of the ensemble.
+    pub ensemble_hash: u64,
+}
+
 /// Role numbers in heartbeats and metrics.
 pub mod role {
     /// The learner.
     pub const LEARNER: u32 = 0;
     /// The recorder.
     pub const RECORDER: u32 = 1 << 16;
+    /// A reward server.
+    pub const REWARD_SERVER: u32 = 2 << 16;
     /// Actor `i` is `ACTOR_BASE + i`.
     pub const ACTOR_BASE: u32 = 1;
 
@@ -225,6 +401,7 @@ pub mod role {
         match role {
             LEARNER => "learner".into(),
             RECORDER => "recorder".into(),
+            REWARD_SERVER => "reward-server".into(),
             r => format!("actor-{}", r - ACTOR_BASE),
         }
     }
@@ -433,6 +610,94 @@ pub fn open_metrics(
         safe_overflow: true,
     };
     open_slices(node, service::METRICS, q)
+}
+
+/// The reward service of `name`: request-response, any number of clients (up to
+/// `max_clients`), requests never silently overwritten.
+pub fn open_reward(
+    node: &Node<ipc::Service>,
+    name: &str,
+    max_clients: usize,
+) -> Result<
+    iceoryx2::service::port_factory::request_response::PortFactory<
+        ipc::Service,
+        [f32],
+        RewardRequestHeader,
+        [f32],
+        RewardResponseHeader,
+    >,
+    BusError,
+> {
+    let sname =
+        ServiceName::new(name).map_err(|e| BusError::Isolation(format!("{name}: {e:?}")))?;
+    node.service_builder(&sname)
+        .request_response::<[f32], [f32]>()
+        .request_user_header::<RewardRequestHeader>()
+        .response_user_header::<RewardResponseHeader>()
+        .max_servers(2)
+        .max_clients(max_clients)
+        .max_active_requests_per_client(4)
+        .max_response_buffer_size(4)
+        .enable_safe_overflow_for_requests(false)
+        .open_or_create()
+        .map_err(|e| BusError::Isolation(format!("opening {name}: {e:?}")))
+}
+
+/// The reward server's audit topic `<service>/audit` (lossy beyond 64 queued
+/// messages: an audit must never stall the server).
+pub fn open_reward_audit(
+    node: &Node<ipc::Service>,
+    reward_service: &str,
+) -> Result<SliceService<f32, RewardAuditHeader>, BusError> {
+    let name = format!("{reward_service}{}", service::REWARD_AUDIT_SUFFIX);
+    let sname =
+        ServiceName::new(&name).map_err(|e| BusError::Isolation(format!("{name}: {e:?}")))?;
+    node.service_builder(&sname)
+        .publish_subscribe::<[f32]>()
+        .user_header::<RewardAuditHeader>()
+        .max_publishers(2)
+        .max_subscribers(4)
+        .history_size(0)
+        .subscriber_max_buffer_size(64)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| BusError::Isolation(format!("opening {name}: {e:?}")))
+}
+
+/// The reward server's stats topic `<service>/stats` (JSON bytes, latest kept).
+pub fn open_reward_stats(
+    node: &Node<ipc::Service>,
+    reward_service: &str,
+) -> Result<SliceService<u8, MetricsHeader>, BusError> {
+    let name = format!("{reward_service}{}", service::REWARD_STATS_SUFFIX);
+    let sname =
+        ServiceName::new(&name).map_err(|e| BusError::Isolation(format!("{name}: {e:?}")))?;
+    node.service_builder(&sname)
+        .publish_subscribe::<[u8]>()
+        .user_header::<MetricsHeader>()
+        .max_publishers(2)
+        .max_subscribers(8)
+        .history_size(1)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| BusError::Isolation(format!("opening {name}: {e:?}")))
+}
+
+/// The event that wakes the reward server `<service>/event`.
+pub fn open_reward_event(
+    node: &Node<ipc::Service>,
+    reward_service: &str,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
+    let name = format!("{reward_service}{}", service::REWARD_EVENT_SUFFIX);
+    let sname =
+        ServiceName::new(&name).map_err(|e| BusError::Isolation(format!("{name}: {e:?}")))?;
+    node.service_builder(&sname)
+        .event()
+        .max_notifiers(64)
+        .max_listeners(4)
+        .open_or_create()
+        .map_err(|e| BusError::Isolation(format!("opening {name}: {e:?}")))
 }
 
 /// Publishes this role's heartbeat at most once per `period` (call [`Heartbeat::beat`]

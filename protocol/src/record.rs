@@ -7,7 +7,7 @@
 //! header `00 01 00 00`, then every field aligned to its own size counted from the
 //! byte after that header; `float32[]` is a u32 element count followed by the values.
 
-use crate::bus::{PolicyHeader, TrajectoryHeader, TrajectoryLayout};
+use crate::bus::{PolicyHeader, RewardAuditHeader, TrajectoryHeader, TrajectoryLayout};
 
 /// MCAP topics (one per recorded service).
 pub mod topic {
@@ -71,6 +71,25 @@ float32[] reward
 float32[] terminated
 float32[] truncated
 float32[] next_obs
+";
+
+/// `ros2msg` schema name of reward-audit messages.
+pub const REWARD_AUDIT_SCHEMA_NAME: &str = "darl_msgs/msg/RewardAudit";
+/// `ros2msg` text of reward-audit messages (kind 1: request, data = obs | act;
+/// kind 2: response, data = rewards).
+pub const REWARD_AUDIT_SCHEMA: &str = "\
+uint32 wire_version
+uint32 kind
+uint32 obs_dim
+uint32 act_dim
+uint32 count
+uint32 status
+uint32 reason
+uint32 reserved
+uint64 seq
+uint64 request_id
+uint64 ensemble_hash
+float32[] data
 ";
 
 /// JSON schema of control messages.
@@ -236,6 +255,53 @@ pub fn decode_policy(data: &[u8]) -> Result<PolicyHeader, CdrError> {
     }
     r.done()?;
     Ok(h)
+}
+
+/// CDR bytes of a reward-audit message.
+pub fn encode_reward_audit(h: &RewardAuditHeader, payload: &[f32]) -> Vec<u8> {
+    let mut w = CdrWriter::new(64 + payload.len() * 4);
+    for v in [
+        h.wire_version,
+        h.kind,
+        h.obs_dim,
+        h.act_dim,
+        h.count,
+        h.status,
+        h.reason,
+        h.reserved,
+    ] {
+        w.u32(v);
+    }
+    w.u64(h.seq);
+    w.u64(h.request_id);
+    w.u64(h.ensemble_hash);
+    w.f32s(payload);
+    w.buf
+}
+
+/// A recorded reward-audit message: its header and payload length in floats.
+pub fn decode_reward_audit(data: &[u8]) -> Result<(RewardAuditHeader, usize), CdrError> {
+    let mut r = CdrReader::new(data)?;
+    let mut v = [0u32; 8];
+    for slot in v.iter_mut() {
+        *slot = r.u32()?;
+    }
+    let h = RewardAuditHeader {
+        wire_version: v[0],
+        kind: v[1],
+        obs_dim: v[2],
+        act_dim: v[3],
+        count: v[4],
+        status: v[5],
+        reason: v[6],
+        reserved: v[7],
+        seq: r.u64()?,
+        request_id: r.u64()?,
+        ensemble_hash: r.u64()?,
+    };
+    let n = r.f32s()?.len() / 4;
+    r.done()?;
+    Ok((h, n))
 }
 
 /// CDR bytes of a trajectory chunk: header fields, then the payload's arrays.

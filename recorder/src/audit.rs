@@ -38,6 +38,10 @@ pub struct AuditReport {
     pub duplicate_chunks: u64,
     /// Chunk-level CRCs that were verified.
     pub chunk_crcs_checked: bool,
+    /// Reward-server requests recorded.
+    pub reward_requests: u64,
+    /// Reward-server responses recorded (answered or refused).
+    pub reward_responses: u64,
     /// Metadata records, by name.
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
     /// Everything that failed a check (at most the first 50).
@@ -109,6 +113,8 @@ pub fn audit(path: &Path) -> Result<AuditReport, RecorderError> {
     let mut last_iteration: Option<u64> = None;
     let mut sent: BTreeSet<(u32, u64)> = BTreeSet::new();
     let mut stats_count: Option<u64> = None;
+    // Reward audit: request seq -> its pair count, until its response arrives.
+    let mut open_requests: HashMap<u64, u32> = HashMap::new();
     let mut in_summary = false;
     let err = walk(path, opts, |r| {
         match r {
@@ -131,6 +137,10 @@ pub fn audit(path: &Path) -> Result<AuditReport, RecorderError> {
                 };
                 rep.messages += 1;
                 *rep.topics.entry(t.clone()).or_default() += 1;
+                if t == topic::REWARD_AUDIT {
+                    check_reward_audit(&mut rep, &data, &mut open_requests);
+                    return Ok(());
+                }
                 check_message(
                     &mut rep,
                     &t,
@@ -172,9 +182,50 @@ pub fn audit(path: &Path) -> Result<AuditReport, RecorderError> {
     if rep.messages == 0 {
         rep.violation("no messages recorded".into());
     }
+    let mut unanswered: Vec<u64> = open_requests.into_keys().collect();
+    unanswered.sort_unstable();
+    for seq in unanswered.iter().take(10) {
+        rep.violation(format!("reward request {seq} has no recorded response"));
+    }
     rep.policy_versions = published.first().copied().zip(published.last().copied());
     rep.ok = rep.violations.is_empty();
     Ok(rep)
+}
+
+/// Pairs reward-audit requests with their responses by sequence number.
+fn check_reward_audit(rep: &mut AuditReport, data: &[u8], open: &mut HashMap<u64, u32>) {
+    use darl_protocol::bus::{RewardStatus, audit_kind};
+    let (h, n) = match record::decode_reward_audit(data) {
+        Ok(v) => v,
+        Err(e) => return rep.violation(format!("reward audit: {e}")),
+    };
+    match h.kind {
+        audit_kind::REQUEST => {
+            rep.reward_requests += 1;
+            if open.insert(h.seq, h.count).is_some() {
+                rep.violation(format!("reward request {} recorded twice", h.seq));
+            }
+        }
+        audit_kind::RESPONSE => {
+            rep.reward_responses += 1;
+            match open.remove(&h.seq) {
+                None => rep.violation(format!(
+                    "reward response {} without a recorded request",
+                    h.seq
+                )),
+                Some(count) => {
+                    let ok = h.status == RewardStatus::Ok as u32;
+                    if ok && (h.count != count || n != count as usize) {
+                        rep.violation(format!(
+                            "reward response {} answers {} of {count} pairs",
+                            h.seq, n
+                        ));
+                    }
+                }
+            }
+        }
+        k => rep.violation(format!("reward audit message of unknown kind {k}")),
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -423,13 +474,13 @@ mod tests {
     /// Writes a run: `rounds` policies, 2 actors per round, metrics; `extra` last.
     fn write_run(path: &Path, rounds: u64, extra: &[(&'static str, Vec<u8>)], finish: bool) {
         let cfg = RecorderConfig {
-            prefix: "x".into(),
-            root: PathBuf::from("/tmp"),
+            isolation: None,
             out: path.to_path_buf(),
             metadata: BTreeMap::from([("text".to_string(), "task = \"hopper\"".to_string())]),
             ready_file: None,
             flush_every: Duration::from_secs(1),
             linger: Duration::ZERO,
+            reward_services: Vec::new(),
         };
         let mut m = Mcap::create(&cfg).expect("create");
         for v in 1..=rounds {

@@ -15,12 +15,12 @@ use std::time::Duration;
     about = "DARL-rs recorder: every topic into MCAP"
 )]
 pub struct RecorderArgs {
-    /// Bus prefix of the run.
-    #[arg(long)]
-    pub prefix: String,
+    /// Bus prefix of the run (with --root; without both: iceoryx2's default bus).
+    #[arg(long, requires = "root")]
+    pub prefix: Option<String>,
     /// Bus root folder of the run.
-    #[arg(long)]
-    pub root: PathBuf,
+    #[arg(long, requires = "prefix")]
+    pub root: Option<PathBuf>,
     /// MCAP file to write.
     #[arg(long)]
     pub out: PathBuf,
@@ -30,6 +30,9 @@ pub struct RecorderArgs {
     /// Touch this file when subscribed (for launchers).
     #[arg(long)]
     pub ready_file: Option<PathBuf>,
+    /// Also record the audit topic of this reward service (repeatable).
+    #[arg(long)]
+    pub reward_service: Vec<String>,
 }
 
 /// Runs the recorder inside a span; maps the outcome to an exit code.
@@ -54,13 +57,13 @@ fn run_main(a: RecorderArgs) -> Result<()> {
         metadata.insert("path".to_string(), p.display().to_string());
     }
     let cfg = RecorderConfig {
-        prefix: a.prefix,
-        root: a.root,
+        isolation: a.prefix.zip(a.root),
         out: a.out,
         metadata,
         ready_file: a.ready_file,
         flush_every: Duration::from_secs(1),
         linger: Duration::from_millis(300),
+        reward_services: a.reward_service,
     };
     let stats = run(&cfg).context("recording")?;
     println!("{}", serde_json::to_string(&stats)?);

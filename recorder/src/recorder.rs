@@ -19,10 +19,9 @@ use std::time::{Duration, Instant, SystemTime};
 /// What the recorder needs to know.
 #[derive(Debug, Clone)]
 pub struct RecorderConfig {
-    /// Bus prefix of the run.
-    pub prefix: String,
-    /// Bus root folder of the run.
-    pub root: PathBuf,
+    /// Bus prefix and root folder of the run (None: iceoryx2's default config, as a
+    /// standalone `darl serve` uses).
+    pub isolation: Option<(String, PathBuf)>,
     /// The MCAP file to write.
     pub out: PathBuf,
     /// Written as MCAP metadata record `config` (the run's resolved config).
@@ -33,6 +32,8 @@ pub struct RecorderConfig {
     pub flush_every: Duration,
     /// How long to keep draining after the stop command.
     pub linger: Duration,
+    /// Reward services whose audit topics to record.
+    pub reward_services: Vec<String>,
 }
 
 /// Messages written per topic, returned when the recorder stops.
@@ -85,6 +86,11 @@ impl Mcap {
                 topic::TRAJECTORY,
                 record::TRAJECTORY_SCHEMA_NAME,
                 record::TRAJECTORY_SCHEMA,
+            ),
+            (
+                topic::REWARD_AUDIT,
+                record::REWARD_AUDIT_SCHEMA_NAME,
+                record::REWARD_AUDIT_SCHEMA,
             ),
         ];
         for (t, name, text) in arrays {
@@ -148,7 +154,10 @@ fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> RecorderError + '_ {
 /// Records until a stop command (plus `linger`) or SIGINT/SIGTERM, then writes the
 /// MCAP summary and returns the message counts.
 pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
-    let config = bus::isolated_config(&cfg.prefix, &cfg.root)?;
+    let config = match &cfg.isolation {
+        Some((prefix, root)) => bus::isolated_config(prefix, root)?,
+        None => Config::global_config().clone(),
+    };
     let node = NodeBuilder::new()
         .config(&config)
         .create::<ipc::Service>()
@@ -177,6 +186,16 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
         .listener_builder()
         .create()
         .map_err(ipc("trajectory listener"))?;
+    let audits = cfg
+        .reward_services
+        .iter()
+        .map(|name| {
+            bus::open_reward_audit(&node, name)?
+                .subscriber_builder()
+                .create()
+                .map_err(ipc("reward audit subscriber"))
+        })
+        .collect::<Result<Vec<_>, RecorderError>>()?;
     let mut mcap = Mcap::create(cfg)?;
     if let Some(f) = &cfg.ready_file {
         std::fs::write(f, b"ready\n").map_err(|e| RecorderError::Io {
@@ -219,6 +238,15 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
                 "policy_version": h.policy_version,
             });
             mcap.write(topic::HEARTBEAT, v.to_string().as_bytes())?;
+        }
+        for sub in &audits {
+            while let Some(s) = sub.receive().map_err(ipc("reward audit receive"))? {
+                any = true;
+                mcap.write(
+                    topic::REWARD_AUDIT,
+                    &record::encode_reward_audit(s.user_header(), s.payload()),
+                )?;
+            }
         }
         while let Some(s) = metrics.receive().map_err(ipc("metrics receive"))? {
             any = true;

@@ -1,0 +1,85 @@
+//! The command line of the reward server, shared by `darl-reward-server` and `darl serve`.
+
+use crate::server::{ServerBuilder, run};
+use anyhow::{Context, Result};
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+/// Arguments of the reward server.
+#[derive(Parser)]
+#[command(name = "darl-reward-server", about = "DARL-rs reward server")]
+pub struct ServeArgs {
+    /// The reward ensemble file (from `darl learn`).
+    #[arg(long)]
+    pub ensemble: PathBuf,
+    /// Service name.
+    #[arg(long, default_value = darl_protocol::bus::service::REWARD)]
+    pub service: String,
+    /// Bus prefix (with --root: an isolated bus; without: iceoryx2's defaults).
+    #[arg(long, requires = "root")]
+    pub prefix: Option<String>,
+    /// Bus root folder.
+    #[arg(long, requires = "prefix")]
+    pub root: Option<PathBuf>,
+    /// Most pairs per request.
+    #[arg(long, default_value_t = 65_536)]
+    pub max_pairs: usize,
+    /// Evaluation threads (default: the cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Publish every k-th request and response on the audit topic (0: none).
+    #[arg(long, default_value_t = 1)]
+    pub audit_every: u64,
+    /// Exit after this many seconds without requests.
+    #[arg(long)]
+    pub idle_exit_s: Option<f64>,
+    /// Touch this file once the service is open.
+    #[arg(long)]
+    pub ready_file: Option<PathBuf>,
+}
+
+/// Runs the server inside a span; prints its final stats as JSON; maps errors to an
+/// exit code.
+pub fn main(a: ServeArgs) -> ExitCode {
+    let span = tracing::info_span!("reward-server");
+    let _guard = span.enter();
+    match run_main(a) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("darl-reward-server: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_main(a: ServeArgs) -> Result<()> {
+    let mut b = ServerBuilder::new(&a.ensemble)
+        .service(a.service)
+        .max_pairs(a.max_pairs)
+        .audit_every(a.audit_every)
+        .idle_exit(a.idle_exit_s.map(Duration::from_secs_f64));
+    if let (Some(p), Some(r)) = (a.prefix, a.root) {
+        b = b.isolation(p, r);
+    }
+    if let Some(t) = a.threads {
+        b = b.threads(t);
+    }
+    let cfg = b.build();
+    let ready = a.ready_file.clone();
+    let mut ready_err = None;
+    let report = run(&cfg, || {
+        if let Some(f) = &ready {
+            if let Err(e) = std::fs::write(f, b"ready\n") {
+                ready_err = Some(e);
+            }
+        }
+    })
+    .with_context(|| format!("serving {}", a.ensemble.display()))?;
+    if let Some(e) = ready_err {
+        return Err(anyhow::Error::from(e).context("writing the ready file"));
+    }
+    println!("{}", serde_json::to_string(&report)?);
+    Ok(())
+}
