@@ -298,3 +298,195 @@ fn every_answered_request_has_its_recorded_response() {
     assert_eq!(rep["reward_requests"], 5, "{rep}");
     assert_eq!(rep["reward_responses"], 5);
 }
+
+/// The pairs of the Python client's CLI (`reward-server/python/darl_reward_client.py`):
+/// the formulas of [`pairs`], but computed in f64 and then rounded to f32, as Python
+/// does, so that both sides send the same bits.
+fn py_pairs(n: usize, obs_dim: usize, act_dim: usize, seed: usize) -> (Vec<f32>, Vec<f32>) {
+    (
+        (0..n * obs_dim)
+            .map(|i| (((i * 13 + seed) as f64) * 0.07).sin() as f32)
+            .collect(),
+        (0..n * act_dim)
+            .map(|i| (((i * 5 + seed) as f64) * 0.11).cos() as f32)
+            .collect(),
+    )
+}
+
+/// A venv with `reward-server/python/requirements.txt` installed (made once, reused
+/// while the requirements are unchanged). Panics with the reason when python3, venv
+/// or pip fail.
+fn python_venv() -> PathBuf {
+    let dir = option_env!("CARGO_TARGET_TMPDIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(std::env::temp_dir)
+        .join("darl-py-venv");
+    let reqs = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../reward-server/python/requirements.txt"
+    ));
+    let want = std::fs::read_to_string(&reqs)
+        .unwrap_or_else(|e| panic!("reading {}: {e}", reqs.display()));
+    let python = dir.join("bin").join("python");
+    let stamp = dir.join("darl-requirements.txt");
+    if python.exists() && std::fs::read_to_string(&stamp).is_ok_and(|s| s == want) {
+        return python;
+    }
+    if !python.exists() {
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = Command::new("python3")
+            .args(["-m", "venv"])
+            .arg(&dir)
+            .output()
+            .unwrap_or_else(|e| {
+                panic!("the Python client test needs python3 on PATH (with venv): {e}")
+            });
+        assert!(
+            out.status.success(),
+            "python3 -m venv {} failed (on Debian: apt-get install python3-venv):\n{}",
+            dir.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let out = Command::new(&python)
+        .args(["-m", "pip", "install", "--disable-pip-version-check", "-q"])
+        .arg("-r")
+        .arg(&reqs)
+        .output()
+        .unwrap_or_else(|e| panic!("running {}: {e}", python.display()));
+    assert!(
+        out.status.success(),
+        "pip install -r {} failed (needs PyPI):\n{}\n{}",
+        reqs.display(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::write(&stamp, want).expect("venv stamp");
+    python
+}
+
+#[test]
+fn python_client_gets_the_same_rewards_as_rust() {
+    let t0 = Instant::now();
+    let python = python_venv();
+    let venv_s = t0.elapsed().as_secs_f64();
+    let bus = Bus::new("py");
+    let (path, _) = synth(&bus, 3);
+    let server = serve(&bus, &path, &[]);
+    let (n, seed) = (9, 4);
+    let (obs, act) = py_pairs(n, 11, 3, seed);
+    let mut want = Vec::new();
+    let reply = bus
+        .client(10_000)
+        .rewards(&obs, &act, 11, 3, &mut want)
+        .expect("Rust rewards");
+    let iox = bus.root.join("iox");
+    let cli = |obs_dim: &str| {
+        Command::new(&python)
+            .arg(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../reward-server/python/darl_reward_client.py"
+            ))
+            .args([
+                "--prefix",
+                &bus.prefix,
+                "--root",
+                iox.to_str().expect("utf8"),
+            ])
+            .args(["--obs-dim", obs_dim, "--act-dim", "3", "--timeout", "10"])
+            .args(["--pairs", &n.to_string(), "--seed", &seed.to_string()])
+            .env("PYTHONDONTWRITEBYTECODE", "1")
+            .output()
+            .expect("the Python client runs")
+    };
+    let out = cli("11");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "Python client failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: serde_json::Value =
+        serde_json::from_str(stdout.lines().last().expect("a JSON line")).expect("JSON");
+    let rewards: Vec<f64> = got["rewards"]
+        .as_array()
+        .expect("rewards")
+        .iter()
+        .map(|v| v.as_f64().expect("a number"))
+        .collect();
+    assert_eq!(rewards.len(), n, "{got}");
+    let mut max_diff = 0f64;
+    for (i, (p, r)) in rewards.iter().zip(&want).enumerate() {
+        max_diff = max_diff.max((p - *r as f64).abs());
+        assert!(
+            (p - *r as f64).abs() <= 1e-6,
+            "pair {i}: Python {p}, Rust {r}"
+        );
+    }
+    assert_eq!(got["members"], reply.members, "{got}");
+    assert_eq!(got["ensemble_hash"], reply.ensemble_hash, "{got}");
+
+    // A refused request raises its reason in Python.
+    let out = cli("5");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "obs_dim 5 was answered: {stderr}");
+    assert!(stderr.contains("dims"), "{stderr}");
+
+    let stats = stop(server);
+    assert_eq!(stats["answered"], 2, "{stats}");
+    assert_eq!(stats["refused"]["dims"], 1, "{stats}");
+    eprintln!(
+        "python client test: venv {venv_s:.1} s, total {:.1} s, max |Python - Rust| {max_diff:e}",
+        t0.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+fn a_fresh_policy_trains_on_a_served_reward_through_darl_run() {
+    let bus = Bus::new("fresh");
+    let (path, _) = synth(&bus, 3);
+    let topo = bus.root.join("fresh.toml");
+    std::fs::write(
+        &topo,
+        format!(
+            "task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\niterations = 3\nreward_ensemble = \"{}\"\n",
+            path.display()
+        ),
+    )
+    .expect("topology");
+    let out = bus.root.join("run");
+    let res = Command::new(env!("CARGO_BIN_EXE_darl"))
+        .args([
+            "run",
+            topo.to_str().expect("utf8"),
+            "--out",
+            out.to_str().expect("utf8"),
+            "--quiet",
+        ])
+        .output()
+        .expect("darl run");
+    assert!(
+        res.status.success(),
+        "{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    let text = String::from_utf8_lossy(&res.stdout);
+    let summary: serde_json::Value =
+        serde_json::from_str(text.lines().last().expect("summary")).expect("JSON");
+    assert_eq!(summary["iterations"], 3);
+    assert_eq!(summary["audit"]["ok"], true, "{summary}");
+    // Every round queried the server once: a request and a response each, recorded.
+    assert_eq!(
+        summary["audit"]["topics"]["/darl/reward/audit"], 6,
+        "{summary}"
+    );
+    let metrics = std::fs::read_to_string(out.join("metrics.jsonl")).expect("metrics");
+    for line in metrics.lines() {
+        let m: serde_json::Value = serde_json::from_str(line).expect("JSON");
+        let r = m["learned_reward"]
+            .as_f64()
+            .expect("the served reward was used");
+        // The synthetic ensemble's Eq. 8-11 reward lies in [0, ln 2].
+        assert!((0.0..=std::f64::consts::LN_2 + 1e-6).contains(&r), "{r}");
+    }
+}

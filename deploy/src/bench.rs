@@ -191,7 +191,9 @@ pub fn reward(
         darl_reward::Ensemble::synth(task.name(), task.obs_dim(), task.act_dim(), members, 1)?;
     ens.save(&file)?;
     let flops_per_pair = darl_reward_server::Evaluator::new(ens, 1).flops_per_pair() as f64;
-    let gemm = gemm_rate(threads);
+    // The machine is shared and noisy: measure the GEMM reference before and after
+    // serving and report the mean.
+    let gemm_before = gemm_rate(threads);
     let ready = root.join("ready");
     let iox_root = root.join("iox");
     let mut server = std::process::Command::new(std::env::current_exe()?)
@@ -229,7 +231,8 @@ pub fn reward(
                     let mut client = darl_reward_server::RewardClient::connect(
                         darl_protocol::bus::service::REWARD,
                         Some((id, iox_root)),
-                        std::time::Duration::from_secs(30),
+                        // Coalesced batches of 1000 members take tens of seconds.
+                        std::time::Duration::from_secs(600),
                     )?;
                     let obs: Vec<f32> = (0..pairs * od)
                         .map(|i| ((i * 7 + c) as f32 * 0.013).sin())
@@ -258,6 +261,7 @@ pub fn reward(
             .collect()
     });
     let wall = t0.elapsed().as_secs_f64();
+    let gemm = 0.5 * (gemm_before + gemm_rate(threads));
     let _ = server.kill();
     let _ = server.wait();
     let _ = std::fs::remove_dir_all(&root);

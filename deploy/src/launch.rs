@@ -61,6 +61,10 @@ pub struct Topology {
     /// Keep every discriminator of a single-discriminator method (snapshots.ensemble).
     #[serde(default)]
     pub keep_snapshots: bool,
+    /// Train a fresh policy on this frozen reward: the launcher starts a reward server
+    /// with it on the run's bus and the learner queries it each round.
+    #[serde(default)]
+    pub reward_ensemble: Option<PathBuf>,
 }
 
 fn default_envs() -> usize {
@@ -107,6 +111,7 @@ impl Topology {
             algo: None,
             demos: None,
             keep_snapshots: false,
+            reward_ensemble: None,
         }
     }
 
@@ -136,6 +141,19 @@ impl Topology {
             "heartbeat_timeout_s must be positive"
         );
         self.perturb.parse::<Perturb>()?;
+        if let Some(e) = &self.reward_ensemble {
+            anyhow::ensure!(
+                self.algo.is_none(),
+                "a topology either learns a reward (algo) or uses one (reward_ensemble)"
+            );
+            darl_reward::Ensemble::load_for(
+                e,
+                self.task.name(),
+                self.task.obs_dim(),
+                self.task.act_dim(),
+            )
+            .with_context(|| format!("reward_ensemble {}", e.display()))?;
+        }
         match (&self.algo, &self.demos) {
             (None, None) => {}
             (None, Some(_)) => bail!("demos are given but no algo to learn a reward with"),
@@ -397,6 +415,9 @@ impl Roles<'_> {
                 v.push("--keep-snapshots".into());
             }
         }
+        if t.reward_ensemble.is_some() {
+            v.extend(["--reward-service".into(), bus::service::REWARD.into()]);
+        }
         self.common(&mut v);
         v
     }
@@ -424,6 +445,18 @@ impl Roles<'_> {
         v
     }
 
+    fn reward_server(&self, ensemble: &Path, ready: &Path) -> Vec<String> {
+        let mut v: Vec<String> = vec![
+            "serve".into(),
+            "--ensemble".into(),
+            ensemble.display().to_string(),
+            "--ready-file".into(),
+            ready.display().to_string(),
+        ];
+        self.bus_args(&mut v);
+        v
+    }
+
     fn recorder(&self, mcap: &Path, ready: &Path) -> Vec<String> {
         let mut v: Vec<String> = vec![
             "recorder".into(),
@@ -434,6 +467,9 @@ impl Roles<'_> {
             "--ready-file".into(),
             ready.display().to_string(),
         ];
+        if self.topo.reward_ensemble.is_some() {
+            v.extend(["--reward-service".into(), bus::service::REWARD.into()]);
+        }
         self.bus_args(&mut v);
         v
     }
@@ -552,6 +588,33 @@ async fn supervise(
         recorder = Some(child);
     }
 
+    // The reward server (a frozen learned reward), before the learner needs it.
+    let mut reward_server = None;
+    if let Some(ens) = &topo.reward_ensemble {
+        let ready = out.join(".reward-server.ready");
+        let _ = std::fs::remove_file(&ready);
+        let mut child = spawn(
+            &exe,
+            &roles.reward_server(ens, &ready),
+            &out.join("reward-server.log"),
+        )?;
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while !ready.exists() {
+            if let Some(st) = child.try_wait()? {
+                bail!(
+                    "the reward server exited ({st}); see {}/reward-server.log",
+                    out.display()
+                );
+            }
+            if Instant::now() > deadline {
+                let _ = child.kill().await;
+                bail!("the reward server was not ready within 30 s");
+            }
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        let _ = std::fs::remove_file(&ready);
+        reward_server = Some(child);
+    }
     let metrics = out.join("metrics.jsonl");
     if resume.is_none() {
         // A fresh run must not show a previous run's rounds.
@@ -662,6 +725,16 @@ async fn supervise(
     }
     if let Some(r) = recorder.as_mut() {
         wait_or_kill(r, Duration::from_secs(15)).await;
+    }
+    if let Some(mut r) = reward_server {
+        // SIGINT: the server finishes and prints its stats into its log.
+        if let Some(pid) = r.id() {
+            let _ = Command::new("kill")
+                .args(["-INT", &pid.to_string()])
+                .status()
+                .await;
+        }
+        wait_or_kill(&mut r, Duration::from_secs(5)).await;
     }
     if !status.success() {
         let dir = darl_learner::checkpoint::dir(out);

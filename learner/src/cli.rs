@@ -57,6 +57,9 @@ pub struct LearnerArgs {
     /// <out>/snapshots.ensemble (for the policy-dependency analysis).
     #[arg(long)]
     pub keep_snapshots: bool,
+    /// Train on the rewards of this reward-server service on the run's bus.
+    #[arg(long, conflicts_with = "algo")]
+    pub reward_service: Option<String>,
     /// Resume from the checkpoint of this round in <out>/checkpoints.
     #[arg(long)]
     pub resume_round: Option<u32>,
@@ -114,6 +117,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         checkpoint_every: a.checkpoint_every,
         checkpoint_dir: ckpt_dir,
         resume,
+        reward_service: a.reward_service.clone(),
     };
     let mut reward =
         match (&a.algo, &cfg.resume) {

@@ -47,6 +47,9 @@ pub struct WorkerConfig {
     pub checkpoint_dir: PathBuf,
     /// Continue from this checkpoint instead of starting fresh.
     pub resume: Option<LearnerCheckpoint>,
+    /// Train on the rewards of this reward-server service (on the run's bus) instead
+    /// of the true reward: a fresh policy on a learned reward.
+    pub reward_service: Option<String>,
 }
 
 /// One line of the learner's `metrics.jsonl`.
@@ -157,6 +160,18 @@ pub fn run(
         .create()
         .map_err(ipc("metrics publisher"))?;
     let mut heartbeat = Heartbeat::new(&node, role::LEARNER, Duration::from_secs(1))?;
+    let mut reward_client = match &cfg.reward_service {
+        Some(name) => Some(
+            darl_reward_server::RewardClient::connect(
+                name,
+                Some((cfg.prefix.clone(), cfg.root.clone())),
+                Duration::from_secs(30),
+            )
+            .map_err(|e| LearnerError::Mismatch(format!("reward service {name}: {e}")))?,
+        ),
+        None => None,
+    };
+    let mut served = Vec::new();
 
     let n_envs = cfg.n_actors * cfg.envs_per_actor;
     let mut ro = Rollout::default();
@@ -282,9 +297,16 @@ pub fn run(
             "bus time"
         );
         let t1 = Instant::now();
-        let learned_reward = match reward.as_deref_mut() {
-            Some(r) => Some(r.relabel(&mut ro)?),
-            None => None,
+        let learned_reward = match (reward.as_deref_mut(), reward_client.as_mut()) {
+            (Some(r), _) => Some(r.relabel(&mut ro)?),
+            (None, Some(c)) => {
+                // A frozen reward from the server: one batched query per round.
+                c.rewards(&ro.obs, &ro.actions, od, ad, &mut served)
+                    .map_err(|e| LearnerError::Mismatch(format!("reward server: {e}")))?;
+                ro.rewards.copy_from_slice(&served);
+                Some(served.iter().map(|&r| r as f64).sum::<f64>() / served.len().max(1) as f64)
+            }
+            (None, None) => None,
         };
         let stats = ppo.update(&ro);
         let reward_stats = match reward.as_deref_mut() {

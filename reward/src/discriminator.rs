@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 /// Rows per forward pass when a helper walks a large data set, so the layer outputs
 /// of one tile stay in cache.
-pub(crate) const TILE_ROWS: usize = 256;
+pub(crate) const TILE_ROWS: usize = 1024;
 
 /// One encoder: hidden widths (ReLU after each) and the embedding width (Tanh output).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

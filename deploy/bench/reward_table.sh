@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# The README's reward-server table: `darl bench reward` for m in {1,20,100,400,1000},
+# n in {128,10000}, k in {1,4} (release build). One JSON summary line per cell.
+# Usage: deploy/bench/reward_table.sh > results/bench/reward.jsonl
+set -euo pipefail
+darl=${DARL:-target/release/darl}
+for m in 1 20 100 400 1000; do
+  for n in 128 10000; do
+    for k in 1 4; do
+      if [ "$n" = 128 ]; then r=40; else r=3; fi
+      "$darl" bench reward --members "$m" --pairs "$n" --clients "$k" --requests "$r" | tail -1
+    done
+  done
+done
