@@ -612,22 +612,22 @@ pub fn open_metrics(
     open_slices(node, service::METRICS, q)
 }
 
+/// The reward service's port factory.
+pub type RewardService = iceoryx2::service::port_factory::request_response::PortFactory<
+    ipc::Service,
+    [f32],
+    RewardRequestHeader,
+    [f32],
+    RewardResponseHeader,
+>;
+
 /// The reward service of `name`: request-response, any number of clients (up to
 /// `max_clients`), requests never silently overwritten.
 pub fn open_reward(
     node: &Node<ipc::Service>,
     name: &str,
     max_clients: usize,
-) -> Result<
-    iceoryx2::service::port_factory::request_response::PortFactory<
-        ipc::Service,
-        [f32],
-        RewardRequestHeader,
-        [f32],
-        RewardResponseHeader,
-    >,
-    BusError,
-> {
+) -> Result<RewardService, BusError> {
     let sname =
         ServiceName::new(name).map_err(|e| BusError::Isolation(format!("{name}: {e:?}")))?;
     node.service_builder(&sname)

@@ -70,10 +70,10 @@ fn run_main(a: ServeArgs) -> Result<()> {
     let ready = a.ready_file.clone();
     let mut ready_err = None;
     let report = run(&cfg, || {
-        if let Some(f) = &ready {
-            if let Err(e) = std::fs::write(f, b"ready\n") {
-                ready_err = Some(e);
-            }
+        if let Some(f) = &ready
+            && let Err(e) = std::fs::write(f, b"ready\n")
+        {
+            ready_err = Some(e);
         }
     })
     .with_context(|| format!("serving {}", a.ensemble.display()))?;

@@ -12,13 +12,7 @@ use iceoryx2::prelude::*;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-type Factory = iceoryx2::service::port_factory::request_response::PortFactory<
-    ipc::Service,
-    [f32],
-    RewardRequestHeader,
-    [f32],
-    RewardResponseHeader,
->;
+type Factory = bus::RewardService;
 type Port = iceoryx2::port::client::Client<
     ipc::Service,
     [f32],
@@ -178,7 +172,7 @@ impl RewardClient {
         out: &mut Vec<f32>,
         per_member: Option<&mut Vec<f32>>,
     ) -> Result<Reply, ServeError> {
-        if od == 0 || ad == 0 || obs.len() % od != 0 || act.len() != obs.len() / od * ad {
+        if od == 0 || ad == 0 || !obs.len().is_multiple_of(od) || act.len() != obs.len() / od * ad {
             return Err(ServeError::Usage(format!(
                 "{} obs floats and {} action floats are not pairs of {od} + {ad}",
                 obs.len(),

@@ -95,14 +95,11 @@ impl Evaluator {
                     s.spawn(move || ens.evaluate(ob, ac, o, pm.as_deref_mut(), sc))
                 })
                 .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join().unwrap_or_else(|_| {
-                        Err(RewardError::Batch("an evaluation thread panicked".into()))
-                    })
+            handles.into_iter().try_for_each(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(RewardError::Batch("an evaluation thread panicked".into()))
                 })
-                .collect::<Result<(), _>>()
+            })
         })
     }
 }

@@ -249,7 +249,7 @@ pub fn run(cfg: &ServerConfig, on_ready: impl FnOnce()) -> Result<StatsReport, S
             let h = *req.user_header();
             let reason = check(&h, req.payload(), od, ad, cfg.max_pairs);
             seq += 1;
-            let audit_this = cfg.audit_every > 0 && seq % cfg.audit_every == 0;
+            let audit_this = cfg.audit_every > 0 && seq.is_multiple_of(cfg.audit_every);
             if audit_this {
                 audit_request(&audit, &h, req.payload(), seq, hash);
             }
