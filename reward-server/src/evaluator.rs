@@ -1,7 +1,9 @@
-//! Batched evaluation of an ensemble on all cores: the rows of a batch are split
-//! into one contiguous block per thread, and each thread runs every member as one
-//! batched forward over its block (`Ensemble::evaluate` tiles rows and goes member
-//! by member: products of [tile, in] × [in, out], never one small product per pair).
+//! Batched evaluation of an ensemble on all cores. With several members, each thread
+//! takes a contiguous range of members and runs each as one batched forward over all
+//! rows of the batch (products of [rows, in] × [in, out], never one small product per
+//! pair), and the members' logits are combined once (`Ensemble::rewards_from_logits`);
+//! splitting members rather than rows keeps the products as tall as the batch, which
+//! matters for small requests. A single member splits the rows instead.
 
 use darl_reward::{Ensemble, EnsembleScratch, RewardError};
 
@@ -14,6 +16,8 @@ pub struct Evaluator {
     ensemble: Ensemble,
     threads: usize,
     scratch: Vec<EnsembleScratch>,
+    /// `[chunk, members]` logits of the member-split path.
+    logits: Vec<f32>,
 }
 
 impl Evaluator {
@@ -24,6 +28,7 @@ impl Evaluator {
             ensemble,
             threads,
             scratch: (0..threads).map(|_| EnsembleScratch::default()).collect(),
+            logits: Vec::new(),
         }
     }
 
@@ -61,6 +66,9 @@ impl Evaluator {
             self.ensemble.act_dim(),
             self.ensemble.len(),
         );
+        if m >= self.threads && self.threads > 1 {
+            return self.evaluate_by_members(obs, act, out, per_member);
+        }
         let threads = self.threads.min(n / MIN_ROWS_PER_THREAD).max(1);
         if threads == 1 {
             return self
@@ -103,6 +111,80 @@ impl Evaluator {
         })
     }
 }
+
+impl Evaluator {
+    /// Each thread: the logits of its member range on every row, chunk by chunk (at
+    /// most [`CHUNK_ROWS`] rows at a time bound the `[rows, members]` buffers).
+    fn evaluate_by_members(
+        &mut self,
+        obs: &[f32],
+        act: &[f32],
+        out: &mut [f32],
+        mut per_member: Option<&mut [f32]>,
+    ) -> Result<(), RewardError> {
+        let (od, ad, m) = (
+            self.ensemble.obs_dim(),
+            self.ensemble.act_dim(),
+            self.ensemble.len(),
+        );
+        let n = out.len();
+        if obs.len() != n * od || act.len() != n * ad {
+            return Err(RewardError::Batch(format!(
+                "{} obs and {} action floats for {n} pairs",
+                obs.len(),
+                act.len()
+            )));
+        }
+        let per = m.div_ceil(self.threads);
+        let ranges: Vec<std::ops::Range<usize>> =
+            (0..m).step_by(per).map(|a| a..(a + per).min(m)).collect();
+        let ens = &self.ensemble;
+        for c0 in (0..n).step_by(CHUNK_ROWS) {
+            let rows = CHUNK_ROWS.min(n - c0);
+            let (ob, ac) = (
+                &obs[c0 * od..(c0 + rows) * od],
+                &act[c0 * ad..(c0 + rows) * ad],
+            );
+            let parts: Vec<Result<Vec<f32>, RewardError>> = std::thread::scope(|s| {
+                let handles: Vec<_> = ranges
+                    .iter()
+                    .zip(self.scratch.iter_mut())
+                    .map(|(r, sc)| {
+                        let r = r.clone();
+                        s.spawn(move || {
+                            let mut buf = vec![0.0; rows * r.len()];
+                            ens.member_logits(ob, ac, r, &mut buf, sc).map(|()| buf)
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| {
+                        h.join().unwrap_or_else(|_| {
+                            Err(RewardError::Batch("an evaluation thread panicked".into()))
+                        })
+                    })
+                    .collect()
+            });
+            self.logits.resize(rows * m, 0.0);
+            for (r, part) in ranges.iter().zip(parts) {
+                let part = part?;
+                let w = r.len();
+                for (row, src) in part.chunks_exact(w).enumerate() {
+                    self.logits[row * m + r.start..row * m + r.end].copy_from_slice(src);
+                }
+            }
+            let pm = per_member
+                .as_deref_mut()
+                .map(|pm| &mut pm[c0 * m..(c0 + rows) * m]);
+            ens.rewards_from_logits(&self.logits, &mut out[c0..c0 + rows], pm)?;
+        }
+        Ok(())
+    }
+}
+
+/// Rows per member-split chunk.
+const CHUNK_ROWS: usize = 4096;
 
 #[cfg(test)]
 mod tests {

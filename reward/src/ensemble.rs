@@ -147,8 +147,8 @@ pub struct EnsembleScratch {
     /// `[tile, act_dim]` actions clipped to the action bounds.
     act: Vec<f32>,
     cache: DiscriminatorCache,
-    /// `[tile]` per-row accumulator over members.
-    sum: Vec<f32>,
+    /// `[tile, members]` logits.
+    logits: Vec<f32>,
 }
 
 /// A JSON-friendly description of an ensemble (for `darl ensemble info`).
@@ -451,20 +451,59 @@ impl Ensemble {
         if let Some(pm) = per_member.as_deref() {
             check_len("ensemble per_member", pm.len(), n * m_count)?;
         }
-        let (d_min, d_max) = (self.d_min(), self.d_max());
-        let span = d_max - d_min;
-        let norms: Vec<Norm> = self
-            .members
-            .iter()
-            .map(|m| Norm {
-                lo: m.d_learner,
-                inv_gap: (!m.is_degenerate()).then(|| 1.0 / (m.d_expert - m.d_learner)),
-            })
-            .collect();
         let (od, ad) = (self.obs_dim, self.act_dim);
-        let mut sum = std::mem::take(&mut scratch.sum);
+        let mut logits = std::mem::take(&mut scratch.logits);
         for (t, out_tile) in out.chunks_mut(TILE_ROWS).enumerate() {
             let (r0, rows) = (t * TILE_ROWS, out_tile.len());
+            logits.resize(rows * m_count, 0.0);
+            let run = self.member_logits(
+                &obs[r0 * od..(r0 + rows) * od],
+                &act[r0 * ad..(r0 + rows) * ad],
+                0..m_count,
+                &mut logits,
+                scratch,
+            );
+            if let Err(e) = run {
+                scratch.logits = logits;
+                return Err(e);
+            }
+            let pm = per_member
+                .as_deref_mut()
+                .map(|pm| &mut pm[r0 * m_count..(r0 + rows) * m_count]);
+            self.rewards_from_logits(&logits, out_tile, pm)?;
+        }
+        scratch.logits = logits;
+        Ok(())
+    }
+
+    /// The logits of members `range` on `n` rows (`obs [n, od]`, `act [n, ad]`) into
+    /// `out [n, range.len()]`, row-major: observations normalized and actions clipped
+    /// to [-1, 1] tile by tile, each member one batched forward per tile. Evaluating
+    /// disjoint member ranges on different threads and combining them with
+    /// [`Ensemble::rewards_from_logits`] gives exactly [`Ensemble::evaluate`].
+    pub fn member_logits(
+        &self,
+        obs: &[f32],
+        act: &[f32],
+        range: std::ops::Range<usize>,
+        out: &mut [f32],
+        scratch: &mut EnsembleScratch,
+    ) -> Result<(), RewardError> {
+        let (od, ad) = (self.obs_dim, self.act_dim);
+        let n = obs.len() / od.max(1);
+        check_len("ensemble obs", obs.len(), n * od)?;
+        check_len("ensemble act", act.len(), n * ad)?;
+        if range.end > self.members.len() || range.start > range.end {
+            return Err(RewardError::Batch(format!(
+                "members {range:?} of an ensemble of {}",
+                self.members.len()
+            )));
+        }
+        let w = range.len();
+        check_len("ensemble member logits", out.len(), n * w)?;
+        for t in 0..n.div_ceil(TILE_ROWS) {
+            let r0 = t * TILE_ROWS;
+            let rows = TILE_ROWS.min(n - r0);
             scratch.norm.resize(rows * od, 0.0);
             self.obs_norm
                 .normalize(&obs[r0 * od..(r0 + rows) * od], &mut scratch.norm);
@@ -476,45 +515,73 @@ impl Ensemble {
                     .iter()
                     .map(|a| a.clamp(-1.0, 1.0)),
             );
-            let act_tile = &scratch.act[..];
-            sum.clear();
-            sum.resize(rows, 0.0);
-            for (i, (m, nm)) in self.members.iter().zip(&norms).enumerate() {
+            for (j, m) in self.members[range.clone()].iter().enumerate() {
                 m.disc
-                    .forward(&scratch.norm, act_tile, rows, &mut scratch.cache)?;
-                let logits = scratch.cache.logits();
-                for (r, (&l, s)) in logits.iter().zip(sum.iter_mut()).enumerate() {
-                    let (v, acc) = match self.form {
-                        RewardForm::Normalized { c } => {
-                            let tilde = match nm.inv_gap {
-                                Some(inv) => ((sigmoid(l) - nm.lo) * inv).clamp(0.0, 1.0),
-                                None => 0.5,
-                            };
-                            let v = (tilde * span + d_min).min(c);
-                            (v, v)
-                        }
-                        // Accumulate 1 − D_i = σ(−l) directly: no cancellation near D = 1.
-                        RewardForm::MeanProbability => (sigmoid(l), sigmoid(-l)),
-                        RewardForm::MeanLogit => (l, l),
-                    };
-                    *s += acc;
-                    if let Some(pm) = per_member.as_deref_mut() {
-                        pm[(r0 + r) * m_count + i] = v;
-                    }
+                    .forward(&scratch.norm, &scratch.act, rows, &mut scratch.cache)?;
+                for (r, &l) in scratch.cache.logits().iter().enumerate() {
+                    out[(r0 + r) * w + j] = l;
                 }
             }
-            let inv_m = 1.0 / m_count as f32;
-            for (o, &s) in out_tile.iter_mut().zip(&sum) {
-                let mean = s * inv_m;
-                *o = match self.form {
-                    // mean ≤ c < 1 in the paper; the floor only guards c = 1.
-                    RewardForm::Normalized { .. } => -(-mean.min(1.0 - f32::EPSILON)).ln_1p(),
-                    RewardForm::MeanProbability => -mean.max(f32::MIN_POSITIVE).ln(),
-                    RewardForm::MeanLogit => mean,
-                };
-            }
         }
-        scratch.sum = sum;
+        Ok(())
+    }
+
+    /// Rewards `out [n]` from every member's logits `logits [n, M]` (Eq. 8-11 or the
+    /// other forms; see [`Ensemble::evaluate`]), and each member's contribution into
+    /// `per_member [n, M]` when given.
+    pub fn rewards_from_logits(
+        &self,
+        logits: &[f32],
+        out: &mut [f32],
+        per_member: Option<&mut [f32]>,
+    ) -> Result<(), RewardError> {
+        let m_count = self.members.len();
+        let n = out.len();
+        check_len("ensemble logits", logits.len(), n * m_count)?;
+        let mut per_member = per_member;
+        if let Some(pm) = per_member.as_deref() {
+            check_len("ensemble per_member", pm.len(), n * m_count)?;
+        }
+        let (d_min, d_max) = (self.d_min(), self.d_max());
+        let span = d_max - d_min;
+        let norms: Vec<Norm> = self
+            .members
+            .iter()
+            .map(|m| Norm {
+                lo: m.d_learner,
+                inv_gap: (!m.is_degenerate()).then(|| 1.0 / (m.d_expert - m.d_learner)),
+            })
+            .collect();
+        let inv_m = 1.0 / m_count as f32;
+        for (r, (o, row)) in out.iter_mut().zip(logits.chunks_exact(m_count)).enumerate() {
+            let mut sum = 0.0f32;
+            for (i, (&l, nm)) in row.iter().zip(&norms).enumerate() {
+                let (v, acc) = match self.form {
+                    RewardForm::Normalized { c } => {
+                        let tilde = match nm.inv_gap {
+                            Some(inv) => ((sigmoid(l) - nm.lo) * inv).clamp(0.0, 1.0),
+                            None => 0.5,
+                        };
+                        let v = (tilde * span + d_min).min(c);
+                        (v, v)
+                    }
+                    // Accumulate 1 − D_i = σ(−l) directly: no cancellation near D = 1.
+                    RewardForm::MeanProbability => (sigmoid(l), sigmoid(-l)),
+                    RewardForm::MeanLogit => (l, l),
+                };
+                sum += acc;
+                if let Some(pm) = per_member.as_deref_mut() {
+                    pm[r * m_count + i] = v;
+                }
+            }
+            let mean = sum * inv_m;
+            *o = match self.form {
+                // mean ≤ c < 1 in the paper; the floor only guards c = 1.
+                RewardForm::Normalized { .. } => -(-mean.min(1.0 - f32::EPSILON)).ln_1p(),
+                RewardForm::MeanProbability => -mean.max(f32::MIN_POSITIVE).ln(),
+                RewardForm::MeanLogit => mean,
+            };
+        }
         Ok(())
     }
 
@@ -527,30 +594,8 @@ impl Ensemble {
         out: &mut [f32],
         scratch: &mut EnsembleScratch,
     ) -> Result<(), RewardError> {
-        let m_count = self.members.len();
-        let n = obs.len() / self.obs_dim;
-        check_len("ensemble obs", obs.len(), n * self.obs_dim)?;
-        check_len("ensemble act", act.len(), n * self.act_dim)?;
-        check_len("ensemble member outputs", out.len(), n * m_count)?;
-        let (od, ad) = (self.obs_dim, self.act_dim);
-        for t in 0..n.div_ceil(TILE_ROWS) {
-            let r0 = t * TILE_ROWS;
-            let rows = TILE_ROWS.min(n - r0);
-            scratch.norm.resize(rows * od, 0.0);
-            self.obs_norm
-                .normalize(&obs[r0 * od..(r0 + rows) * od], &mut scratch.norm);
-            for (i, m) in self.members.iter().enumerate() {
-                m.disc.forward(
-                    &scratch.norm,
-                    &act[r0 * ad..(r0 + rows) * ad],
-                    rows,
-                    &mut scratch.cache,
-                )?;
-                for (r, &l) in scratch.cache.logits().iter().enumerate() {
-                    out[(r0 + r) * m_count + i] = sigmoid(l);
-                }
-            }
-        }
+        self.member_logits(obs, act, 0..self.members.len(), out, scratch)?;
+        out.iter_mut().for_each(|v| *v = sigmoid(*v));
         Ok(())
     }
 
