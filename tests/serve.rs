@@ -125,8 +125,17 @@ fn a_served_ensemble_answers_like_the_file_for_several_clients() {
                         &mut Default::default(),
                     )
                     .expect("local");
-                    assert_eq!(got, want, "{n} pairs");
-                    assert_eq!(pm, want_pm);
+                    // Coalesced with other clients' requests, a pair can land at another
+                    // row of a GEMM tile, whose kernels may sum in another order: equal
+                    // to the last few bits, not bit for bit.
+                    let close = |a: &[f32], b: &[f32]| {
+                        a.len() == b.len()
+                            && a.iter()
+                                .zip(b)
+                                .all(|(x, y)| (x - y).abs() <= 1e-5 * (1.0 + y.abs()))
+                    };
+                    assert!(close(&got, &want), "{n} pairs: {got:?} vs {want:?}");
+                    assert!(close(&pm, &want_pm), "{n} pairs, per member");
                     assert_eq!(reply.members, 6);
                 }
             });
