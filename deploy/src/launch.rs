@@ -527,6 +527,36 @@ impl Watch {
     }
 }
 
+/// Waits until `child` touches its `ready` file (then removes it); an exit or a
+/// timeout first is an error naming `who` and its `log`.
+async fn wait_ready(
+    child: &mut Child,
+    ready: &Path,
+    who: &str,
+    log: &Path,
+    within: Duration,
+) -> Result<()> {
+    let deadline = Instant::now() + within;
+    while !ready.exists() {
+        if let Some(st) = child.try_wait()? {
+            bail!(
+                "{who} exited ({st}) before it was ready; see {}",
+                log.display()
+            );
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill().await;
+            bail!(
+                "{who} was not ready within {within:?}; see {}",
+                log.display()
+            );
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let _ = std::fs::remove_file(ready);
+    Ok(())
+}
+
 async fn wait_or_kill(child: &mut Child, within: Duration) {
     let deadline = Instant::now() + within;
     while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
@@ -560,59 +590,37 @@ async fn supervise(
     });
     let mut recorder = None;
     if topo.record {
-        let ready = out.join(".recorder.ready");
+        let (ready, log) = (out.join(".recorder.ready"), out.join("recorder.log"));
         let _ = std::fs::remove_file(&ready);
-        let mut child = spawn_niced(
-            &exe,
-            &roles.recorder(&mcap_path, &ready),
-            &out.join("recorder.log"),
-        )?;
-        let deadline = Instant::now() + Duration::from_secs(20);
-        while !ready.exists() {
-            if let Some(st) = child.try_wait()? {
-                bail!(
-                    "the recorder exited ({st}) before it was ready; see {}/recorder.log",
-                    out.display()
-                );
-            }
-            if Instant::now() > deadline {
-                let _ = child.kill().await;
-                bail!(
-                    "the recorder was not ready within 20 s; see {}/recorder.log",
-                    out.display()
-                );
-            }
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        }
-        let _ = std::fs::remove_file(&ready);
+        let mut child = spawn_niced(&exe, &roles.recorder(&mcap_path, &ready), &log)?;
+        wait_ready(
+            &mut child,
+            &ready,
+            "the recorder",
+            &log,
+            Duration::from_secs(20),
+        )
+        .await?;
         recorder = Some(child);
     }
 
     // The reward server (a frozen learned reward), before the learner needs it.
     let mut reward_server = None;
     if let Some(ens) = &topo.reward_ensemble {
-        let ready = out.join(".reward-server.ready");
+        let (ready, log) = (
+            out.join(".reward-server.ready"),
+            out.join("reward-server.log"),
+        );
         let _ = std::fs::remove_file(&ready);
-        let mut child = spawn(
-            &exe,
-            &roles.reward_server(ens, &ready),
-            &out.join("reward-server.log"),
-        )?;
-        let deadline = Instant::now() + Duration::from_secs(30);
-        while !ready.exists() {
-            if let Some(st) = child.try_wait()? {
-                bail!(
-                    "the reward server exited ({st}); see {}/reward-server.log",
-                    out.display()
-                );
-            }
-            if Instant::now() > deadline {
-                let _ = child.kill().await;
-                bail!("the reward server was not ready within 30 s");
-            }
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        }
-        let _ = std::fs::remove_file(&ready);
+        let mut child = spawn(&exe, &roles.reward_server(ens, &ready), &log)?;
+        wait_ready(
+            &mut child,
+            &ready,
+            "the reward server",
+            &log,
+            Duration::from_secs(30),
+        )
+        .await?;
         reward_server = Some(child);
     }
     let metrics = out.join("metrics.jsonl");

@@ -70,12 +70,8 @@ impl Evaluator {
             return self.evaluate_by_members(obs, act, out, per_member);
         }
         let threads = self.threads.min(n / MIN_ROWS_PER_THREAD).max(1);
-        if threads == 1 {
-            return self
-                .ensemble
-                .evaluate(obs, act, out, per_member, &mut self.scratch[0]);
-        }
-        if obs.len() != n * od || act.len() != n * ad {
+        // One thread, or inputs of the wrong length (which evaluate refuses with a message).
+        if threads == 1 || obs.len() != n * od || act.len() != n * ad {
             return self
                 .ensemble
                 .evaluate(obs, act, out, per_member, &mut self.scratch[0]);
