@@ -213,23 +213,42 @@ fn expert_then_demos_then_eval_policy_and_rollout_with_the_file() {
 }
 
 #[test]
-fn demo_runs_the_whole_current_story_and_learns_over_the_bus() {
+fn demo_runs_the_whole_story_learn_serve_transfer() {
     let dir = std::env::temp_dir().join(format!("darl-demo-{}", std::process::id()));
-    let (ok, out, err) = darl(&["demo", "--out", dir.to_str().expect("utf8")]);
-    assert!(ok, "{err}");
+    // From the repository root, as the README runs it (the demo reads the shipped demos).
+    let o = Command::new(env!("CARGO_BIN_EXE_darl"))
+        .args(["demo", "--out", dir.to_str().expect("utf8")])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("darl demo runs");
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(o.status.success(), "{err}");
     let v = last_json(&out);
     assert!(
         v["gravity_length_correlation"].as_f64().expect("corr") < -0.5,
         "{v}"
     );
-    let first = v["bus_ppo_returns"][0].as_f64().expect("first return");
-    let last = v["bus_ppo_returns"][1].as_f64().expect("last return");
-    assert!(last > 1.5 * first, "PPO over the bus: {first} -> {last}");
+    assert!(v["learned_members"].as_u64().expect("members") >= 1, "{v}");
+    let rc = v["transfer_rc"].as_f64().expect("rc");
+    assert!((0.0..=1.0).contains(&rc), "{v}");
+    // Fresh PPO in the 20 perturbed envs improves on the true reward, and on the served
+    // learned one (which rewards staying up like the demonstrations do).
+    for k in ["oracle_returns", "transfer_returns"] {
+        let first = v[k][0].as_f64().expect("first window");
+        let last = v[k][1].as_f64().expect("last window");
+        assert!(last > 1.5 * first, "{k}: {first} -> {last}");
+    }
     for f in [
         "fall_length_vs_gravity.png",
         "robot.png",
         "bench_sim.json",
-        "bus-ppo/metrics.jsonl",
+        "learn/reward.ensemble",
+        "transfer-darl/transfer.json",
+        "transfer-darl/run.mcap",
+        "transfer-oracle/transfer.json",
     ] {
         assert!(dir.join(f).exists(), "{f} missing");
     }
@@ -379,5 +398,156 @@ fn learn_refuses_demos_of_another_task_and_unknown_algos_without_leaving_output(
     ]);
     assert!(!ok);
     assert!(err.contains("unknown algo 'gial'"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `darl compare` at tiny scale: learn (darl, gail) → transfer on the served rewards,
+/// the oracle and GAIL's transferred policy; then a rerun redoes nothing and a second
+/// seed adds only seed 1. Also drives `darl dynamics-check` on the runs it left.
+#[test]
+fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
+    let dir = std::env::temp_dir().join(format!("darl-compare-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (res, learn, runs) = (dir.join("res"), dir.join("learn"), dir.join("runs"));
+    let demos = shipped_demos("hopper");
+    let compare = |seeds: &str| {
+        darl(&[
+            "compare",
+            "--task",
+            "hopper",
+            "--perturb",
+            "gravity",
+            "--algos",
+            "darl,gail",
+            "--seeds",
+            seeds,
+            "--scale",
+            "tiny",
+            "--demos",
+            &demos,
+            "--out",
+            res.to_str().expect("utf8"),
+            "--learn-dir",
+            learn.to_str().expect("utf8"),
+            "--runs-dir",
+            runs.to_str().expect("utf8"),
+            "--quiet",
+        ])
+    };
+    let (ok, out, err) = compare("1");
+    assert!(ok, "{err}");
+    let s = last_json(&out);
+    assert_eq!(s["task"], "hopper");
+    assert_eq!(s["perturb"], "gravity");
+    assert_eq!(s["scale"], "tiny");
+    let m = &s["methods"];
+    for k in ["darl", "gail", "oracle", "transferred_policy"] {
+        assert_eq!(m[k]["seeds"], serde_json::json!([0]), "{k}: {s}");
+        assert!(m[k]["return_mean"].as_f64().expect("return").is_finite());
+        let n = m[k]["normalized_return"].as_f64().expect("normalized");
+        assert!((0.0..=1.0).contains(&n), "{k}: {n}");
+    }
+    // The oracle's J^r_hat is J^r: every improvement agrees with itself.
+    assert_eq!(m["oracle"]["rc_mean"], 1.0);
+    let rc = m["darl"]["rc_mean"].as_f64().expect("darl rc");
+    assert!((0.0..=1.0).contains(&rc));
+    assert!(m["transferred_policy"]["rc_mean"].is_null());
+    let norm: Vec<f64> = ["darl", "gail", "oracle", "transferred_policy"]
+        .iter()
+        .map(|k| m[*k]["normalized_return"].as_f64().expect("n"))
+        .collect();
+    assert!(norm.contains(&1.0) && norm.contains(&0.0), "{norm:?}");
+    let md = std::fs::read_to_string(res.join("summary.md")).expect("table");
+    assert!(md.contains("| darl |") && md.contains("| oracle |"), "{md}");
+    for f in ["true_return.png", "learned_return.png", "summary.json"] {
+        assert!(res.join(f).exists(), "{f}");
+    }
+    // A transfer run's report: J per window of >= window_steps finished steps, the
+    // learned reward served (members known), a 20-episode evaluation.
+    let darl_run: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(res.join("runs/darl-s0.json")).expect("per-run JSON"),
+    )
+    .expect("JSON");
+    let w = darl_run["windows"].as_array().expect("windows");
+    assert!(w.len() >= 2, "{darl_run}");
+    for x in w {
+        assert!(
+            x["steps"].as_u64().expect("steps") >= darl_run["window_steps"].as_u64().expect("ws")
+        );
+    }
+    assert!(darl_run["members"].as_u64().expect("members") >= 1);
+    assert_eq!(
+        darl_run["final_returns"].as_array().expect("eval").len(),
+        20
+    );
+    assert_eq!(darl_run["audit_ok"], true);
+    let oracle: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(res.join("runs/oracle-s0.json")).expect("oracle JSON"),
+    )
+    .expect("JSON");
+    for x in oracle["windows"].as_array().expect("windows") {
+        assert_eq!(x["true_return"], x["learned_return"]);
+    }
+
+    // Resume: nothing is redone.
+    let stamp = |p: &std::path::Path| {
+        std::fs::metadata(p)
+            .and_then(|m| m.modified())
+            .expect("mtime")
+    };
+    let before = stamp(&res.join("runs/darl-s0.json"));
+    let (ok, _, err) = compare("1");
+    assert!(ok, "{err}");
+    assert!(
+        !err.contains("learned"),
+        "a finished reward was learned again: {err}"
+    );
+    assert_eq!(stamp(&res.join("runs/darl-s0.json")), before);
+    // A second seed adds seed 1 and leaves seed 0 alone.
+    let (ok, out, err) = compare("2");
+    assert!(ok, "{err}");
+    assert_eq!(
+        last_json(&out)["methods"]["darl"]["seeds"],
+        serde_json::json!([0, 1])
+    );
+    assert_eq!(stamp(&res.join("runs/darl-s0.json")), before);
+    assert!(!err.contains("seed 0"), "seed 0 was run again: {err}");
+
+    // The dynamics check on the oracle run's checkpoints; the darl reward against
+    // itself must give identical spreads (the check compares like with like).
+    let ens = learn.join("darl-s0/reward.ensemble");
+    let (ok, out, err) = darl(&[
+        "dynamics-check",
+        "--task",
+        "hopper",
+        "--run",
+        runs.join("oracle-s0").to_str().expect("utf8"),
+        "--with-mi",
+        ens.to_str().expect("utf8"),
+        "--without-mi",
+        ens.to_str().expect("utf8"),
+        "--band",
+        "0.5",
+        "--out",
+        dir.join("dc").to_str().expect("utf8"),
+    ]);
+    assert!(ok, "{err}");
+    let r = last_json(&out);
+    assert_eq!(r["spread_with_mi"], r["spread_without_mi"]);
+    assert!(r["bins"].as_array().expect("bins").len() >= 2);
+    assert!(dir.join("dc/dynamics_check.png").exists());
+    // Bad input: a missing reward file is named.
+    let (ok, _, err) = darl(&[
+        "transfer",
+        "--task",
+        "hopper",
+        "--reward",
+        "/nonexistent/reward.ensemble",
+        "--quiet",
+        "--out",
+        dir.join("bad").to_str().expect("utf8"),
+    ]);
+    assert!(!ok);
+    assert!(err.contains("/nonexistent/reward.ensemble"), "{err}");
     let _ = std::fs::remove_dir_all(dir);
 }

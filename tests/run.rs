@@ -97,13 +97,15 @@ fn metrics(out: &Path) -> Vec<serde_json::Value> {
         .collect()
 }
 
-/// Per-round training return and policy loss: what must not depend on anything but the seed.
-fn fingerprint(m: &[serde_json::Value]) -> Vec<(Option<f64>, f64)> {
+/// Per-round training return, policy loss and the learner's episode sums: what must
+/// not depend on anything but the seed.
+fn fingerprint(m: &[serde_json::Value]) -> Vec<(Option<f64>, f64, String)> {
     m.iter()
         .map(|r| {
             (
                 r["train_return"].as_f64(),
                 r["ppo"]["policy_loss"].as_f64().expect("loss"),
+                r["returns"].to_string(),
             )
         })
         .collect()
@@ -125,6 +127,19 @@ fn learner_and_two_actors_improve_the_true_return() {
             (i as u64 + 1) * 1000,
             "a round lost or gained samples"
         );
+        // The learner's own whole-episode sums (used for reward consistency) see the
+        // same episodes as the actors' headers; on the true reward both sums agree.
+        let ret = &r["returns"];
+        assert_eq!(ret["episodes"], r["episodes"], "round {}", i + 1);
+        if let Some(tr) = r["train_return"].as_f64() {
+            let n = ret["episodes"].as_f64().expect("episodes");
+            let mine = ret["true_return_sum"].as_f64().expect("sum") / n;
+            assert!(
+                (mine - tr).abs() < 1e-3 * tr.abs().max(1.0),
+                "{mine} vs {tr}"
+            );
+            assert_eq!(ret["true_return_sum"], ret["learned_return_sum"]);
+        }
     }
     assert!(dir.join("run/policy.bin").exists());
     // The recording: every policy, every chunk of both actors, every round's metrics.

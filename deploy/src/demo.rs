@@ -2,11 +2,14 @@
 //!
 //! Samples the task's 20-env gravity transfer task, measures how long a zero-torque
 //! robot stays up in each env (a plot of fall time against gravity), renders the
-//! robot, benchmarks the vector env, then trains PPO for a few rounds through a
-//! real learner and two actor processes on the bus, and writes everything to the
-//! run folder. Reward learning and transfer will extend this job as they land.
+//! robot and benchmarks the vector env. Then the whole story at tiny scale, every
+//! stage through real learner, actor, recorder and reward-server processes on the
+//! bus: learn a DARL reward from the shipped demonstrations, serve it, train a fresh
+//! policy on it in the gravity transfer task next to one trained on the true reward,
+//! and report the reward consistency. Everything goes to the run folder.
 
 use crate::policy::PolicySpec;
+use crate::transfer::{self, RewardSource, TransferConfig};
 use crate::{bench, render, rollout};
 use anyhow::{Context, Result, anyhow};
 use darl_sim::{Perturb, Task, TransferTask};
@@ -42,8 +45,20 @@ pub struct DemoSummary {
     pub gravity_length_correlation: f64,
     /// Vector-env throughput of the bench step.
     pub steps_per_sec: f64,
-    /// Training return in the first and the last round of the short PPO run over the bus.
-    pub bus_ppo_returns: (Option<f64>, Option<f64>),
+    /// Members of the DARL reward learned from the demonstrations.
+    pub learned_members: usize,
+    /// True return of the policy of that reward learning (original robot, deterministic).
+    pub learned_policy_return: Option<f64>,
+    /// Reward consistency (Eq. 12) of the fresh policy's training on the served reward.
+    pub transfer_rc: Option<f64>,
+    /// True return `J^r` of its first and last window.
+    pub transfer_returns: (Option<f64>, Option<f64>),
+    /// Its final deterministic true return in the 20 gravity-perturbed envs.
+    pub transfer_final_return: f64,
+    /// The same for a fresh policy trained on the true reward (the oracle).
+    pub oracle_final_return: f64,
+    /// The oracle's `J^r` of its first and last window.
+    pub oracle_returns: (Option<f64>, Option<f64>),
     /// Files written.
     pub files: Vec<String>,
 }
@@ -100,19 +115,46 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
     std::fs::write(&bench_file, serde_json::to_string(&b)?)?;
     push(bench_file);
 
-    // A few PPO rounds through real processes: learner + 2 actors on an isolated bus.
-    let mut topo = crate::launch::Topology::new(task, 2, 4, 125, 8);
-    topo.seed = seed;
-    topo.max_restarts = 2;
-    let bus_dir = out.join("bus-ppo");
-    crate::launch::run(&topo, &bus_dir, crate::launch::RunOptions::default())?;
-    let returns: Vec<Option<f64>> = std::fs::read_to_string(bus_dir.join("metrics.jsonl"))
-        .with_context(|| format!("reading {}", bus_dir.display()))?
-        .lines()
-        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .map(|v| v["train_return"].as_f64())
-        .collect();
-    push(bus_dir.join("metrics.jsonl"));
+    // Learn -> serve -> transfer at tiny scale (1,000-sample rounds).
+    let demos = PathBuf::from(format!("data/experts/{task}/demos.bin"));
+    anyhow::ensure!(
+        demos.exists(),
+        "{} is missing: run the demo from the repository root",
+        demos.display()
+    );
+    let learn_topo = crate::learn::topology(
+        task,
+        darl_learner::Algo::Darl,
+        crate::expert::Scale::Tiny,
+        Some(4),
+        seed,
+        demos,
+    )?;
+    let learn_dir = out.join("learn");
+    let learned = crate::learn::run(&learn_topo, &learn_dir, false)?;
+    push(learn_dir.join("learning_curve.png"));
+    let tiny = |reward| {
+        let mut c = TransferConfig::new(task, "gravity", reward, 12, seed);
+        c.samples_per_round = 1_000;
+        c.window_steps = 1_000;
+        c
+    };
+    let ens = RewardSource::Ensemble(learn_dir.join("reward.ensemble"));
+    let darl = transfer::run(&tiny(ens), &out.join("transfer-darl"), false)?;
+    let oracle = transfer::run(
+        &tiny(RewardSource::True),
+        &out.join("transfer-oracle"),
+        false,
+    )?;
+    push(out.join("transfer-darl/learning_curve.png"));
+    push(out.join("transfer-darl/transfer.json"));
+    push(out.join("transfer-oracle/transfer.json"));
+    let ends = |r: &transfer::TransferReport| {
+        (
+            r.windows.first().map(|w| w.true_return),
+            r.windows.last().map(|w| w.true_return),
+        )
+    };
     let xs: Vec<f64> = results.iter().map(|r| r.gravity_scale as f64).collect();
     let ys: Vec<f64> = results.iter().map(|r| r.mean_length).collect();
     Ok(DemoSummary {
@@ -120,10 +162,13 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
         out: out.display().to_string(),
         gravity_length_correlation: correlation(&xs, &ys),
         steps_per_sec: b.steps_per_sec,
-        bus_ppo_returns: (
-            returns.first().copied().flatten(),
-            returns.last().copied().flatten(),
-        ),
+        learned_members: learned.members,
+        learned_policy_return: learned.eval_true_return,
+        transfer_rc: darl.rc,
+        transfer_returns: ends(&darl),
+        transfer_final_return: darl.final_return,
+        oracle_final_return: oracle.final_return,
+        oracle_returns: ends(&oracle),
         files,
     })
 }

@@ -61,6 +61,9 @@ pub struct Topology {
     /// Keep every discriminator of a single-discriminator method (snapshots.ensemble).
     #[serde(default)]
     pub keep_snapshots: bool,
+    /// DARL's MI-loss weight η instead of the paper's (0: the ablation without it).
+    #[serde(default)]
+    pub eta: Option<f32>,
     /// Train a fresh policy on this frozen reward: the launcher starts a reward server
     /// with it on the run's bus and the learner queries it each round.
     #[serde(default)]
@@ -111,6 +114,7 @@ impl Topology {
             algo: None,
             demos: None,
             keep_snapshots: false,
+            eta: None,
             reward_ensemble: None,
         }
     }
@@ -160,7 +164,11 @@ impl Topology {
             (Some(_), None) => bail!("algo {:?} needs demos", self.algo),
             (Some(a), Some(d)) => {
                 let algo: darl_learner::Algo = a.parse().map_err(anyhow::Error::msg)?;
-                darl_learner::RewardConfig::paper(algo, self.task)?;
+                let mut rc = darl_learner::RewardConfig::paper(algo, self.task)?;
+                if let Some(e) = self.eta {
+                    rc.eta = e;
+                    rc.validate()?;
+                }
                 let demos = darl_learner::expert::Demos::load(d)
                     .with_context(|| format!("loading demos {}", d.display()))?;
                 let (od, ad) = (self.task.obs_dim(), self.task.act_dim());
@@ -322,6 +330,23 @@ fn spawn_niced(bin: &Path, args: &[String], log: &Path) -> Result<Child> {
     }
 }
 
+/// Whether `out` holds an interrupted run of exactly `topo` that `--resume` can
+/// continue (same topology file, a complete checkpoint short of the end).
+pub fn resumable(topo: &Topology, out: &Path) -> bool {
+    let same = match (
+        std::fs::read_to_string(out.join("topology.toml")),
+        toml::to_string(topo),
+    ) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    same && darl_learner::checkpoint::latest_complete(
+        &darl_learner::checkpoint::dir(out),
+        topo.actors,
+    )
+    .is_some_and(|r| r < topo.iterations)
+}
+
 /// Runs the topology into `out`; returns when the learner has finished.
 pub fn run(topo: &Topology, out: &Path, opts: RunOptions) -> Result<RunSummary> {
     topo.validate()?;
@@ -413,6 +438,9 @@ impl Roles<'_> {
             ]);
             if t.keep_snapshots {
                 v.push("--keep-snapshots".into());
+            }
+            if let Some(e) = t.eta {
+                v.extend(["--eta".into(), e.to_string()]);
             }
         }
         if t.reward_ensemble.is_some() {
@@ -656,17 +684,29 @@ async fn supervise(
     let mut tick = tokio::time::interval(Duration::from_millis(200));
     let ctrl_c = tokio::signal::ctrl_c();
     tokio::pin!(ctrl_c);
+    // SIGTERM too: a killed launcher must not leave its role processes running.
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        .context("installing the SIGTERM handler")?;
     let status = loop {
-        tokio::select! {
-            _ = &mut ctrl_c => {
-                tracing::warn!("Ctrl-C: stopping every process");
-                watch.stop_everyone();
-                for a in actors.iter_mut() { let _ = a.kill().await; }
-                let _ = learner.kill().await;
-                if let Some(r) = recorder.as_mut() { wait_or_kill(r, Duration::from_secs(3)).await; }
-                bail!("interrupted; partial results are in {}", out.display());
+        let signal = tokio::select! {
+            _ = &mut ctrl_c => Some("Ctrl-C"),
+            _ = term.recv() => Some("SIGTERM"),
+            _ = tick.tick() => None,
+        };
+        if let Some(why) = signal {
+            tracing::warn!("{why}: stopping every process");
+            watch.stop_everyone();
+            for a in actors.iter_mut() {
+                let _ = a.kill().await;
             }
-            _ = tick.tick() => {}
+            let _ = learner.kill().await;
+            if let Some(r) = recorder.as_mut() {
+                wait_or_kill(r, Duration::from_secs(3)).await;
+            }
+            bail!(
+                "interrupted ({why}); partial results are in {}",
+                out.display()
+            );
         }
         bus.restrict();
         watch.drain();

@@ -2,8 +2,11 @@
 //! point that `main.rs` calls after parsing arguments.
 
 pub mod bench;
+pub mod compare;
+pub mod consistency;
 pub mod demo;
 pub mod demos;
+pub mod dynamics_check;
 pub mod eval;
 pub mod expert;
 pub mod fonts;
@@ -15,3 +18,13 @@ pub mod policy;
 pub mod policy_dependency;
 pub mod render;
 pub mod rollout;
+pub mod transfer;
+
+/// Writes `value` as pretty JSON to `path` (atomically: a reader never sees half a file).
+pub fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, serde_json::to_string_pretty(value)?)
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}

@@ -150,6 +150,9 @@ enum Command {
         /// Run folder (default runs/learn-<algo>-<task>-s<seed>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// DARL's MI-loss weight η instead of the paper's (0: the ablation without it).
+        #[arg(long)]
+        eta: Option<f32>,
         /// Hide the progress bar.
         #[arg(long)]
         quiet: bool,
@@ -180,6 +183,103 @@ enum Command {
         /// Hide progress bars.
         #[arg(long)]
         quiet: bool,
+    },
+    /// Train a fresh PPO policy from scratch in a 20-env transfer task on a learned
+    /// reward (served by a reward server) or on the true reward; logs J^r and J^r_hat
+    /// and prints the reward consistency (Eq. 12) and the final true return as JSON.
+    Transfer {
+        #[arg(long)]
+        task: Task,
+        /// none, gravity, dof_damping or gravity+dof_damping.
+        #[arg(long, default_value = "gravity")]
+        perturb: String,
+        /// A reward.ensemble file, or `true` for the oracle.
+        #[arg(long)]
+        reward: darl_deploy::transfer::RewardSource,
+        /// PPO rounds B of 10,000 samples.
+        #[arg(long, default_value_t = 100)]
+        iters: u32,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Fewest finished-episode env steps behind each J estimate.
+        #[arg(long, default_value_t = 10_000)]
+        window_steps: u64,
+        /// Run folder (default runs/transfer-<task>-<perturb>-s<seed>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Learn + transfer for every method and seed, plus the oracle and the transferred
+    /// policy; summary.json, summary.md, curves and per-run JSON in --out. Resumes.
+    Compare {
+        #[arg(long)]
+        task: Task,
+        #[arg(long, default_value = "gravity")]
+        perturb: String,
+        /// Methods, comma-separated.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "darl,gail,gail-e,airl-so"
+        )]
+        algos: Vec<darl_learner::Algo>,
+        /// Seeds 0..n.
+        #[arg(long, default_value_t = 3)]
+        seeds: u64,
+        /// tiny (tests), small (fits a session), paper.
+        #[arg(long, value_enum, default_value = "small")]
+        scale: darl_deploy::compare::CompareScale,
+        /// Demonstrations (default data/experts/<task>/demos.bin).
+        #[arg(long)]
+        demos: Option<PathBuf>,
+        /// Result folder (default results/transfer/<task>-<perturb>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Reward-learning runs, shared by the task's comparisons (default runs/compare/<task>-learn).
+        #[arg(long)]
+        learn_dir: Option<PathBuf>,
+        /// Transfer runs (default runs/compare/<task>-<perturb>).
+        #[arg(long)]
+        runs_dir: Option<PathBuf>,
+        /// Hide progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// The paper's Fig. 4: derived return vs gravity for episodes of one true return,
+    /// DARL with the MI loss against DARL with eta = 0; JSON and PNG in --out.
+    DynamicsCheck {
+        #[arg(long, default_value = "halfcheetah")]
+        task: Task,
+        /// A run folder whose checkpoints hold the policies (e.g. a gravity transfer run).
+        #[arg(long)]
+        run: PathBuf,
+        /// Reward learned with the MI loss.
+        #[arg(long)]
+        with_mi: PathBuf,
+        /// Reward learned with eta = 0 (darl learn --eta 0).
+        #[arg(long)]
+        without_mi: PathBuf,
+        /// Gravity scales on the grid.
+        #[arg(long, default_value_t = 7)]
+        gravities: usize,
+        /// Half-width of the grid's exponent range (default: the task's ξ).
+        #[arg(long)]
+        xi: Option<f32>,
+        /// Episodes of every policy at every gravity.
+        #[arg(long, default_value_t = 4)]
+        episodes: usize,
+        /// Kept episodes' true returns lie within this fraction of the target.
+        #[arg(long, default_value_t = 0.1)]
+        band: f64,
+        /// Target true return (default: the median of all episodes).
+        #[arg(long)]
+        target: Option<f64>,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long, default_value = "results/transfer/dynamics-check")]
+        out: PathBuf,
     },
     /// Inspect reward ensemble files.
     Ensemble {
@@ -390,13 +490,16 @@ fn run(command: Command, command_line: String) -> Result<()> {
             seed,
             demos,
             out,
+            eta,
             quiet,
         } => {
             let demos =
                 demos.unwrap_or_else(|| PathBuf::from(format!("data/experts/{task}/demos.bin")));
             let out =
                 out.unwrap_or_else(|| PathBuf::from(format!("runs/learn-{algo}-{task}-s{seed}")));
-            let topo = darl_deploy::learn::topology(task, algo, scale, iterations, seed, demos)?;
+            let mut topo =
+                darl_deploy::learn::topology(task, algo, scale, iterations, seed, demos)?;
+            topo.eta = eta;
             topo.validate()?;
             print_json(&darl_deploy::learn::run(&topo, &out, !quiet)?)
         }
@@ -428,6 +531,87 @@ fn run(command: Command, command_line: String) -> Result<()> {
                 "darl_final_rank_correlation": r.darl.final_rank_correlation,
                 "results": cfg.results,
             }))
+        }
+        Command::Transfer {
+            task,
+            perturb,
+            reward,
+            iters,
+            seed,
+            window_steps,
+            out,
+            quiet,
+        } => {
+            let out = out.unwrap_or_else(|| {
+                PathBuf::from(format!("runs/transfer-{task}-{perturb}-s{seed}"))
+            });
+            let mut cfg =
+                darl_deploy::transfer::TransferConfig::new(task, &perturb, reward, iters, seed);
+            cfg.window_steps = window_steps;
+            print_json(&darl_deploy::transfer::run(&cfg, &out, !quiet)?)
+        }
+        Command::DynamicsCheck {
+            task,
+            run,
+            with_mi,
+            without_mi,
+            gravities,
+            xi,
+            episodes,
+            band,
+            target,
+            seed,
+            out,
+        } => {
+            let r = darl_deploy::dynamics_check::run(&darl_deploy::dynamics_check::Config {
+                task,
+                run,
+                with_mi,
+                without_mi,
+                gravities,
+                xi: xi.unwrap_or(task.default_xi()),
+                episodes,
+                band,
+                target,
+                seed,
+                out,
+            })?;
+            print_json(&serde_json::json!({
+                "task": r.task, "target": r.target, "bins": r.bins,
+                "spread_with_mi": r.spread_with_mi, "spread_without_mi": r.spread_without_mi,
+                "slope_with_mi": r.slope_with_mi, "slope_without_mi": r.slope_without_mi,
+                "spread_true": r.spread_true,
+            }))
+        }
+        Command::Compare {
+            task,
+            perturb,
+            algos,
+            seeds,
+            scale,
+            demos,
+            out,
+            learn_dir,
+            runs_dir,
+            quiet,
+        } => {
+            let cfg = darl_deploy::compare::CompareConfig {
+                task,
+                algos,
+                seeds,
+                scale,
+                demos: demos
+                    .unwrap_or_else(|| PathBuf::from(format!("data/experts/{task}/demos.bin"))),
+                out: out
+                    .unwrap_or_else(|| PathBuf::from(format!("results/transfer/{task}-{perturb}"))),
+                learn_dir: learn_dir
+                    .unwrap_or_else(|| PathBuf::from(format!("runs/compare/{task}-learn"))),
+                runs_dir: runs_dir
+                    .unwrap_or_else(|| PathBuf::from(format!("runs/compare/{task}-{perturb}"))),
+                perturb,
+                command: command_line,
+            };
+            print_json(&darl_deploy::compare::run(&cfg, !quiet)?)
         }
         Command::Ensemble {
             what:

@@ -33,6 +33,8 @@ pub struct LearnerCheckpoint {
     pub ppo: PpoState,
     /// The reward learner after `round` (reward-learning runs).
     pub reward: Option<crate::reward_learner::RewardLearner>,
+    /// The episodes in progress after `round` (their returns so far).
+    pub returns: crate::returns::EpisodeReturns,
 }
 
 /// One actor's part of a checkpoint.
@@ -121,16 +123,29 @@ impl ActorCheckpoint {
     }
 }
 
+/// The rounds with a learner file in `dir`, ascending (none when `dir` is missing).
+pub fn learner_rounds(dir: &Path) -> Vec<u32> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut rounds: Vec<u32> = entries
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            name.strip_prefix("learner-")?
+                .strip_suffix(".ckpt")?
+                .parse::<u32>()
+                .ok()
+        })
+        .collect();
+    rounds.sort_unstable();
+    rounds
+}
+
 /// The newest round with a learner file and all `n_actors` actor files in `dir`.
 pub fn latest_complete(dir: &Path, n_actors: usize) -> Option<u32> {
-    let rounds = std::fs::read_dir(dir).ok()?.flatten().filter_map(|e| {
-        let name = e.file_name().into_string().ok()?;
-        name.strip_prefix("learner-")?
-            .strip_suffix(".ckpt")?
-            .parse::<u32>()
-            .ok()
-    });
-    rounds
+    learner_rounds(dir)
+        .into_iter()
         .filter(|&r| (0..n_actors as u32).all(|i| actor_path(dir, i, r).exists()))
         .max()
 }

@@ -8,6 +8,7 @@
 //! - [`expert`]: PPO on the true reward, evaluation, demonstrations.
 //! - [`reward_learner`]: DARL (Algorithm 2) and the GAIL family inside the PPO loop;
 //!   [`algo`] names the methods, [`memory`] is the buffer `R`.
+//! - [`returns`]: whole-episode returns under the true and the trained-on reward.
 //! - [`checkpoint`]: learner and actor checkpoints of bus runs, for exact resume.
 
 pub mod agent;
@@ -19,6 +20,7 @@ pub mod expert;
 pub mod gae;
 pub mod memory;
 pub mod ppo;
+pub mod returns;
 pub mod reward_learner;
 mod reward_model;
 pub mod rollout;
@@ -30,5 +32,6 @@ pub use algo::Algo;
 pub use error::LearnerError;
 pub use gae::gae;
 pub use ppo::{Ppo, PpoConfig, PpoState, PpoStats};
+pub use returns::{EpisodeReturns, RoundReturns};
 pub use reward_learner::{RewardConfig, RewardLearner, RewardStats};
 pub use rollout::{Collector, CollectorState, EpisodeStats, Rollout};

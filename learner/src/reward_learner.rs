@@ -97,7 +97,8 @@ impl RewardConfig {
         })
     }
 
-    fn validate(&self) -> Result<(), LearnerError> {
+    /// Checks the numbers (also done by [`RewardLearner::new`]).
+    pub fn validate(&self) -> Result<(), LearnerError> {
         let bad = |w: &str| Err(LearnerError::Mismatch(format!("reward config: {w}")));
         if !self.algo.implemented() {
             return bad(&format!("algo {} is not implemented", self.algo));

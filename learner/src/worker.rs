@@ -6,6 +6,7 @@
 use crate::checkpoint::LearnerCheckpoint;
 use crate::error::LearnerError;
 use crate::ppo::{Ppo, PpoConfig, PpoStats};
+use crate::returns::{EpisodeReturns, RoundReturns};
 use crate::reward_learner::{RewardLearner, RewardStats};
 use crate::rollout::Rollout;
 use crate::wire::{pack_policy, unpack_chunk};
@@ -85,6 +86,9 @@ pub struct RoundLog {
     pub learned_reward: Option<f64>,
     /// Reward-learning statistics, on rounds that complete an iteration.
     pub reward: Option<RewardStats>,
+    /// Episodes that ended this round, their returns under the true reward and under
+    /// the reward PPO trained on (the learner's own count; equals the actors').
+    pub returns: RoundReturns,
 }
 
 fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> LearnerError + '_ {
@@ -102,6 +106,11 @@ pub fn run(
 ) -> Result<Ppo, LearnerError> {
     let task = cfg.task;
     let (od, ad) = (task.obs_dim(), task.act_dim());
+    let n_envs = cfg.n_actors * cfg.envs_per_actor;
+    let mut episode_returns = match &cfg.resume {
+        Some(c) => c.returns.clone(),
+        None => EpisodeReturns::new(n_envs),
+    };
     let (mut ppo, first_round, mut env_steps) = match &cfg.resume {
         Some(c) => {
             if c.task != task.name()
@@ -172,8 +181,8 @@ pub fn run(
         None => None,
     };
     let mut served = Vec::new();
+    let mut true_rewards = Vec::new();
 
-    let n_envs = cfg.n_actors * cfg.envs_per_actor;
     let mut ro = Rollout::default();
     let mut payload = Vec::new();
     for round in first_round..=cfg.iterations {
@@ -297,6 +306,7 @@ pub fn run(
             "bus time"
         );
         let t1 = Instant::now();
+        true_rewards.clone_from(&ro.rewards);
         let learned_reward = match (reward.as_deref_mut(), reward_client.as_mut()) {
             (Some(r), _) => Some(r.relabel(&mut ro)?),
             (None, Some(c)) => {
@@ -308,6 +318,7 @@ pub fn run(
             }
             (None, None) => None,
         };
+        let returns = episode_returns.observe(&ro, &true_rewards, &ro.rewards);
         let stats = ppo.update(&ro);
         let reward_stats = match reward.as_deref_mut() {
             Some(r) => r.after_round(&ro, &ppo.agent)?,
@@ -329,6 +340,7 @@ pub fn run(
             ppo: stats,
             learned_reward,
             reward: reward_stats,
+            returns,
         };
         heartbeat.beat(env_steps, version);
         publish_metrics(&metrics_pub, &log)?;
@@ -342,6 +354,7 @@ pub fn run(
                 steps: cfg.steps,
                 ppo: ppo.state(),
                 reward: reward.as_deref().cloned(),
+                returns: episode_returns.clone(),
             };
             let p = c.save(&cfg.checkpoint_dir)?;
             tracing::info!(round, path = %p.display(), "checkpoint written");

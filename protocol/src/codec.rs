@@ -43,7 +43,11 @@ impl FileKind {
 
     /// Current format version of this kind.
     pub fn version(self) -> u32 {
-        1
+        match self {
+            // 2: learner checkpoints carry the episodes in progress.
+            Self::Checkpoint => 2,
+            _ => 1,
+        }
     }
 }
 

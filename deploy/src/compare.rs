@@ -1,0 +1,500 @@
+//! `darl compare`: for every method and seed, learn a reward from the demonstrations
+//! in the original robot (`darl learn`), then train a fresh policy on it in a
+//! perturbed 20-env transfer task (`darl transfer`); plus the oracle (the true
+//! reward) and the transferred policy (GAIL's policy, evaluated as is). Writes
+//! `summary.json`, `summary.md`, curves and the per-run JSON into the result folder.
+//!
+//! Resumable: a run whose JSON is in the result folder is never redone, so a long
+//! comparison spreads over sessions (the run folders themselves may be gone; a
+//! learned reward that is still needed and missing is learned again).
+
+use crate::expert::Scale;
+use crate::plot::{Series, lines};
+use crate::transfer::{
+    RewardSource, TransferConfig, TransferReport, evaluate_in_transfer, mean_se, normalized,
+};
+use anyhow::{Context, Result};
+use darl_learner::Algo;
+use darl_sim::Task;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Sizes of a comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CompareScale {
+    /// For tests: 1,000-sample rounds, 10 rounds of reward learning, 8 of transfer.
+    Tiny,
+    /// Fits a session: 10,000-sample rounds, 1M env steps of reward learning and
+    /// 500k of transfer training per run.
+    Small,
+    /// The paper's: 5M env steps of reward learning, 10M of transfer training.
+    Paper,
+}
+
+impl CompareScale {
+    /// PPO rounds of reward learning, the same env-step budget for every method.
+    pub fn learn_rounds(self) -> u32 {
+        match self {
+            Self::Tiny => 10,
+            Self::Small => 100,
+            Self::Paper => 500,
+        }
+    }
+    /// PPO rounds of transfer training (`B`).
+    pub fn transfer_rounds(self) -> u32 {
+        match self {
+            Self::Tiny => 8,
+            Self::Small => 50,
+            Self::Paper => 1000,
+        }
+    }
+    /// Samples per PPO round.
+    pub fn samples_per_round(self) -> usize {
+        match self {
+            Self::Tiny => 1_000,
+            _ => 10_000,
+        }
+    }
+    fn learn_scale(self) -> Scale {
+        match self {
+            Self::Tiny => Scale::Tiny,
+            _ => Scale::Paper,
+        }
+    }
+}
+
+/// A comparison.
+#[derive(Debug, Clone)]
+pub struct CompareConfig {
+    /// Task.
+    pub task: Task,
+    /// Perturbation of the transfer task.
+    pub perturb: String,
+    /// Methods whose rewards are compared (GAIL is learned too, for the transferred policy).
+    pub algos: Vec<Algo>,
+    /// Seeds 0..seeds.
+    pub seeds: u64,
+    /// Size.
+    pub scale: CompareScale,
+    /// Demonstrations.
+    pub demos: PathBuf,
+    /// Result folder (summary, table, curves, per-run JSON).
+    pub out: PathBuf,
+    /// Folder of the reward-learning runs (shared by the comparisons of one task).
+    pub learn_dir: PathBuf,
+    /// Folder of the transfer runs.
+    pub runs_dir: PathBuf,
+    /// The command line, stored in the summary.
+    pub command: String,
+}
+
+/// One method's line of the summary.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MethodSummary {
+    /// Mean reward consistency over seeds (None for the transferred policy).
+    pub rc_mean: Option<f64>,
+    /// Its standard error (None from one seed).
+    pub rc_se: Option<f64>,
+    /// Mean over seeds of the final policy's true return in the 20 transfer envs.
+    pub return_mean: f64,
+    /// Its standard error (None from one seed).
+    pub return_se: Option<f64>,
+    /// `return_mean` mapped so that the best method of this comparison is 1 and the
+    /// worst 0 (the paper's Fig. 5 normalization).
+    pub normalized_return: f64,
+    /// Seeds behind the numbers.
+    pub seeds: Vec<u64>,
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Summary {
+    /// Task.
+    pub task: String,
+    /// Perturbation.
+    pub perturb: String,
+    /// Size.
+    pub scale: CompareScale,
+    /// Env steps of each reward-learning run.
+    pub learn_env_steps: u64,
+    /// Env steps of each transfer run.
+    pub transfer_env_steps: u64,
+    /// Methods (learned rewards, `oracle`, `transferred_policy`).
+    pub methods: BTreeMap<String, MethodSummary>,
+    /// The command that made it.
+    pub command: String,
+}
+
+/// The transferred-policy baseline's per-seed JSON.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TransferredPolicy {
+    /// GAIL's policy from the original robot.
+    pub policy: String,
+    /// Seed of the transfer task.
+    pub seed: u64,
+    /// Mean deterministic return over the 20 envs.
+    pub final_return: f64,
+    /// Its standard error.
+    pub final_return_se: f64,
+    /// Per-episode returns.
+    pub final_returns: Vec<f64>,
+}
+
+const ORACLE: &str = "oracle";
+const TRANSFERRED: &str = "transferred_policy";
+
+impl CompareConfig {
+    fn run_json(&self, method: &str, seed: u64) -> PathBuf {
+        self.out.join("runs").join(format!("{method}-s{seed}.json"))
+    }
+    fn learn_run(&self, algo: Algo, seed: u64) -> PathBuf {
+        self.learn_dir.join(format!("{algo}-s{seed}"))
+    }
+    /// GAIL always takes part: its policy is the transferred-policy baseline.
+    fn learned(&self) -> Vec<Algo> {
+        let mut a = self.algos.clone();
+        if !a.contains(&Algo::Gail) {
+            a.push(Algo::Gail);
+        }
+        a
+    }
+}
+
+/// Runs what is missing, then rewrites the summary; returns it.
+pub fn run(cfg: &CompareConfig, progress: bool) -> Result<Summary> {
+    anyhow::ensure!(cfg.seeds >= 1, "--seeds must be at least 1");
+    anyhow::ensure!(!cfg.algos.is_empty(), "--algos names no method");
+    std::fs::create_dir_all(cfg.out.join("runs"))
+        .with_context(|| format!("creating {}", cfg.out.display()))?;
+    let methods: Vec<String> = cfg
+        .algos
+        .iter()
+        .map(|a| a.name().to_string())
+        .chain([ORACLE.into(), TRANSFERRED.into()])
+        .collect();
+    let total = cfg.seeds as usize * methods.len();
+    let mut done = 0;
+    for seed in 0..cfg.seeds {
+        for algo in cfg.learned() {
+            let shown = cfg.algos.contains(&algo);
+            if shown {
+                done += 1;
+            }
+            let needs_transfer = shown && !cfg.run_json(algo.name(), seed).exists();
+            let needs_policy = algo == Algo::Gail && !cfg.run_json(TRANSFERRED, seed).exists();
+            if !(needs_transfer || needs_policy) {
+                continue;
+            }
+            let learn_dir = ensure_learned(cfg, algo, seed, progress)?;
+            if needs_transfer {
+                let report = transfer(
+                    cfg,
+                    RewardSource::Ensemble(learn_dir.join("reward.ensemble")),
+                    algo.name(),
+                    seed,
+                    progress,
+                )?;
+                note(done, total, algo.name(), seed, &report);
+            }
+            if needs_policy {
+                transferred_policy(cfg, &learn_dir, seed)?;
+            }
+            write_summary(cfg, &methods)?;
+        }
+        done += 1;
+        if !cfg.run_json(ORACLE, seed).exists() {
+            let report = transfer(cfg, RewardSource::True, ORACLE, seed, progress)?;
+            note(done, total, ORACLE, seed, &report);
+            write_summary(cfg, &methods)?;
+        }
+        done += 1;
+    }
+    write_summary(cfg, &methods)
+}
+
+fn note(done: usize, total: usize, method: &str, seed: u64, r: &TransferReport) {
+    eprintln!(
+        "[{done}/{total}] {method} seed {seed}: RC {}, final return {:.1} ({:.0} s)",
+        r.rc.map_or("n/a".into(), |v| format!("{v:.3}")),
+        r.final_return,
+        r.seconds
+    );
+}
+
+/// The reward-learning run of `algo` and `seed`, learned now unless its ensemble and
+/// `learn.json` are there.
+fn ensure_learned(cfg: &CompareConfig, algo: Algo, seed: u64, progress: bool) -> Result<PathBuf> {
+    let dir = cfg.learn_run(algo, seed);
+    if dir.join("learn.json").exists() && dir.join("reward.ensemble").exists() {
+        return Ok(dir);
+    }
+    let g = darl_learner::RewardConfig::paper(algo, cfg.task)?.g_steps as u32;
+    let iterations = (cfg.scale.learn_rounds() / g).max(1);
+    let topo = crate::learn::topology(
+        cfg.task,
+        algo,
+        cfg.scale.learn_scale(),
+        Some(iterations),
+        seed,
+        cfg.demos.clone(),
+    )?;
+    let s = crate::learn::run(&topo, &dir, progress)
+        .with_context(|| format!("learning the {algo} reward, seed {seed}"))?;
+    eprintln!(
+        "learned {algo} seed {seed}: {} members, eval true return {:.1} ({:.0} s)",
+        s.members,
+        s.eval_true_return.unwrap_or(f64::NAN),
+        s.seconds
+    );
+    crate::write_json(&dir.join("learn.json"), &s)?;
+    let copy = cfg.out.join("learn");
+    std::fs::create_dir_all(&copy)?;
+    crate::write_json(&copy.join(format!("{algo}-s{seed}.json")), &s)?;
+    Ok(dir)
+}
+
+fn transfer(
+    cfg: &CompareConfig,
+    reward: RewardSource,
+    method: &str,
+    seed: u64,
+    progress: bool,
+) -> Result<TransferReport> {
+    let mut tc = TransferConfig::new(
+        cfg.task,
+        &cfg.perturb,
+        reward,
+        cfg.scale.transfer_rounds(),
+        seed,
+    );
+    tc.samples_per_round = cfg.scale.samples_per_round();
+    tc.window_steps = tc.samples_per_round as u64;
+    let dir = cfg.runs_dir.join(format!("{method}-s{seed}"));
+    let report = crate::transfer::run(&tc, &dir, progress)
+        .with_context(|| format!("transfer run {method}, seed {seed}"))?;
+    crate::write_json(&cfg.run_json(method, seed), &report)?;
+    Ok(report)
+}
+
+fn transferred_policy(cfg: &CompareConfig, learn_dir: &Path, seed: u64) -> Result<()> {
+    let path = learn_dir.join("policy.bin");
+    let policy = crate::policy::load_for(cfg.task, &path)?;
+    let e = evaluate_in_transfer(&policy.agent, cfg.task, &cfg.perturb, seed, 1)?;
+    let (m, se) = mean_se(&e.returns);
+    eprintln!("{TRANSFERRED} seed {seed}: final return {m:.1}");
+    crate::write_json(
+        &cfg.run_json(TRANSFERRED, seed),
+        &TransferredPolicy {
+            policy: path.display().to_string(),
+            seed,
+            final_return: m,
+            final_return_se: se,
+            final_returns: e.returns,
+        },
+    )
+}
+
+fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+/// Aggregates the per-run JSON there is into `summary.json`, `summary.md` and curves.
+fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
+    let mut rows: Vec<(String, Option<(f64, f64)>, (f64, f64), Vec<u64>)> = Vec::new();
+    let mut curves_true = Vec::new();
+    let mut curves_learned = Vec::new();
+    for m in methods {
+        let (mut rcs, mut rets, mut seeds) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut ct, mut cl) = (Vec::new(), Vec::new());
+        for seed in 0..cfg.seeds {
+            let p = cfg.run_json(m, seed);
+            if !p.exists() {
+                continue;
+            }
+            seeds.push(seed);
+            if m == TRANSFERRED {
+                rets.push(read::<TransferredPolicy>(&p)?.final_return);
+                continue;
+            }
+            let r: TransferReport = read(&p)?;
+            rets.push(r.final_return);
+            rcs.extend(r.rc);
+            let x: Vec<f64> = r.windows.iter().map(|w| w.env_steps as f64).collect();
+            let jt: Vec<f64> = r.windows.iter().map(|w| w.true_return).collect();
+            let jl: Vec<f64> = r.windows.iter().map(|w| w.learned_return).collect();
+            ct.push(x.iter().copied().zip(jt).collect::<Vec<_>>());
+            cl.push(x.iter().copied().zip(normalized(&jl)).collect::<Vec<_>>());
+        }
+        if seeds.is_empty() {
+            continue;
+        }
+        let rc = (!rcs.is_empty()).then(|| mean_se(&rcs));
+        rows.push((m.clone(), rc, mean_se(&rets), seeds));
+        if !ct.is_empty() {
+            curves_true.push((m.clone(), mean_curve(&ct)));
+            curves_learned.push((m.clone(), mean_curve(&cl)));
+        }
+    }
+    let (lo, hi) = rows
+        .iter()
+        .map(|r| r.2.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+    let methods_out: BTreeMap<String, MethodSummary> = rows
+        .iter()
+        .map(|(m, rc, ret, seeds)| {
+            (
+                m.clone(),
+                MethodSummary {
+                    rc_mean: rc.map(|r| r.0),
+                    rc_se: rc.map(|r| r.1).filter(|v| v.is_finite()),
+                    return_mean: ret.0,
+                    return_se: Some(ret.1).filter(|v| v.is_finite()),
+                    normalized_return: if hi > lo {
+                        (ret.0 - lo) / (hi - lo)
+                    } else {
+                        1.0
+                    },
+                    seeds: seeds.clone(),
+                },
+            )
+        })
+        .collect();
+    let s = cfg.scale;
+    let summary = Summary {
+        task: cfg.task.name().into(),
+        perturb: cfg.perturb.clone(),
+        scale: s,
+        learn_env_steps: s.learn_rounds() as u64 * s.samples_per_round() as u64,
+        transfer_env_steps: s.transfer_rounds() as u64 * s.samples_per_round() as u64,
+        methods: methods_out,
+        command: cfg.command.clone(),
+    };
+    crate::write_json(&cfg.out.join("summary.json"), &summary)?;
+    std::fs::write(cfg.out.join("summary.md"), markdown(&summary, methods))?;
+    let title = |what: &str| format!("{} {}: {what}, mean over seeds", cfg.task, cfg.perturb);
+    let series = |c: &[(String, Vec<(f64, f64)>)]| -> Vec<(String, Vec<(f64, f64)>)> {
+        c.iter().filter(|(_, p)| !p.is_empty()).cloned().collect()
+    };
+    for (file, what, ylab, c) in [
+        (
+            "true_return.png",
+            "true return of fresh PPO policies",
+            "true return J^r",
+            series(&curves_true),
+        ),
+        (
+            "learned_return.png",
+            "learned-reward return",
+            "J^r_hat normalized per run",
+            series(&curves_learned),
+        ),
+    ] {
+        if c.is_empty() {
+            continue;
+        }
+        let sr: Vec<Series> = c
+            .iter()
+            .map(|(m, p)| Series {
+                label: m,
+                points: p.clone(),
+            })
+            .collect();
+        lines(&cfg.out.join(file), &title(what), "env steps", ylab, &sr)?;
+    }
+    Ok(summary)
+}
+
+/// The mean of several curves at 40 points over their common x range (linear
+/// interpolation; each curve's x increases).
+fn mean_curve(curves: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
+    let lo = curves
+        .iter()
+        .filter_map(|c| c.first().map(|p| p.0))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let hi = curves
+        .iter()
+        .filter_map(|c| c.last().map(|p| p.0))
+        .fold(f64::INFINITY, f64::min);
+    if curves.iter().any(|c| c.is_empty()) || !(hi >= lo) {
+        return Vec::new();
+    }
+    let at = |c: &[(f64, f64)], x: f64| -> f64 {
+        let i = c.partition_point(|p| p.0 < x);
+        if i == 0 {
+            return c[0].1;
+        }
+        if i >= c.len() {
+            return c[c.len() - 1].1;
+        }
+        let (a, b) = (c[i - 1], c[i]);
+        a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0)
+    };
+    let n = 40;
+    (0..n)
+        .map(|k| {
+            let x = if n > 1 {
+                lo + (hi - lo) * k as f64 / (n - 1) as f64
+            } else {
+                lo
+            };
+            let y = curves.iter().map(|c| at(c, x)).sum::<f64>() / curves.len() as f64;
+            (x, y)
+        })
+        .collect()
+}
+
+fn markdown(s: &Summary, order: &[String]) -> String {
+    let mut t = format!(
+        "# {} with {} transfer ({} scale)\n\nReward learning {} env steps per run, fresh PPO {} env steps in the 20-env transfer task. \
+RC: reward consistency (Eq. 12) ± standard error over seeds; return: the final policy's deterministic true return in the 20 envs ± standard error; \
+normalized: best method 1, worst 0.\n\n| method | RC | return | normalized | seeds |\n|---|---|---|---|---|\n",
+        s.task,
+        s.perturb,
+        serde_json::to_string(&s.scale)
+            .unwrap_or_default()
+            .trim_matches('"'),
+        s.learn_env_steps,
+        s.transfer_env_steps
+    );
+    for m in order {
+        let Some(r) = s.methods.get(m) else { continue };
+        let pm = |se: Option<f64>, digits: usize| {
+            se.map_or(String::new(), |s| format!(" ± {s:.digits$}"))
+        };
+        let rc = match r.rc_mean {
+            Some(a) => format!("{a:.3}{}", pm(r.rc_se, 3)),
+            None => "–".into(),
+        };
+        t += &format!(
+            "| {m} | {rc} | {:.1}{} | {:.2} | {} |\n",
+            r.return_mean,
+            pm(r.return_se, 1),
+            r.normalized_return,
+            r.seeds.len()
+        );
+    }
+    t += &format!("\nCommand: `{}`\n", s.command);
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_curve_interpolates_over_the_common_range() {
+        let a = vec![(0.0, 0.0), (10.0, 10.0)];
+        let b = vec![(2.0, 4.0), (12.0, 4.0)];
+        let m = mean_curve(&[a, b]);
+        assert_eq!(m.len(), 40);
+        assert_eq!(m[0], (2.0, 3.0));
+        assert_eq!(m[39], (10.0, 7.0));
+        assert!(mean_curve(&[vec![(5.0, 1.0)], vec![(0.0, 1.0), (1.0, 1.0)]]).is_empty());
+    }
+}
