@@ -1,0 +1,46 @@
+#!/usr/bin/env python3
+"""Prints the README's transfer tables from results/transfer/*/summary.json:
+reward consistency (the paper's Table 2 layout) and final true return."""
+import json, glob, os
+
+PAPER_RC = {  # the paper's Table 2 (gravity transfer, MuJoCo), for reference
+    "hopper": {"darl": "0.94 ± 0.01", "gail": "0.83 ± 0.06", "gail-e": "0.87 ± 0.02", "airl-so": "0.57 ± 0.03"},
+    "halfcheetah": {"darl": "0.96 ± 0.01", "gail": "0.50 ± 0.11", "gail-e": "0.76 ± 0.09", "airl-so": "0.35 ± 0.05"},
+}
+METHODS = ["darl", "gail", "gail-e", "airl-so", "oracle", "transferred_policy"]
+
+
+def pm(m, key, digits):
+    v, se = m.get(f"{key}_mean"), m.get(f"{key}_se")
+    if v is None:
+        return "–"
+    return f"{v:.{digits}f}" + (f" ± {se:.{digits}f}" if se is not None else "")
+
+
+summaries = [json.load(open(p)) for p in sorted(glob.glob("results/transfer/*/summary.json"))]
+print("Reward consistency RC (Eq. 12), mean ± standard error over seeds; the paper's gravity value in brackets:\n")
+print("| task | perturb | seeds | " + " | ".join(METHODS[:4]) + " |")
+print("|---|---|---|" + "---|" * 4)
+for s in summaries:
+    ms = s["methods"]
+    seeds = min((len(ms[k]["seeds"]) for k in METHODS[:4] if k in ms), default=0)
+    cells = []
+    for k in METHODS[:4]:
+        c = pm(ms[k], "rc", 2) if k in ms else "–"
+        paper = PAPER_RC.get(s["task"], {}).get(k) if s["perturb"] == "gravity" else None
+        cells.append(c + (f" [{paper}]" if paper else ""))
+    print(f"| {s['task']} | {s['perturb']} | {seeds} | " + " | ".join(cells) + " |")
+print("\nFinal true return of the fresh policy (deterministic, the 20 perturbed envs), mean ± standard error; normalized (best 1, worst 0) in brackets:\n")
+print("| task | perturb | " + " | ".join(METHODS) + " |")
+print("|---|---|" + "---|" * len(METHODS))
+for s in summaries:
+    ms = s["methods"]
+    cells = []
+    for k in METHODS:
+        if k not in ms:
+            cells.append("–")
+            continue
+        m = ms[k]
+        se = f" ± {m['return_se']:.0f}" if m.get("return_se") is not None else ""
+        cells.append(f"{m['return_mean']:.0f}{se} [{m['normalized_return']:.2f}]")
+    print(f"| {s['task']} | {s['perturb']} | " + " | ".join(cells) + " |")
