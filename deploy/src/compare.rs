@@ -304,7 +304,9 @@ fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
 
 /// Aggregates the per-run JSON there is into `summary.json`, `summary.md` and curves.
 fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
-    let mut rows: Vec<(String, Option<(f64, f64)>, (f64, f64), Vec<u64>)> = Vec::new();
+    // (method, RC mean and se, return mean and se, seeds)
+    type Row = (String, Option<(f64, f64)>, (f64, f64), Vec<u64>);
+    let mut rows: Vec<Row> = Vec::new();
     let mut curves_true = Vec::new();
     let mut curves_learned = Vec::new();
     for m in methods {
@@ -421,7 +423,8 @@ fn mean_curve(curves: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
         .iter()
         .filter_map(|c| c.last().map(|p| p.0))
         .fold(f64::INFINITY, f64::min);
-    if curves.iter().any(|c| c.is_empty()) || !(hi >= lo) {
+    // Non-empty curves have finite ends, so `hi < lo` is the only disjoint case.
+    if curves.iter().any(|c| c.is_empty()) || hi < lo {
         return Vec::new();
     }
     let at = |c: &[(f64, f64)], x: f64| -> f64 {
