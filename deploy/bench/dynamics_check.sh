@@ -14,4 +14,4 @@ L=runs/compare/halfcheetah-learn
 while [ ! -f runs/compare/halfcheetah-gravity/oracle-s0/transfer.json ]; do sleep 20; done
 "$DARL" dynamics-check --task halfcheetah --run runs/compare/halfcheetah-gravity/oracle-s0 \
   --with-mi "$L/darl-s0/reward.ensemble" --without-mi "$L/darl-eta0-s0/reward.ensemble" \
-  --gravities 7 --episodes 6 --out results/transfer/dynamics-check
+  --gravities 7 --episodes 16 --out results/transfer/dynamics-check
