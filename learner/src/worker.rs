@@ -174,7 +174,10 @@ pub fn run(
             darl_reward_server::RewardClient::connect(
                 name,
                 Some((cfg.prefix.clone(), cfg.root.clone())),
-                Duration::from_secs(30),
+                // A round's query is 10,000 pairs times every member (GAIL-E: hundreds);
+                // on a busy machine that takes far longer than an interactive client
+                // would wait, and failing the run would waste it.
+                Duration::from_secs(600),
             )
             .map_err(|e| LearnerError::Mismatch(format!("reward service {name}: {e}")))?,
         ),

@@ -155,11 +155,7 @@ impl Mlp {
                 o,
                 false,
             );
-            let bias = &self.params[b_off..b_off + o];
-            for row in out.chunks_exact_mut(o) {
-                row.iter_mut().zip(bias).for_each(|(v, b)| *v += b);
-            }
-            self.activations[l].forward(out);
+            self.activations[l].forward_with_bias(out, &self.params[b_off..b_off + o]);
         }
         &cache.outs[n_layers - 1]
     }
