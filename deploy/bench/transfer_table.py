@@ -17,6 +17,12 @@ def pm(m, key, digits):
     return f"{v:.{digits}f}" + (f" ± {se:.{digits}f}" if se is not None else "")
 
 
+def extra_seeds(m, row_seeds):
+    """Marks a cell whose method has more seeds than the row's count."""
+    n = len(m["seeds"])
+    return f" ({n} seeds)" if n != row_seeds else ""
+
+
 summaries = [json.load(open(p)) for p in sorted(glob.glob("results/transfer/*/summary.json"))]
 print("Reward consistency RC (Eq. 12), mean ± standard error over seeds; the paper's gravity value in brackets:\n")
 print("| task | perturb | seeds | " + " | ".join(METHODS[:4]) + " |")
@@ -26,7 +32,7 @@ for s in summaries:
     seeds = min((len(ms[k]["seeds"]) for k in METHODS[:4] if k in ms), default=0)
     cells = []
     for k in METHODS[:4]:
-        c = pm(ms[k], "rc", 2) if k in ms else "–"
+        c = pm(ms[k], "rc", 2) + extra_seeds(ms[k], seeds) if k in ms else "–"
         paper = PAPER_RC.get(s["task"], {}).get(k) if s["perturb"] == "gravity" else None
         cells.append(c + (f" [{paper}]" if paper else ""))
     print(f"| {s['task']} | {s['perturb']} | {seeds} | " + " | ".join(cells) + " |")
@@ -35,6 +41,7 @@ print("| task | perturb | " + " | ".join(METHODS) + " |")
 print("|---|---|" + "---|" * len(METHODS))
 for s in summaries:
     ms = s["methods"]
+    seeds = min((len(ms[k]["seeds"]) for k in METHODS if k in ms), default=0)
     cells = []
     for k in METHODS:
         if k not in ms:
@@ -42,5 +49,5 @@ for s in summaries:
             continue
         m = ms[k]
         se = f" ± {m['return_se']:.0f}" if m.get("return_se") is not None else ""
-        cells.append(f"{m['return_mean']:.0f}{se} [{m['normalized_return']:.2f}]")
+        cells.append(f"{m['return_mean']:.0f}{se} [{m['normalized_return']:.2f}]{extra_seeds(m, seeds)}")
     print(f"| {s['task']} | {s['perturb']} | " + " | ".join(cells) + " |")
