@@ -66,6 +66,27 @@ fn bench_sim_reports_throughput() {
 }
 
 #[test]
+fn bench_layers_times_every_layer_of_a_member_both_ways() {
+    let (ok, out, err) = darl(&["bench", "layers", "--rows", "64", "--reps", "40"]);
+    assert!(ok, "{err}");
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON lines"))
+        .collect();
+    assert_eq!(lines.len(), 10, "nine layers and the summary: {out}");
+    let us = |v: &serde_json::Value, f: &str| v[f].as_f64().expect(f);
+    let (gemm, kernel): (f64, f64) = lines[..9]
+        .iter()
+        .map(|l| (us(l, "gemm_us"), us(l, "kernel_us")))
+        .fold((0.0, 0.0), |(a, b), (g, k)| (a + g, b + k));
+    let total = &lines[9];
+    assert!(gemm > 0.0 && kernel > 0.0);
+    assert!((us(total, "member_gemm_us") - gemm).abs() < 1e-6 * gemm, "{total}");
+    assert!((us(total, "speedup") - gemm / kernel).abs() < 1e-6, "{total}");
+    assert_eq!(lines[8]["n"], 1);
+}
+
+#[test]
 fn render_writes_a_png() {
     let dir = std::env::temp_dir().join(format!("darl-render-{}", std::process::id()));
     let file = dir.join("walker.png");

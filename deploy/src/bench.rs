@@ -109,6 +109,82 @@ pub fn nn(batch: usize, reps: usize) -> Result<NnBench> {
     })
 }
 
+/// The JSON line `bench layers` prints last.
+#[derive(Debug, Clone, Serialize)]
+pub struct LayersBench {
+    /// Rows per forward pass.
+    pub rows: usize,
+    /// µs per member forward, all nine layers, GEMM shim + bias/activation pass.
+    pub member_gemm_us: f64,
+    /// µs per member forward through the frozen layer kernel.
+    pub member_kernel_us: f64,
+    /// `member_gemm_us / member_kernel_us`.
+    pub speedup: f64,
+}
+
+/// Times the nine layers `[k, n]` of a DARL member for Hopper (E_s, E_a, D) at `rows`
+/// rows, each through `matmul` + `forward_with_bias` and through a
+/// [`darl_nn::DenseLayer`], alternating in 20 groups and keeping each path's best
+/// group (the machine is shared: the best group is the least disturbed). Prints one
+/// line per layer; returns the sums.
+pub fn layers(rows: usize, reps: usize) -> Result<LayersBench> {
+    use darl_nn::{Activation, DenseLayer, Trans, matmul};
+    anyhow::ensure!(
+        rows > 0 && reps >= 20,
+        "--rows must be positive and --reps at least 20"
+    );
+    let shapes = [
+        (11, 128),
+        (128, 128),
+        (128, 32),
+        (3, 128),
+        (128, 128),
+        (128, 8),
+        (40, 128),
+        (128, 128),
+        (128, 1),
+    ];
+    let (mut sum_gemm, mut sum_kernel) = (0.0, 0.0);
+    for (k, n) in shapes {
+        let x: Vec<f32> = (0..rows * k).map(|i| (i as f32 * 0.37).sin()).collect();
+        let w: Vec<f32> = (0..k * n).map(|i| (i as f32 * 0.11).cos() * 0.1).collect();
+        let b = vec![0.1f32; n];
+        let layer = DenseLayer::new(&w, k, n, &b, Activation::Relu)?;
+        let mut out = vec![0.0f32; rows * n];
+        let per_group = reps / 20;
+        let time = |f: &mut dyn FnMut()| {
+            let t0 = Instant::now();
+            for _ in 0..per_group {
+                f();
+            }
+            t0.elapsed().as_secs_f64() * 1e6 / per_group as f64
+        };
+        let (mut gemm_us, mut kernel_us) = (f64::MAX, f64::MAX);
+        for _ in 0..20 {
+            gemm_us = gemm_us.min(time(&mut || {
+                matmul(&mut out, &x, Trans::No, &w, Trans::No, rows, k, n, false);
+                Activation::Relu.forward_with_bias(&mut out, &b);
+            }));
+            kernel_us = kernel_us.min(time(&mut || layer.forward(&x, rows, &mut out, &[])));
+        }
+        let gflops = |us: f64| 2.0 * (rows * k * n) as f64 / us / 1e3;
+        println!(
+            "{}",
+            serde_json::json!({"k": k, "n": n, "rows": rows, "gemm_us": gemm_us,
+                "kernel_us": kernel_us, "gemm_gflops": gflops(gemm_us),
+                "kernel_gflops": gflops(kernel_us), "speedup": gemm_us / kernel_us})
+        );
+        sum_gemm += gemm_us;
+        sum_kernel += kernel_us;
+    }
+    Ok(LayersBench {
+        rows,
+        member_gemm_us: sum_gemm,
+        member_kernel_us: sum_kernel,
+        speedup: sum_gemm / sum_kernel,
+    })
+}
+
 /// GFLOP/s of 1024×1024×1024 f32 products through `darl_nn::matmul`, one per thread
 /// on `threads` threads at once (the machine's large-GEMM rate on that many cores).
 pub fn gemm_rate(threads: usize) -> f64 {
@@ -154,6 +230,9 @@ pub struct RewardBench {
     pub p50_ms: f64,
     /// 99th percentile, ms.
     pub p99_ms: f64,
+    /// Server-side time per request (from taking the batch to sending the answers),
+    /// median, ms: `p50_ms` minus it is the transport and the client's waiting.
+    pub server_p50_ms: f64,
     /// Pairs answered per second over all clients.
     pub pairs_per_sec: f64,
     /// FLOPs of the member networks per second (`pairs_per_sec` × FLOPs per pair).
@@ -223,11 +302,11 @@ pub fn reward(
     }
     let (od, ad) = (task.obs_dim(), task.act_dim());
     let t0 = Instant::now();
-    let per_client: Vec<Result<Vec<f64>>> = std::thread::scope(|s| {
+    let per_client: Vec<Result<Vec<(f64, f64)>>> = std::thread::scope(|s| {
         let hs: Vec<_> = (0..clients)
             .map(|c| {
                 let (id, iox_root) = (id.clone(), iox_root.clone());
-                s.spawn(move || -> Result<Vec<f64>> {
+                s.spawn(move || -> Result<Vec<(f64, f64)>> {
                     let mut client = darl_reward_server::RewardClient::connect(
                         darl_protocol::bus::service::REWARD,
                         Some((id, iox_root)),
@@ -246,8 +325,11 @@ pub fn reward(
                     let mut lat = Vec::with_capacity(requests);
                     for _ in 0..requests {
                         let t = Instant::now();
-                        client.rewards(&obs, &act, od, ad, &mut out)?;
-                        lat.push(t.elapsed().as_secs_f64() * 1e3);
+                        let reply = client.rewards(&obs, &act, od, ad, &mut out)?;
+                        lat.push((
+                            t.elapsed().as_secs_f64() * 1e3,
+                            reply.server_us as f64 / 1e3,
+                        ));
                     }
                     Ok(lat)
                 })
@@ -265,9 +347,10 @@ pub fn reward(
     let _ = server.kill();
     let _ = server.wait();
     let _ = std::fs::remove_dir_all(&root);
-    let mut all = Vec::new();
+    let (mut all, mut server_side) = (Vec::new(), Vec::new());
     for (c, l) in per_client.into_iter().enumerate() {
-        let l = l?;
+        let (l, sv): (Vec<f64>, Vec<f64>) = l?.into_iter().unzip();
+        server_side.extend(sv);
         let mean = l.iter().sum::<f64>() / l.len() as f64;
         println!(
             "{}",
@@ -276,6 +359,7 @@ pub fn reward(
         all.extend(l);
     }
     all.sort_by(f64::total_cmp);
+    server_side.sort_by(f64::total_cmp);
     let pct = |p: f64| all[((all.len() - 1) as f64 * p).round() as usize];
     // Each client's warm-up request is outside the timed window's count but inside
     // its wall time only at the start; count the timed pairs.
@@ -289,6 +373,7 @@ pub fn reward(
         requests,
         p50_ms: pct(0.5),
         p99_ms: pct(0.99),
+        server_p50_ms: server_side[server_side.len() / 2],
         pairs_per_sec,
         gflops,
         gemm_gflops: gemm,

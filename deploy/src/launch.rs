@@ -746,7 +746,13 @@ async fn supervise(
         if let Some(r) = recorder.as_mut()
             && let Some(st) = r.try_wait()?
         {
-            tracing::error!(%st, "the recorder died; {} is cut short (darl audit --repair)", mcap_path.display());
+            // A clean exit is the learner's stop arriving before this tick saw the
+            // learner end; anything else cut the recording short.
+            if st.success() {
+                tracing::debug!("the recorder finished on the learner's stop");
+            } else {
+                tracing::error!(%st, "the recorder died; {} is cut short (darl audit --repair)", mcap_path.display());
+            }
             recorder = None;
         }
         if restarted {

@@ -351,6 +351,17 @@ enum BenchCommand {
         #[arg(long, default_value_t = 50)]
         reps: usize,
     },
+    /// Each layer of a DARL member (Hopper) through the GEMM shim plus the bias and
+    /// activation pass, and through the frozen layer kernel, interleaved; one JSON line
+    /// per layer, the last the whole member.
+    Layers {
+        /// Rows per forward pass (a reward query's pairs).
+        #[arg(long, default_value_t = 128)]
+        rows: usize,
+        /// Timed passes per layer and path.
+        #[arg(long, default_value_t = 2000)]
+        reps: usize,
+    },
     /// PPO rounds at paper scale through the bus (learner, actors, recorder) next to
     /// the in-process trainer; last line JSON with env_steps_per_sec, bus_time_fraction.
     Pipeline {
@@ -681,6 +692,9 @@ fn run(command: Command, command_line: String) -> Result<()> {
         Command::Bench {
             what: BenchCommand::Nn { batch, reps },
         } => print_json(&bench::nn(batch, reps)?),
+        Command::Bench {
+            what: BenchCommand::Layers { rows, reps },
+        } => print_json(&bench::layers(rows, reps)?),
         Command::Bench {
             what:
                 BenchCommand::Reward {

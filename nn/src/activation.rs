@@ -51,6 +51,7 @@ impl Activation {
     }
 
     /// Applies the activation in place.
+    #[inline]
     pub fn forward(self, x: &mut [f32]) {
         match self {
             Self::Relu => x.iter_mut().for_each(|v| *v = v.max(0.0)),

@@ -13,7 +13,9 @@
 
 mod activation;
 mod adam;
+mod dense;
 mod error;
+mod frozen;
 mod gaussian;
 mod gemm;
 mod grad;
@@ -23,7 +25,9 @@ mod rmsprop;
 
 pub use activation::Activation;
 pub use adam::Adam;
+pub use dense::{DenseLayer, dense};
 pub use error::NnError;
+pub use frozen::{FrozenCache, FrozenMlp};
 pub use gaussian::GaussianPolicy;
 pub use gemm::{Trans, matmul};
 pub use grad::clip_grad_norm;

@@ -1,6 +1,6 @@
 //! A multi-layer perceptron with explicit forward and backward passes.
 
-use crate::{Activation, NnError, Trans, matmul};
+use crate::{Activation, NnError, Trans, dense, matmul};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
@@ -116,6 +116,16 @@ impl Mlp {
         self.sizes.windows(2).map(|w| 2 * w[0] * w[1]).sum()
     }
 
+    /// `W_l` (`[in_l, out_l]`), `b_l` and the activation of layer `l`.
+    pub(crate) fn layer_params(&self, l: usize) -> (&[f32], &[f32], Activation) {
+        let (w, b) = self.layer(l);
+        (
+            &self.params[w..b],
+            &self.params[b..b + self.sizes[l + 1]],
+            self.activations[l],
+        )
+    }
+
     /// Offsets of `W_l` and `b_l` in the flat parameter vector.
     fn layer(&self, l: usize) -> (usize, usize) {
         let mut off = 0;
@@ -144,18 +154,16 @@ impl Mlp {
             let out = &mut rest[0];
             out.resize(batch * o, 0.0);
             let input: &[f32] = if l == 0 { x } else { &prev[l - 1] };
-            matmul(
-                out,
+            dense(
                 input,
-                Trans::No,
-                &self.params[w_off..b_off],
-                Trans::No,
                 batch,
+                &self.params[w_off..b_off],
                 i,
                 o,
-                false,
+                &self.params[b_off..b_off + o],
+                self.activations[l],
+                out,
             );
-            self.activations[l].forward_with_bias(out, &self.params[b_off..b_off + o]);
         }
         &cache.outs[n_layers - 1]
     }

@@ -141,25 +141,28 @@ impl Evaluator {
                 &obs[c0 * od..(c0 + rows) * od],
                 &act[c0 * ad..(c0 + rows) * ad],
             );
+            let run = |r: std::ops::Range<usize>, sc: &mut EnsembleScratch| {
+                let mut buf = vec![0.0; rows * r.len()];
+                ens.member_logits(ob, ac, r, &mut buf, sc).map(|()| buf)
+            };
             let parts: Vec<Result<Vec<f32>, RewardError>> = std::thread::scope(|s| {
-                let handles: Vec<_> = ranges
+                // The first range on this thread, the others on new ones.
+                let (sc0, rest) = self.scratch.split_first_mut().expect("threads >= 1");
+                let handles: Vec<_> = ranges[1..]
                     .iter()
-                    .zip(self.scratch.iter_mut())
+                    .zip(rest.iter_mut())
                     .map(|(r, sc)| {
                         let r = r.clone();
-                        s.spawn(move || {
-                            let mut buf = vec![0.0; rows * r.len()];
-                            ens.member_logits(ob, ac, r, &mut buf, sc).map(|()| buf)
-                        })
+                        s.spawn(move || run(r, sc))
                     })
                     .collect();
-                handles
-                    .into_iter()
-                    .map(|h| {
+                let first = run(ranges[0].clone(), sc0);
+                std::iter::once(first)
+                    .chain(handles.into_iter().map(|h| {
                         h.join().unwrap_or_else(|_| {
                             Err(RewardError::Batch("an evaluation thread panicked".into()))
                         })
-                    })
+                    }))
                     .collect()
             });
             self.logits.resize(rows * m, 0.0);

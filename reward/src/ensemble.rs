@@ -3,13 +3,17 @@
 use crate::discriminator::TILE_ROWS;
 use crate::error::check_len;
 use crate::loss::sigmoid;
-use crate::{Discriminator, DiscriminatorCache, DiscriminatorConfig, RewardError};
+use crate::{
+    Discriminator, DiscriminatorCache, DiscriminatorConfig, FrozenDiscriminator,
+    FrozenDiscriminatorCache, RewardError,
+};
 use darl_nn::RunningNorm;
 use darl_protocol::{FileKind, read_file, write_file};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::sync::OnceLock;
 
 /// A member whose `|D_expert_i − D_learner_i|` is below this is *degenerate*: Eq. 9
 /// would divide by (almost) zero. 1e-6 is ~16 f32 ulps at 0.5, far below any separation
@@ -137,6 +141,20 @@ pub struct Ensemble {
     form: RewardForm,
     members: Vec<Member>,
     provenance: Vec<String>,
+    /// The members' discriminators frozen for inference, built on first use.
+    #[serde(skip)]
+    frozen: Frozen,
+}
+
+/// [`FrozenDiscriminator`]s derived from an ensemble's members (which never change
+/// once the ensemble exists): equal whenever the members are, so not compared.
+#[derive(Debug, Clone, Default)]
+struct Frozen(OnceLock<Vec<FrozenDiscriminator>>);
+
+impl PartialEq for Frozen {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Reusable scratch of [`Ensemble`] evaluation.
@@ -146,7 +164,7 @@ pub struct EnsembleScratch {
     norm: Vec<f32>,
     /// `[tile, act_dim]` actions clipped to the action bounds.
     act: Vec<f32>,
-    cache: DiscriminatorCache,
+    frozen: FrozenDiscriminatorCache,
     /// `[tile, members]` logits.
     logits: Vec<f32>,
 }
@@ -204,6 +222,7 @@ impl Ensemble {
             form,
             members,
             provenance: Vec::new(),
+            frozen: Frozen::default(),
         };
         e.validate()?;
         Ok(e)
@@ -382,6 +401,17 @@ impl Ensemble {
         }
     }
 
+    /// The members' discriminators frozen for inference (same logits as
+    /// [`Discriminator::forward`]).
+    fn frozen(&self) -> &[FrozenDiscriminator] {
+        self.frozen.0.get_or_init(|| {
+            self.members
+                .iter()
+                .map(|m| FrozenDiscriminator::new(&m.disc))
+                .collect()
+        })
+    }
+
     /// Rewards `[N]` of raw observations `obs` (`[N, obs_dim]`) and actions `act`
     /// (`[N, act_dim]`), `N = out.len()`. Allocates scratch; hot loops use
     /// [`Ensemble::rewards_with`].
@@ -515,10 +545,11 @@ impl Ensemble {
                     .iter()
                     .map(|a| a.clamp(-1.0, 1.0)),
             );
-            for (j, m) in self.members[range.clone()].iter().enumerate() {
-                m.disc
-                    .forward(&scratch.norm, &scratch.act, rows, &mut scratch.cache)?;
-                for (r, &l) in scratch.cache.logits().iter().enumerate() {
+            let frozen = &self.frozen()[range.clone()];
+            for (j, d) in frozen.iter().enumerate() {
+                let next = frozen.get(j + 1).map_or(&[][..], |n| n.first_weights());
+                let logits = d.logits(&scratch.norm, &scratch.act, rows, &mut scratch.frozen, next);
+                for (r, &l) in logits.iter().enumerate() {
                     out[(r0 + r) * w + j] = l;
                 }
             }

@@ -25,6 +25,7 @@ mod airl;
 mod discriminator;
 mod ensemble;
 mod error;
+mod frozen;
 pub mod loss;
 mod optimizer;
 pub mod paper;
@@ -41,6 +42,7 @@ pub use ensemble::{
     DEGENERATE_GAP, Ensemble, EnsembleScratch, EnsembleSummary, Member, RewardForm,
 };
 pub use error::RewardError;
+pub use frozen::{FrozenDiscriminator, FrozenDiscriminatorCache};
 pub use loss::{GailBce, bce_with_logits, gail_bce, sigmoid, softplus, training_reward};
 pub use optimizer::DiscriminatorOptimizer;
 pub use transition::{TransitionCache, TransitionConfig, TransitionNet, TransitionStats};
