@@ -341,12 +341,7 @@ fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
             curves_learned.push((m.clone(), mean_curve(&cl)));
         }
     }
-    let (lo, hi) = rows
-        .iter()
-        .map(|r| r.2.0)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
-            (a.min(y), b.max(y))
-        });
+    let (lo, hi) = crate::transfer::range(rows.iter().map(|r| r.2.0));
     let methods_out: BTreeMap<String, MethodSummary> = rows
         .iter()
         .map(|(m, rc, ret, seeds)| {

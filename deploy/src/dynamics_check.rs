@@ -246,11 +246,7 @@ pub fn run(cfg: &Config) -> Result<Report> {
 
 /// (max − min) / mean.
 fn spread(ys: &[f64]) -> f64 {
-    let (lo, hi) = ys
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| {
-            (a.min(y), b.max(y))
-        });
+    let (lo, hi) = crate::transfer::range(ys.iter().copied());
     let m = ys.iter().sum::<f64>() / ys.len() as f64;
     (hi - lo) / m.abs()
 }

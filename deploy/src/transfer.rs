@@ -239,13 +239,17 @@ pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferR
     Ok(report)
 }
 
+/// `(min, max)` of `ys` (`(inf, -inf)` when empty).
+pub fn range(ys: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    ys.into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        })
+}
+
 /// Min-max normalizes `ys` to [0, 1] (flat series map to 0.5).
 pub fn normalized(ys: &[f64]) -> Vec<f64> {
-    let (lo, hi) = ys
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| {
-            (a.min(y), b.max(y))
-        });
+    let (lo, hi) = range(ys.iter().copied());
     ys.iter()
         .map(|&y| if hi > lo { (y - lo) / (hi - lo) } else { 0.5 })
         .collect()
@@ -282,4 +286,21 @@ fn plot_run(r: &TransferReport, path: &Path) -> Result<()> {
             },
         ],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn range_normalized_and_mean_se() {
+        assert_eq!(range([3.0, -1.0, 2.0]), (-1.0, 3.0));
+        assert_eq!(range([]), (f64::INFINITY, f64::NEG_INFINITY));
+        assert_eq!(normalized(&[1.0, 3.0, 2.0]), vec![0.0, 1.0, 0.5]);
+        assert_eq!(normalized(&[4.0, 4.0]), vec![0.5, 0.5]);
+        let (m, se) = mean_se(&[1.0, 3.0]);
+        assert_eq!(m, 2.0);
+        assert!((se - 1.0).abs() < 1e-12, "{se}");
+        assert!(mean_se(&[5.0]).1.is_nan());
+    }
 }
