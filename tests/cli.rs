@@ -81,8 +81,14 @@ fn bench_layers_times_every_layer_of_a_member_both_ways() {
         .fold((0.0, 0.0), |(a, b), (g, k)| (a + g, b + k));
     let total = &lines[9];
     assert!(gemm > 0.0 && kernel > 0.0);
-    assert!((us(total, "member_gemm_us") - gemm).abs() < 1e-6 * gemm, "{total}");
-    assert!((us(total, "speedup") - gemm / kernel).abs() < 1e-6, "{total}");
+    assert!(
+        (us(total, "member_gemm_us") - gemm).abs() < 1e-6 * gemm,
+        "{total}"
+    );
+    assert!(
+        (us(total, "speedup") - gemm / kernel).abs() < 1e-6,
+        "{total}"
+    );
     assert_eq!(lines[8]["n"], 1);
 }
 

@@ -499,3 +499,51 @@ fn a_fresh_policy_trains_on_a_served_reward_through_darl_run() {
         assert!((0.0..=std::f64::consts::LN_2 + 1e-6).contains(&r), "{r}");
     }
 }
+
+#[test]
+fn a_run_whose_reward_server_dies_stops_at_once_and_says_why() {
+    let bus = Bus::new("srvdies");
+    let (path, _) = synth(&bus, 3);
+    let topo = bus.root.join("dies.toml");
+    std::fs::write(
+        &topo,
+        format!(
+            "task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\niterations = 1000\nreward_ensemble = \"{}\"\n",
+            path.display()
+        ),
+    )
+    .expect("topology");
+    let out = bus.root.join("run");
+    let run = Command::new(env!("CARGO_BIN_EXE_darl"))
+        .args(["run", topo.to_str().expect("utf8"), "--out"])
+        .arg(&out)
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("darl run");
+    // Once the learner has trained on a served reward, kill the server.
+    let t0 = Instant::now();
+    while std::fs::read_to_string(out.join("metrics.jsonl")).map_or(0, |m| m.lines().count()) < 1 {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no round done");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let pids: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("processes.json")).expect("pids"))
+            .expect("JSON");
+    let server = pids["reward_server"].as_u64().expect("reward server pid");
+    let _ = Command::new("kill")
+        .args(["-9", &server.to_string()])
+        .status();
+    let t_kill = Instant::now();
+    let res = run.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&res.stderr);
+    assert!(!res.status.success(), "the run went on: {stderr}");
+    assert!(stderr.contains("the reward server died"), "{stderr}");
+    // Not the learner's ten-minute query timeout.
+    assert!(
+        t_kill.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        t_kill.elapsed()
+    );
+}

@@ -667,7 +667,14 @@ async fn supervise(
         )?);
         started.push(Instant::now());
     }
-    write_pids(out, &bus, &learner, &actors, recorder.as_ref())?;
+    write_pids(
+        out,
+        &bus,
+        &learner,
+        &actors,
+        recorder.as_ref(),
+        reward_server.as_ref(),
+    )?;
     let bar = opts.progress.then(|| {
         let b = indicatif::ProgressBar::new(topo.iterations as u64);
         b.set_style(
@@ -755,8 +762,32 @@ async fn supervise(
             }
             recorder = None;
         }
+        // The learner would wait out its query timeout (minutes) on a dead server.
+        if let Some(r) = reward_server.as_mut()
+            && let Some(st) = r.try_wait()?
+        {
+            watch.stop_everyone();
+            for a in actors.iter_mut() {
+                let _ = a.kill().await;
+            }
+            let _ = learner.kill().await;
+            if let Some(r) = recorder.as_mut() {
+                wait_or_kill(r, Duration::from_secs(3)).await;
+            }
+            bail!(
+                "the reward server died ({st}); see {}",
+                out.join("reward-server.log").display()
+            );
+        }
         if restarted {
-            write_pids(out, &bus, &learner, &actors, recorder.as_ref())?;
+            write_pids(
+                out,
+                &bus,
+                &learner,
+                &actors,
+                recorder.as_ref(),
+                reward_server.as_ref(),
+            )?;
         }
         if let Some(b) = &bar {
             let (n, ret) = read_progress(&metrics);
@@ -839,12 +870,14 @@ fn write_pids(
     learner: &Child,
     actors: &[Child],
     recorder: Option<&Child>,
+    reward_server: Option<&Child>,
 ) -> Result<()> {
     let v = serde_json::json!({
         "bus_prefix": bus.prefix,
         "learner": learner.id(),
         "actors": actors.iter().map(|a| a.id()).collect::<Vec<_>>(),
         "recorder": recorder.and_then(|r| r.id()),
+        "reward_server": reward_server.and_then(|r| r.id()),
     });
     std::fs::write(out.join("processes.json"), v.to_string()).context("writing processes.json")
 }

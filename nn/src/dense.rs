@@ -276,8 +276,11 @@ mod avx512 {
             }
         }
 
+        /// Lines left (`at` may have passed `end` by less than a line).
         fn lines(&self) -> usize {
-            (self.end as usize - self.at as usize).div_ceil(Self::LINE)
+            (self.end as usize)
+                .saturating_sub(self.at as usize)
+                .div_ceil(Self::LINE)
         }
 
         /// Prefetches the next `lines` lines (fewer at the end).
@@ -321,11 +324,10 @@ mod avx512 {
     ) {
         let per_block = pf.lines().div_ceil(((r1 - r0) / R).max(1));
         let mut r = r0;
-        // SAFETY: see `dense`.
-        unsafe {
-            while r1 - r >= R {
-                pf.issue(per_block);
-                block::<R, C>(
+        // A block of `$rows` rows from row `r`.
+        macro_rules! rows {
+            ($rows:tt) => {
+                block::<$rows, C>(
                     x.add(r * k),
                     panel,
                     k,
@@ -333,34 +335,25 @@ mod avx512 {
                     b.add(c0),
                     act,
                     out.add(r * n + c0),
-                );
+                )
+            };
+        }
+        // SAFETY: see `dense`.
+        unsafe {
+            while r1 - r >= R {
+                pf.issue(per_block);
+                rows!(R);
                 r += R;
             }
             pf.issue_all();
             // The last rows two at a time where possible: a one-row block has too
             // few independent sums to hide the multiply-add latency.
             while R > 2 && r1 - r >= 2 {
-                block::<2, C>(
-                    x.add(r * k),
-                    panel,
-                    k,
-                    n,
-                    b.add(c0),
-                    act,
-                    out.add(r * n + c0),
-                );
+                rows!(2);
                 r += 2;
             }
             while r < r1 {
-                block::<1, C>(
-                    x.add(r * k),
-                    panel,
-                    k,
-                    n,
-                    b.add(c0),
-                    act,
-                    out.add(r * n + c0),
-                );
+                rows!(1);
                 r += 1;
             }
         }
@@ -558,12 +551,14 @@ mod tests {
                 act.forward(&mut want);
                 let mut got = vec![f32::NAN; rows * n];
                 dense(&x, rows, &w, k, n, &b, act, &mut got);
+                // `next`, what the layer prefetches: not a whole number of lines.
+                let next = vec![0.0f32; 1000];
                 let mut frozen = vec![f32::NAN; rows * n];
                 DenseLayer::new(&w, k, n, &b, act).expect("layer").forward(
                     &x,
                     rows,
                     &mut frozen,
-                    &w,
+                    &next,
                 );
                 assert_eq!(got, frozen, "{rows}x{k}x{n} {act:?}: DenseLayer");
                 for (i, (g, e)) in got.iter().zip(&want).enumerate() {

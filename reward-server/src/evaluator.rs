@@ -156,7 +156,14 @@ impl Evaluator {
                         s.spawn(move || run(r, sc))
                     })
                     .collect();
-                let first = run(ranges[0].clone(), sc0);
+                // A panic here must fail the batch like one in a spawned thread does,
+                // not the server.
+                let first = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    run(ranges[0].clone(), sc0)
+                }))
+                .unwrap_or_else(|_| {
+                    Err(RewardError::Batch("an evaluation thread panicked".into()))
+                });
                 std::iter::once(first)
                     .chain(handles.into_iter().map(|h| {
                         h.join().unwrap_or_else(|_| {
