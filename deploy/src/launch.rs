@@ -585,6 +585,24 @@ async fn wait_ready(
     Ok(())
 }
 
+/// Ends a run early: the stop command to everyone, then the actors and the learner
+/// killed; the recorder gets a moment to close its file.
+async fn abort(
+    watch: &Watch,
+    actors: &mut [Child],
+    learner: &mut Child,
+    recorder: Option<&mut Child>,
+) {
+    watch.stop_everyone();
+    for a in actors.iter_mut() {
+        let _ = a.kill().await;
+    }
+    let _ = learner.kill().await;
+    if let Some(r) = recorder {
+        wait_or_kill(r, Duration::from_secs(3)).await;
+    }
+}
+
 async fn wait_or_kill(child: &mut Child, within: Duration) {
     let deadline = Instant::now() + within;
     while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
@@ -702,14 +720,7 @@ async fn supervise(
         };
         if let Some(why) = signal {
             tracing::warn!("{why}: stopping every process");
-            watch.stop_everyone();
-            for a in actors.iter_mut() {
-                let _ = a.kill().await;
-            }
-            let _ = learner.kill().await;
-            if let Some(r) = recorder.as_mut() {
-                wait_or_kill(r, Duration::from_secs(3)).await;
-            }
+            abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
             bail!(
                 "interrupted ({why}); partial results are in {}",
                 out.display()
@@ -766,14 +777,7 @@ async fn supervise(
         if let Some(r) = reward_server.as_mut()
             && let Some(st) = r.try_wait()?
         {
-            watch.stop_everyone();
-            for a in actors.iter_mut() {
-                let _ = a.kill().await;
-            }
-            let _ = learner.kill().await;
-            if let Some(r) = recorder.as_mut() {
-                wait_or_kill(r, Duration::from_secs(3)).await;
-            }
+            abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
             bail!(
                 "the reward server died ({st}); see {}",
                 out.join("reward-server.log").display()
