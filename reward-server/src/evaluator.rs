@@ -1,11 +1,16 @@
-//! Batched evaluation of an ensemble on all cores. With several members, each thread
-//! takes a contiguous range of members and runs each as one batched forward over all
-//! rows of the batch (products of [rows, in] × [in, out], never one small product per
-//! pair), and the members' logits are combined once (`Ensemble::rewards_from_logits`);
-//! splitting members rather than rows keeps the products as tall as the batch, which
-//! matters for small requests. A single member splits the rows instead.
+//! Batched evaluation of an ensemble on all cores. With several members, the threads
+//! claim members one at a time from a shared counter and run each as one batched
+//! forward over all rows of the batch (products of [rows, in] × [in, out], never one
+//! small product per pair); the members' logits are combined once
+//! (`Ensemble::rewards_from_logits`). Splitting members rather than rows keeps the
+//! products as tall as the batch, which matters for small requests; claiming them
+//! rather than splitting the list in halves lets a thread whose core is busy with
+//! something else (the machine is shared) do fewer, so a query waits for the pair of
+//! cores, not for the slower one. A single member splits the rows instead.
 
-use darl_reward::{Ensemble, EnsembleScratch, RewardError};
+use darl_reward::{Ensemble, EnsembleScratch, MemberInputs, RewardError};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Rows below which one thread does the whole batch (a second thread would cost
 /// more to start than it saves).
@@ -16,7 +21,11 @@ pub struct Evaluator {
     ensemble: Ensemble,
     threads: usize,
     scratch: Vec<EnsembleScratch>,
-    /// `[chunk, members]` logits of the member-split path.
+    /// The member-split path's chunk of inputs, shared by the threads.
+    inputs: MemberInputs,
+    /// `[members, chunk]` logits, member by member (each thread writes whole members).
+    columns: Vec<f32>,
+    /// `[chunk, members]` logits, as `rewards_from_logits` reads them.
     logits: Vec<f32>,
 }
 
@@ -28,6 +37,8 @@ impl Evaluator {
             ensemble,
             threads,
             scratch: (0..threads).map(|_| EnsembleScratch::default()).collect(),
+            inputs: MemberInputs::default(),
+            columns: Vec::new(),
             logits: Vec::new(),
         }
     }
@@ -109,8 +120,9 @@ impl Evaluator {
 }
 
 impl Evaluator {
-    /// Each thread: the logits of its member range on every row, chunk by chunk (at
-    /// most [`CHUNK_ROWS`] rows at a time bound the `[rows, members]` buffers).
+    /// Chunk by chunk (at most [`CHUNK_ROWS`] rows bound the `[members, rows]`
+    /// buffers): the inputs prepared once, then every thread claims members until none
+    /// is left, writing each member's logits into its own column.
     fn evaluate_by_members(
         &mut self,
         obs: &[f32],
@@ -131,59 +143,70 @@ impl Evaluator {
                 act.len()
             )));
         }
-        let per = m.div_ceil(self.threads);
-        let ranges: Vec<std::ops::Range<usize>> =
-            (0..m).step_by(per).map(|a| a..(a + per).min(m)).collect();
-        let ens = &self.ensemble;
         for c0 in (0..n).step_by(CHUNK_ROWS) {
             let rows = CHUNK_ROWS.min(n - c0);
-            let (ob, ac) = (
+            self.ensemble.prepare(
                 &obs[c0 * od..(c0 + rows) * od],
                 &act[c0 * ad..(c0 + rows) * ad],
-            );
-            let run = |r: std::ops::Range<usize>, sc: &mut EnsembleScratch| {
-                let mut buf = vec![0.0; rows * r.len()];
-                ens.member_logits(ob, ac, r, &mut buf, sc).map(|()| buf)
+                &mut self.inputs,
+            )?;
+            self.columns.resize(m * rows, 0.0);
+            let (ens, inputs) = (&self.ensemble, &self.inputs);
+            let columns: Vec<Mutex<&mut [f32]>> = self
+                .columns
+                .chunks_exact_mut(rows)
+                .map(Mutex::new)
+                .collect();
+            let claims = AtomicUsize::new(0);
+            let work = |sc: &mut EnsembleScratch| -> Result<(), RewardError> {
+                let claim = || claims.fetch_add(1, Ordering::Relaxed);
+                // Claimed one ahead, so that its first weights can be prefetched.
+                let mut j = claim();
+                while j < m {
+                    let then = claim();
+                    // Never contended (one claim per member); poisoned only if a thread
+                    // panicked, which fails the batch anyway.
+                    let mut column = columns[j].lock().unwrap_or_else(|e| e.into_inner());
+                    ens.member_logit_column(
+                        j,
+                        inputs,
+                        &mut column,
+                        sc,
+                        (then < m).then_some(then),
+                    )?;
+                    j = then;
+                }
+                Ok(())
             };
-            let parts: Vec<Result<Vec<f32>, RewardError>> = std::thread::scope(|s| {
-                // The first range on this thread, the others on new ones.
+            let panicked = || RewardError::Batch("an evaluation thread panicked".into());
+            std::thread::scope(|s| -> Result<(), RewardError> {
+                // One worker on this thread, the others on new ones.
                 let (sc0, rest) = self.scratch.split_first_mut().expect("threads >= 1");
-                let handles: Vec<_> = ranges[1..]
-                    .iter()
-                    .zip(rest.iter_mut())
-                    .map(|(r, sc)| {
-                        let r = r.clone();
-                        s.spawn(move || run(r, sc))
-                    })
+                let work = &work;
+                let handles: Vec<_> = rest
+                    .iter_mut()
+                    .map(|sc| s.spawn(move || work(sc)))
                     .collect();
                 // A panic here must fail the batch like one in a spawned thread does,
                 // not the server.
-                let first = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run(ranges[0].clone(), sc0)
-                }))
-                .unwrap_or_else(|_| {
-                    Err(RewardError::Batch("an evaluation thread panicked".into()))
-                });
-                std::iter::once(first)
-                    .chain(handles.into_iter().map(|h| {
-                        h.join().unwrap_or_else(|_| {
-                            Err(RewardError::Batch("an evaluation thread panicked".into()))
-                        })
-                    }))
-                    .collect()
-            });
+                let first = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(sc0)))
+                    .unwrap_or_else(|_| Err(panicked()));
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|_| Err(panicked())))
+                    .fold(first, Result::and)
+            })?;
             self.logits.resize(rows * m, 0.0);
-            for (r, part) in ranges.iter().zip(parts) {
-                let part = part?;
-                let w = r.len();
-                for (row, src) in part.chunks_exact(w).enumerate() {
-                    self.logits[row * m + r.start..row * m + r.end].copy_from_slice(src);
+            for (j, column) in self.columns.chunks_exact(rows).enumerate() {
+                for (r, &l) in column.iter().enumerate() {
+                    self.logits[r * m + j] = l;
                 }
             }
             let pm = per_member
                 .as_deref_mut()
                 .map(|pm| &mut pm[c0 * m..(c0 + rows) * m]);
-            ens.rewards_from_logits(&self.logits, &mut out[c0..c0 + rows], pm)?;
+            self.ensemble
+                .rewards_from_logits(&self.logits, &mut out[c0..c0 + rows], pm)?;
         }
         Ok(())
     }
@@ -197,21 +220,34 @@ mod tests {
     use super::*;
 
     #[test]
-    fn threads_give_the_same_rewards_as_one() {
-        let e = Ensemble::synth("hopper", 11, 3, 5, 1).expect("synth");
+    fn any_number_of_threads_gives_the_ensembles_own_rewards() {
+        let e = Ensemble::synth("hopper", 11, 3, 7, 1).expect("synth");
         let n = 1000;
         let obs: Vec<f32> = (0..n * 11).map(|i| (i as f32 * 0.37).sin()).collect();
         let act: Vec<f32> = (0..n * 3).map(|i| (i as f32 * 0.11).cos()).collect();
-        let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
-        let (mut pa, mut pb) = (vec![0.0; n * 5], vec![0.0; n * 5]);
-        Evaluator::new(e.clone(), 1)
-            .evaluate(&obs, &act, &mut a, Some(&mut pa))
-            .expect("one thread");
-        Evaluator::new(e, 2)
-            .evaluate(&obs, &act, &mut b, Some(&mut pb))
-            .expect("two threads");
-        assert_eq!(a, b);
-        assert_eq!(pa, pb);
-        assert!(a.iter().all(|r| r.is_finite()));
+        let (mut want, mut want_pm) = (vec![0.0; n], vec![0.0; n * 7]);
+        e.evaluate(
+            &obs,
+            &act,
+            &mut want,
+            Some(&mut want_pm),
+            &mut EnsembleScratch::default(),
+        )
+        .expect("ensemble");
+        assert!(want.iter().all(|r| r.is_finite()));
+        for threads in [1, 2, 3, 8] {
+            let (mut got, mut got_pm) = (vec![0.0; n], vec![0.0; n * 7]);
+            Evaluator::new(e.clone(), threads)
+                .evaluate(&obs, &act, &mut got, Some(&mut got_pm))
+                .expect("evaluator");
+            assert_eq!(got, want, "{threads} threads");
+            assert_eq!(got_pm, want_pm, "{threads} threads");
+        }
+        let mut short = vec![0.0; n];
+        assert!(
+            Evaluator::new(e, 2)
+                .evaluate(&obs[1..], &act, &mut short, None)
+                .is_err()
+        );
     }
 }

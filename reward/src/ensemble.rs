@@ -157,16 +157,34 @@ impl PartialEq for Frozen {
     }
 }
 
-/// Reusable scratch of [`Ensemble`] evaluation.
+/// Reusable scratch of [`Ensemble`] evaluation (one per thread).
 #[derive(Debug, Default, Clone)]
 pub struct EnsembleScratch {
-    /// `[tile, obs_dim]` normalized observations.
-    norm: Vec<f32>,
-    /// `[tile, act_dim]` actions clipped to the action bounds.
-    act: Vec<f32>,
+    inputs: MemberInputs,
     frozen: FrozenDiscriminatorCache,
+    /// `[tile]` one member's logits.
+    column: Vec<f32>,
     /// `[tile, members]` logits.
     logits: Vec<f32>,
+}
+
+/// What every member reads, prepared once per batch by [`Ensemble::prepare`]:
+/// observations normalized, actions clipped to the action bounds.
+#[derive(Debug, Default, Clone)]
+pub struct MemberInputs {
+    obs_dim: usize,
+    act_dim: usize,
+    /// `[rows, obs_dim]`.
+    obs: Vec<f32>,
+    /// `[rows, act_dim]`.
+    act: Vec<f32>,
+}
+
+impl MemberInputs {
+    /// Rows prepared.
+    pub fn rows(&self) -> usize {
+        self.act.len() / self.act_dim.max(1)
+    }
 }
 
 /// A JSON-friendly description of an ensemble (for `darl ensemble info`).
@@ -435,7 +453,7 @@ impl Ensemble {
     /// [`RewardForm::Normalized`], `D_i` for [`RewardForm::MeanProbability`], the logit
     /// for [`RewardForm::MeanLogit`].
     ///
-    /// Evaluated tile by tile (256 rows, so intermediates stay in cache) and member by
+    /// Evaluated tile by tile (1024 rows, so intermediates stay in cache) and member by
     /// member within a tile: every network runs one batched forward over the tile's
     /// rows, never one row at a time.
     ///
@@ -506,11 +524,79 @@ impl Ensemble {
         Ok(())
     }
 
-    /// The logits of members `range` on `n` rows (`obs [n, od]`, `act [n, ad]`) into
-    /// `out [n, range.len()]`, row-major: observations normalized and actions clipped
-    /// to [-1, 1] tile by tile, each member one batched forward per tile. Evaluating
-    /// disjoint member ranges on different threads and combining them with
-    /// [`Ensemble::rewards_from_logits`] gives exactly [`Ensemble::evaluate`].
+    /// Normalizes `obs` (`[n, obs_dim]`, raw) and clips `act` (`[n, act_dim]`) into
+    /// `inputs`: members were trained on actions as the env executes them, clipped to
+    /// the robots' bounds [-1, 1] (a policy's raw Gaussian samples go beyond).
+    pub fn prepare(
+        &self,
+        obs: &[f32],
+        act: &[f32],
+        inputs: &mut MemberInputs,
+    ) -> Result<(), RewardError> {
+        let (od, ad) = (self.obs_dim, self.act_dim);
+        let n = obs.len() / od.max(1);
+        check_len("ensemble obs", obs.len(), n * od)?;
+        check_len("ensemble act", act.len(), n * ad)?;
+        inputs.obs_dim = od;
+        inputs.act_dim = ad;
+        inputs.obs.resize(n * od, 0.0);
+        self.obs_norm.normalize(obs, &mut inputs.obs);
+        inputs.act.clear();
+        inputs.act.extend(act.iter().map(|a| a.clamp(-1.0, 1.0)));
+        Ok(())
+    }
+
+    /// The logits `out [rows]` of member `j` on prepared `inputs`, one batched forward
+    /// per tile of rows. `then` is the member the caller evaluates next, if known: its
+    /// first weights are pulled into cache while this one's last layer runs.
+    pub fn member_logit_column(
+        &self,
+        j: usize,
+        inputs: &MemberInputs,
+        out: &mut [f32],
+        scratch: &mut EnsembleScratch,
+        then: Option<usize>,
+    ) -> Result<(), RewardError> {
+        let (od, ad) = (self.obs_dim, self.act_dim);
+        let frozen = self.frozen();
+        if j >= frozen.len() || then.is_some_and(|t| t >= frozen.len()) {
+            return Err(RewardError::Batch(format!(
+                "member {j} (then {then:?}) of an ensemble of {}",
+                frozen.len()
+            )));
+        }
+        if (inputs.obs_dim, inputs.act_dim) != (od, ad) {
+            return Err(RewardError::Batch(format!(
+                "inputs prepared for dims ({}, {}), the ensemble's are ({od}, {ad})",
+                inputs.obs_dim, inputs.act_dim
+            )));
+        }
+        let n = inputs.rows();
+        check_len("member logits", out.len(), n)?;
+        let d = &frozen[j];
+        let tiles = n.div_ceil(TILE_ROWS);
+        for (t, o) in out.chunks_mut(TILE_ROWS).enumerate() {
+            let (r0, rows) = (t * TILE_ROWS, o.len());
+            let next = match then {
+                _ if t + 1 < tiles => d.first_weights(),
+                Some(t) => frozen[t].first_weights(),
+                None => &[],
+            };
+            let logits = d.logits(
+                &inputs.obs[r0 * od..(r0 + rows) * od],
+                &inputs.act[r0 * ad..(r0 + rows) * ad],
+                rows,
+                &mut scratch.frozen,
+                next,
+            );
+            o.copy_from_slice(logits);
+        }
+        Ok(())
+    }
+
+    /// The logits of members `range` on `n` rows (`obs [n, od]`, `act [n, ad]`, raw)
+    /// into `out [n, range.len()]`, row-major: [`Ensemble::prepare`], then
+    /// [`Ensemble::member_logit_column`] member by member.
     pub fn member_logits(
         &self,
         obs: &[f32],
@@ -519,42 +605,31 @@ impl Ensemble {
         out: &mut [f32],
         scratch: &mut EnsembleScratch,
     ) -> Result<(), RewardError> {
-        let (od, ad) = (self.obs_dim, self.act_dim);
-        let n = obs.len() / od.max(1);
-        check_len("ensemble obs", obs.len(), n * od)?;
-        check_len("ensemble act", act.len(), n * ad)?;
         if range.end > self.members.len() || range.start > range.end {
             return Err(RewardError::Batch(format!(
                 "members {range:?} of an ensemble of {}",
                 self.members.len()
             )));
         }
-        let w = range.len();
-        check_len("ensemble member logits", out.len(), n * w)?;
-        for t in 0..n.div_ceil(TILE_ROWS) {
-            let r0 = t * TILE_ROWS;
-            let rows = TILE_ROWS.min(n - r0);
-            scratch.norm.resize(rows * od, 0.0);
-            self.obs_norm
-                .normalize(&obs[r0 * od..(r0 + rows) * od], &mut scratch.norm);
-            // Members were trained on actions as the env executes them: clipped to
-            // the robots' bounds [-1, 1] (a policy's raw Gaussian samples go beyond).
-            scratch.act.clear();
-            scratch.act.extend(
-                act[r0 * ad..(r0 + rows) * ad]
-                    .iter()
-                    .map(|a| a.clamp(-1.0, 1.0)),
-            );
-            let frozen = &self.frozen()[range.clone()];
-            for (j, d) in frozen.iter().enumerate() {
-                let next = frozen.get(j + 1).map_or(&[][..], |n| n.first_weights());
-                let logits = d.logits(&scratch.norm, &scratch.act, rows, &mut scratch.frozen, next);
-                for (r, &l) in logits.iter().enumerate() {
-                    out[(r0 + r) * w + j] = l;
+        let mut inputs = std::mem::take(&mut scratch.inputs);
+        let mut column = std::mem::take(&mut scratch.column);
+        let run = (|| {
+            self.prepare(obs, act, &mut inputs)?;
+            let (n, w) = (inputs.rows(), range.len());
+            check_len("ensemble member logits", out.len(), n * w)?;
+            column.resize(n, 0.0);
+            for j in range.clone() {
+                let then = (j + 1 < range.end).then_some(j + 1);
+                self.member_logit_column(j, &inputs, &mut column, scratch, then)?;
+                for (r, &l) in column.iter().enumerate() {
+                    out[r * w + j - range.start] = l;
                 }
             }
-        }
-        Ok(())
+            Ok(())
+        })();
+        scratch.inputs = inputs;
+        scratch.column = column;
+        run
     }
 
     /// Rewards `out [n]` from every member's logits `logits [n, M]` (Eq. 8-11 or the
@@ -959,5 +1034,49 @@ mod tests {
         assert!(Member::new(m.disc.clone(), 1.5, 0.2, 0).is_err());
         assert!(Member::new(m.disc.clone(), f32::NAN, 0.2, 0).is_err());
         assert!(Ensemble::synth("toy", 0, 3, 2, 0).is_err());
+    }
+
+    #[test]
+    fn member_columns_equal_the_row_major_logits_and_refuse_bad_calls() {
+        let e = Ensemble::synth("hopper", 11, 3, 4, 3).expect("synth");
+        let n = 1030; // two tiles
+        let obs: Vec<f32> = (0..n * 11).map(|i| (i as f32 * 0.37).sin() * 3.0).collect();
+        let act: Vec<f32> = (0..n * 3).map(|i| (i as f32 * 0.11).cos() * 1.5).collect();
+        let mut sc = EnsembleScratch::default();
+        let mut rows = vec![0.0; n * 4];
+        e.member_logits(&obs, &act, 0..4, &mut rows, &mut sc)
+            .expect("logits");
+        let mut inputs = MemberInputs::default();
+        e.prepare(&obs, &act, &mut inputs).expect("prepare");
+        assert_eq!(inputs.rows(), n);
+        let mut col = vec![0.0; n];
+        for j in 0..4 {
+            e.member_logit_column(j, &inputs, &mut col, &mut sc, Some(0))
+                .expect("column");
+            let want: Vec<f32> = rows.chunks_exact(4).map(|r| r[j]).collect();
+            assert_eq!(col, want, "member {j}");
+        }
+        assert!(
+            e.member_logit_column(4, &inputs, &mut col, &mut sc, None)
+                .is_err()
+        );
+        assert!(
+            e.member_logit_column(0, &inputs, &mut col, &mut sc, Some(4))
+                .is_err()
+        );
+        assert!(
+            e.member_logit_column(0, &inputs, &mut col[1..], &mut sc, None)
+                .is_err()
+        );
+        let other = Ensemble::synth("walker2d", 17, 6, 1, 3).expect("synth");
+        let mut wrong = MemberInputs::default();
+        other
+            .prepare(&vec![0.0; 10 * 17], &[0.0; 60], &mut wrong)
+            .expect("prepare");
+        assert!(
+            e.member_logit_column(0, &wrong, &mut col[..10], &mut sc, None)
+                .is_err()
+        );
+        assert!(e.prepare(&obs[1..], &act, &mut inputs).is_err());
     }
 }

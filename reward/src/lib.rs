@@ -39,7 +39,7 @@ pub use discriminator::{
     Discriminator, DiscriminatorCache, DiscriminatorConfig, EncoderConfig, EncodersConfig,
 };
 pub use ensemble::{
-    DEGENERATE_GAP, Ensemble, EnsembleScratch, EnsembleSummary, Member, RewardForm,
+    DEGENERATE_GAP, Ensemble, EnsembleScratch, EnsembleSummary, Member, MemberInputs, RewardForm,
 };
 pub use error::RewardError;
 pub use frozen::{FrozenDiscriminator, FrozenDiscriminatorCache};
