@@ -36,6 +36,9 @@ pub mod service {
     pub const REWARD_AUDIT_SUFFIX: &str = "/audit";
     /// Wakes the reward server when a request is sent (suffix of the service).
     pub const REWARD_EVENT_SUFFIX: &str = "/event";
+    /// Wakes the reward server's clients when it has sent a batch's responses
+    /// (suffix of the service).
+    pub const REWARD_DONE_SUFFIX: &str = "/done";
 }
 
 /// Most hidden layers a policy message can describe.
@@ -690,12 +693,31 @@ pub fn open_reward_event(
     reward_service: &str,
 ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
     let name = format!("{reward_service}{}", service::REWARD_EVENT_SUFFIX);
+    event_service(node, &name, 64, 4)
+}
+
+/// The event that wakes the reward server's clients `<service>/done` (one listener
+/// per client, up to 64; a client without one polls).
+pub fn open_reward_done(
+    node: &Node<ipc::Service>,
+    reward_service: &str,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
+    let name = format!("{reward_service}{}", service::REWARD_DONE_SUFFIX);
+    event_service(node, &name, 4, 64)
+}
+
+fn event_service(
+    node: &Node<ipc::Service>,
+    name: &str,
+    notifiers: usize,
+    listeners: usize,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
     let sname =
-        ServiceName::new(&name).map_err(|e| BusError::Isolation(format!("{name}: {e:?}")))?;
+        ServiceName::new(name).map_err(|e| BusError::Isolation(format!("{name}: {e:?}")))?;
     node.service_builder(&sname)
         .event()
-        .max_notifiers(64)
-        .max_listeners(4)
+        .max_notifiers(notifiers)
+        .max_listeners(listeners)
         .open_or_create()
         .map_err(|e| BusError::Isolation(format!("opening {name}: {e:?}")))
 }
@@ -751,13 +773,7 @@ pub fn open_event(
     node: &Node<ipc::Service>,
     name: &'static str,
 ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
-    let sname = ServiceName::new(name).map_err(|e| BusError::Isolation(format!("{e:?}")))?;
-    node.service_builder(&sname)
-        .event()
-        .max_notifiers(MAX_PORTS + 2)
-        .max_listeners(MAX_PORTS + 2)
-        .open_or_create()
-        .map_err(|e| BusError::Isolation(format!("opening {name}: {e:?}")))
+    event_service(node, name, MAX_PORTS + 2, MAX_PORTS + 2)
 }
 
 #[cfg(test)]

@@ -32,15 +32,32 @@ pub struct Reply {
     pub server_us: u64,
 }
 
+/// The ports of one connection.
+struct Ports {
+    /// Kept so that the service outlives the ports.
+    _factory: Factory,
+    port: Port,
+    /// Wakes the server.
+    notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
+    /// Woken when the server has answered a batch; `None` (all listener slots taken)
+    /// polls instead.
+    done: Option<iceoryx2::port::listener::Listener<ipc::Service>>,
+}
+
+/// How long a client spins on its answer before it blocks (small queries are
+/// answered in tens of µs; a spinning client of a long query would take a core from
+/// the server, which uses them all).
+const SPIN: Duration = Duration::from_micros(50);
+
+/// Longest block between two polls: bounds the cost of a missed wake-up (a server
+/// restarted under the client, one that predates the done event).
+const WAIT_SLICE: Duration = Duration::from_millis(2);
+
 /// A connection to one reward service.
 pub struct RewardClient {
     service: String,
     node: Node<ipc::Service>,
-    ports: Option<(
-        Factory,
-        Port,
-        iceoryx2::port::notifier::Notifier<ipc::Service>,
-    )>,
+    ports: Option<Ports>,
     next_id: u64,
     timeout: Duration,
 }
@@ -81,7 +98,15 @@ impl RewardClient {
             .notifier_builder()
             .create()
             .map_err(|e| ServeError::Ipc(format!("notifier: {e:?}")))?;
-        self.ports = Some((factory, port, notifier));
+        let done = bus::open_reward_done(&self.node, &self.service)
+            .ok()
+            .and_then(|f| f.listener_builder().create().ok());
+        self.ports = Some(Ports {
+            _factory: factory,
+            port,
+            notifier,
+            done,
+        });
         Ok(())
     }
 
@@ -119,7 +144,13 @@ impl RewardClient {
         if self.ports.is_none() {
             self.reconnect()?;
         }
-        let Some((_, port, notifier)) = self.ports.as_ref() else {
+        let Some(Ports {
+            port,
+            notifier,
+            done,
+            ..
+        }) = self.ports.as_ref()
+        else {
             return Err(ServeError::Ipc("not connected".into()));
         };
         let mut req = port
@@ -132,7 +163,6 @@ impl RewardClient {
             .map_err(|e| ServeError::Ipc(format!("send: {e:?}")))?;
         let _ = notifier.notify();
         let t0 = Instant::now();
-        let mut spins = 0u32;
         loop {
             match pending.receive() {
                 Ok(Some(r)) => return Ok((*r.user_header(), r.payload().to_vec())),
@@ -142,7 +172,8 @@ impl RewardClient {
                     return Err(ServeError::Ipc(format!("receive: {e:?}")));
                 }
             }
-            if t0.elapsed() > self.timeout {
+            let waited = t0.elapsed();
+            if waited > self.timeout {
                 // Server gone or restarting: drop the ports, reconnect next time.
                 drop(pending);
                 self.ports = None;
@@ -151,12 +182,17 @@ impl RewardClient {
                     timeout_ms: self.timeout.as_millis() as u64,
                 });
             }
-            // Spin briefly (answers take tens of µs), then sleep-poll.
-            spins += 1;
-            if spins < 2000 {
+            if waited < SPIN {
                 std::hint::spin_loop();
-            } else {
-                std::thread::sleep(Duration::from_micros(50));
+                continue;
+            }
+            let slice = WAIT_SLICE.min(self.timeout - waited);
+            match done {
+                // Any batch's wake-up (other clients' too) sends it back to the check.
+                Some(l) => {
+                    let _ = l.timed_wait(|_| {}, slice);
+                }
+                None => std::thread::sleep(slice.min(Duration::from_micros(50))),
             }
         }
     }

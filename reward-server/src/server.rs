@@ -194,6 +194,10 @@ pub fn run(cfg: &ServerConfig, on_ready: impl FnOnce()) -> Result<StatsReport, S
         .listener_builder()
         .create()
         .map_err(ipc("listener"))?;
+    let done = bus::open_reward_done(&node, &cfg.service)?
+        .notifier_builder()
+        .create()
+        .map_err(ipc("done notifier"))?;
     let audit = bus::open_reward_audit(&node, &cfg.service)?
         .publisher_builder()
         .initial_max_slice_len(1024)
@@ -332,6 +336,9 @@ pub fn run(cfg: &ServerConfig, on_ready: impl FnOnce()) -> Result<StatsReport, S
                 audit_response(&audit, &h, &resp, if ok { &out[range] } else { &[] }, seq);
             }
         }
+        // Wakes the clients blocked on their answers (each checks its own); one that
+        // misses it finds its answer on its next poll.
+        let _ = done.notify();
     }
     let report = stats.report(t0.elapsed().as_secs_f64());
     publish_stats(&stats_pub, &report);
