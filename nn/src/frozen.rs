@@ -41,14 +41,14 @@ impl FrozenMlp {
         self.layers[self.layers.len() - 1].output_dim()
     }
 
-    /// The first layer's weights (a caller's `next` when this net runs next).
-    pub fn first_weights(&self) -> &[f32] {
-        self.layers[0].weights()
-    }
-
-    /// The output (`[batch, out]`) of `x` (`[batch, in]`). Each layer prefetches the
-    /// next one's weights, the last one `next` (what the caller runs next; `&[]` for
-    /// none): see [`DenseLayer::forward`].
+    /// The output (`[batch, out]`) of `x` (`[batch, in]`).
+    ///
+    /// `then` is the network the caller runs next on this thread, if known. When it has
+    /// as many layers, each layer here pulls the same layer of `then` into L2 while it
+    /// computes (same size, same time to do it: a member of a large ensemble finds its
+    /// weights in L2, prefetched while the previous member ran); otherwise each layer
+    /// prefetches the next one's weights and the last one `then`'s first. See
+    /// [`DenseLayer::forward`].
     ///
     /// # Panics
     /// If `x` is not `[batch, in]` (a programming error: callers check inputs first).
@@ -57,19 +57,24 @@ impl FrozenMlp {
         x: &[f32],
         batch: usize,
         cache: &'c mut FrozenCache,
-        next: &[f32],
+        then: Option<&FrozenMlp>,
     ) -> &'c [f32] {
         assert_eq!(
             x.len(),
             batch * self.input_dim(),
             "FrozenMlp::forward: input shape"
         );
+        let same_depth = then.filter(|t| t.layers.len() == self.layers.len());
         let [cur, out] = &mut cache.bufs;
         for (l, layer) in self.layers.iter().enumerate() {
             out.resize(batch * layer.output_dim(), 0.0);
             let input: &[f32] = if l == 0 { x } else { cur };
-            let after = self.layers.get(l + 1).map_or(next, |n| n.weights());
-            layer.forward(input, batch, out, after);
+            let prefetch = match (same_depth, self.layers.get(l + 1)) {
+                (Some(t), _) => t.layers[l].weights(),
+                (None, Some(next)) => next.weights(),
+                (None, None) => then.map_or(&[][..], |t| t.layers[0].weights()),
+            };
+            layer.forward(input, batch, out, prefetch);
             std::mem::swap(cur, out);
         }
         &cache.bufs[0]
@@ -98,8 +103,16 @@ mod tests {
             let frozen = FrozenMlp::new(&mlp);
             assert_eq!((frozen.input_dim(), frozen.output_dim()), (input, out));
             let mut cache = FrozenCache::default();
-            let got = frozen.forward(&x, batch, &mut cache, &[]);
-            assert_eq!(got, &want[..], "{input} -> {hidden:?} -> {out}");
+            let got = frozen.forward(&x, batch, &mut cache, None).to_vec();
+            assert_eq!(got, want, "{input} -> {hidden:?} -> {out}");
+            // Prefetching another net (same depth or not) changes nothing.
+            let other_acts = Activation::relu_then(1, Activation::Linear);
+            let other =
+                FrozenMlp::new(&Mlp::new(5, &[16], 8, &other_acts, 1.0, &mut rng).expect("mlp"));
+            for then in [&frozen, &other] {
+                let got = frozen.forward(&x, batch, &mut cache, Some(then));
+                assert_eq!(got, &want[..], "{input} -> {hidden:?} -> {out}, then");
+            }
         }
     }
 }

@@ -160,7 +160,7 @@ impl Evaluator {
             let claims = AtomicUsize::new(0);
             let work = |sc: &mut EnsembleScratch| -> Result<(), RewardError> {
                 let claim = || claims.fetch_add(1, Ordering::Relaxed);
-                // Claimed one ahead, so that its first weights can be prefetched.
+                // Claimed one ahead, so that its weights can be prefetched.
                 let mut j = claim();
                 while j < m {
                     let then = claim();

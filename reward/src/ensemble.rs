@@ -547,8 +547,8 @@ impl Ensemble {
     }
 
     /// The logits `out [rows]` of member `j` on prepared `inputs`, one batched forward
-    /// per tile of rows. `then` is the member the caller evaluates next, if known: its
-    /// first weights are pulled into cache while this one's last layer runs.
+    /// per tile of rows. `then` is the member the caller evaluates next on this thread,
+    /// if known: its weights are pulled into L2 while this one runs.
     pub fn member_logit_column(
         &self,
         j: usize,
@@ -577,10 +577,10 @@ impl Ensemble {
         let tiles = n.div_ceil(TILE_ROWS);
         for (t, o) in out.chunks_mut(TILE_ROWS).enumerate() {
             let (r0, rows) = (t * TILE_ROWS, o.len());
-            let next = match then {
-                _ if t + 1 < tiles => d.first_weights(),
-                Some(t) => frozen[t].first_weights(),
-                None => &[],
+            let next = if t + 1 < tiles {
+                Some(d)
+            } else {
+                then.map(|t| &frozen[t])
             };
             let logits = d.logits(
                 &inputs.obs[r0 * od..(r0 + rows) * od],

@@ -40,17 +40,10 @@ impl FrozenDiscriminator {
         }
     }
 
-    /// The weights its forward pass reads first (a caller's `next`).
-    pub fn first_weights(&self) -> &[f32] {
-        match &self.encoders {
-            Some((state, _)) => state.first_weights(),
-            None => self.head.first_weights(),
-        }
-    }
-
     /// Logits `[batch]` of `obs` (`[batch, obs_dim]`, normalized) and `act`
-    /// (`[batch, act_dim]`), as [`Discriminator::forward`] computes them. `next` is
-    /// what the caller runs next (prefetched while the head runs; `&[]` for none).
+    /// (`[batch, act_dim]`), as [`Discriminator::forward`] computes them. `then` is the
+    /// discriminator the caller runs next on this thread, if known: each network
+    /// prefetches its counterpart's weights layer by layer (see [`FrozenMlp::forward`]).
     ///
     /// # Panics
     /// If the inputs are not of those shapes (callers check them first).
@@ -60,7 +53,7 @@ impl FrozenDiscriminator {
         act: &[f32],
         batch: usize,
         cache: &'c mut FrozenDiscriminatorCache,
-        next: &[f32],
+        then: Option<&FrozenDiscriminator>,
     ) -> &'c [f32] {
         assert!(
             obs.len() == batch * self.obs_dim && act.len() == batch * self.act_dim,
@@ -68,8 +61,9 @@ impl FrozenDiscriminator {
         );
         let z: &[f32] = match &self.encoders {
             Some((state, action)) => {
-                let s = state.forward(obs, batch, &mut cache.state, action.first_weights());
-                let a = action.forward(act, batch, &mut cache.action, self.head.first_weights());
+                let then_enc = then.and_then(|t| t.encoders.as_ref());
+                let s = state.forward(obs, batch, &mut cache.state, then_enc.map(|e| &e.0));
+                let a = action.forward(act, batch, &mut cache.action, then_enc.map(|e| &e.1));
                 let (zs, za) = (state.output_dim(), action.output_dim());
                 cache.z.clear();
                 for (sr, ar) in s.chunks_exact(zs).zip(a.chunks_exact(za)) {
@@ -91,7 +85,8 @@ impl FrozenDiscriminator {
                 &cache.z
             }
         };
-        self.head.forward(z, batch, &mut cache.head, next)
+        self.head
+            .forward(z, batch, &mut cache.head, then.map(|t| &t.head))
     }
 }
 
@@ -116,8 +111,11 @@ mod tests {
             let mut cache = DiscriminatorCache::default();
             d.forward(&obs, &act, batch, &mut cache).expect("forward");
             let mut fc = FrozenDiscriminatorCache::default();
-            let got = FrozenDiscriminator::new(&d).logits(&obs, &act, batch, &mut fc, &[]);
+            let frozen = FrozenDiscriminator::new(&d);
+            let got = frozen.logits(&obs, &act, batch, &mut fc, None).to_vec();
             assert_eq!(got, cache.logits(), "{cfg:?}");
+            let got = frozen.logits(&obs, &act, batch, &mut fc, Some(&frozen));
+            assert_eq!(got, cache.logits(), "{cfg:?}, then");
         }
     }
 }
