@@ -56,6 +56,14 @@ WIRE_VERSION = 3
 SERVICE = "darl/reward"
 #: Suffix of the event service that wakes the server (``REWARD_EVENT_SUFFIX``).
 EVENT_SUFFIX = "/event"
+#: Suffix of the event service the server notifies after each batch's answers
+#: (``REWARD_DONE_SUFFIX``).
+DONE_SUFFIX = "/done"
+#: Seconds a client spins on its answer before it blocks on the done event (a
+#: spinning client of a long query takes a core from the server).
+SPIN_S = 50e-6
+#: Longest block between two polls (bounds the cost of a missed wake-up).
+WAIT_SLICE_S = 0.002
 #: ``reward_flags::PER_MEMBER``: also return each member's output.
 PER_MEMBER = 1
 
@@ -307,13 +315,26 @@ class RewardClient:
             notifier = event.notifier_builder().create()
         except Exception as e:
             raise RewardError(f"iceoryx2 opening '{self.service}': {e!r}") from e
-        self._ports = (factory, client, event, notifier)
+        try:
+            done_event = (
+                self._node.service_builder(iox2.ServiceName.new(self.service + DONE_SUFFIX))
+                .event()
+                .max_notifiers(4)
+                .max_listeners(64)
+                .open_or_create()
+            )
+            listener = done_event.listener_builder().create()
+        except Exception:
+            done_event = listener = None  # every listener slot taken: poll instead
+        self._ports = (factory, client, event, notifier, done_event, listener)
 
     def _drop_ports(self) -> None:
         ports, self._ports = self._ports, None
         if ports is None:
             return
-        for p in (ports[3], ports[1]):  # notifier, client
+        for p in (ports[5], ports[3], ports[1]):  # listener, notifier, client
+            if p is None:
+                continue
             try:
                 p.delete()
             except Exception:
@@ -386,7 +407,7 @@ class RewardClient:
             raise RewardError("the client is closed")
         if self._ports is None:
             self._connect()
-        _, client, _, notifier = self._ports
+        _, client, _, notifier, _, listener = self._ports
         total = sum(k for _, k in parts)
         try:
             req = client.loan_slice_uninit(total)
@@ -434,8 +455,17 @@ class RewardClient:
                         "same --prefix/--root?)"
                     )
                     break
-                if waited > 0.002:  # answers take ~100 us: spin first, then nap
-                    time.sleep(0.0001)
+                if waited < SPIN_S:
+                    continue
+                slice_s = min(WAIT_SLICE_S, self.timeout - waited)
+                if listener is not None:
+                    # Any batch's wake-up (other clients' too) sends it back to the check.
+                    try:
+                        listener.timed_wait(iox2.Duration.from_secs_f64(slice_s))
+                    except Exception:
+                        time.sleep(0.0001)
+                else:
+                    time.sleep(min(slice_s, 0.0001))
         finally:
             try:
                 pending.delete()
