@@ -33,6 +33,7 @@ impl Evaluator {
     /// Evaluates `ensemble` on up to `threads` threads.
     pub fn new(ensemble: Ensemble, threads: usize) -> Self {
         let threads = threads.max(1);
+        ensemble.freeze();
         Self {
             ensemble,
             threads,

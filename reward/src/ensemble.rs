@@ -419,6 +419,13 @@ impl Ensemble {
         }
     }
 
+    /// Builds the members' inference copies now rather than on the first evaluation
+    /// (a server calls it at load, so that its first answer is not slower than the
+    /// rest: for 100 DARL members that is 24.5 MB laid out).
+    pub fn freeze(&self) {
+        self.frozen();
+    }
+
     /// The members' discriminators frozen for inference (same logits as
     /// [`Discriminator::forward`]).
     fn frozen(&self) -> &[FrozenDiscriminator] {
