@@ -483,6 +483,7 @@ fn value_loss_and_grad(val: &Mlp, sc: &mut Scratch) -> f32 {
 #[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
+    use darl_nn::grad_check::assert_gradient;
 
     fn scratch(rng: &mut ChaCha8Rng, b: usize, od: usize, ad: usize) -> Scratch {
         let mut r = |n: usize| {
@@ -521,35 +522,17 @@ mod tests {
             sc.d_log_std = vec![0.0; 2];
             policy_loss_and_grad(pol, sc, 0.2, 0.01).loss as f64
         };
-        let eps = 1e-3;
-        for k in (0..pol.net.n_params()).step_by(3) {
-            let p = pol.net.params()[k];
-            pol.net.params_mut()[k] = p + eps;
-            let up = loss_at(&pol, &mut sc);
-            pol.net.params_mut()[k] = p - eps;
-            let down = loss_at(&pol, &mut sc);
-            pol.net.params_mut()[k] = p;
-            let fd = (up - down) / (2.0 * eps as f64);
-            assert!(
-                (fd - g[k] as f64).abs() < 5e-3 * (1.0 + fd.abs()),
-                "param {k}: fd {fd}, analytic {}",
-                g[k]
-            );
-        }
-        for j in 0..2 {
-            let ls = pol.log_std[j];
-            pol.log_std[j] = ls + eps;
-            let up = loss_at(&pol, &mut sc);
-            pol.log_std[j] = ls - eps;
-            let down = loss_at(&pol, &mut sc);
-            pol.log_std[j] = ls;
-            let fd = (up - down) / (2.0 * eps as f64);
-            assert!(
-                (fd - gs[j] as f64).abs() < 5e-3 * (1.0 + fd.abs()),
-                "log_std {j}: fd {fd}, analytic {}",
-                gs[j]
-            );
-        }
+        let mut params = pol.net.params().to_vec();
+        assert_gradient("param", &mut params, &g, 1e-3, 5e-3, |p| {
+            pol.net.params_mut().copy_from_slice(p);
+            loss_at(&pol, &mut sc)
+        });
+        pol.net.params_mut().copy_from_slice(&params);
+        let mut log_std = pol.log_std.clone();
+        assert_gradient("log_std", &mut log_std, &gs, 1e-3, 5e-3, |ls| {
+            pol.log_std.copy_from_slice(ls);
+            loss_at(&pol, &mut sc)
+        });
     }
 
     #[test]
@@ -562,23 +545,12 @@ mod tests {
         sc.grads = vec![0.0; val.n_params()];
         value_loss_and_grad(&val, &mut sc);
         let g = sc.grads.clone();
-        let eps = 1e-3;
-        for k in 0..val.n_params() {
-            let p = val.params()[k];
-            let at = |v: f32, val: &mut Mlp, sc: &mut Scratch| {
-                val.params_mut()[k] = v;
-                sc.grads = vec![0.0; val.n_params()];
-                value_loss_and_grad(val, sc) as f64
-            };
-            let fd = (at(p + eps, &mut val, &mut sc) - at(p - eps, &mut val, &mut sc))
-                / (2.0 * eps as f64);
-            val.params_mut()[k] = p;
-            assert!(
-                (fd - g[k] as f64).abs() < 2e-3 * (1.0 + fd.abs()),
-                "param {k}: fd {fd}, analytic {}",
-                g[k]
-            );
-        }
+        let mut params = val.params().to_vec();
+        assert_gradient("param", &mut params, &g, 1e-3, 2e-3, |p| {
+            val.params_mut().copy_from_slice(p);
+            sc.grads = vec![0.0; val.n_params()];
+            value_loss_and_grad(&val, &mut sc) as f64
+        });
     }
 
     #[test]

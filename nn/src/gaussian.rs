@@ -111,6 +111,7 @@ impl GaussianPolicy {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grad_check::assert_gradient;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -122,25 +123,14 @@ mod tests {
         let (mean, action) = ([0.1f32, -0.4], [0.5f32, 0.3]);
         let (mut dm, mut ds) = (vec![0.0; 2], vec![0.0; 2]);
         p.log_prob_grad(&mean, &action, 1.0, &mut dm, &mut ds);
-        let eps = 1e-3;
-        for j in 0..2 {
-            let mut m2 = mean;
-            m2[j] += eps;
-            let up = p.log_prob(&m2, &action);
-            m2[j] -= 2.0 * eps;
-            let down = p.log_prob(&m2, &action);
-            assert!(((up - down) / (2.0 * eps) - dm[j]).abs() < 1e-2, "mean {j}");
-            let ls = p.log_std[j];
-            p.log_std[j] = ls + eps;
-            let up = p.log_prob(&mean, &action);
-            p.log_std[j] = ls - eps;
-            let down = p.log_prob(&mean, &action);
-            p.log_std[j] = ls;
-            assert!(
-                ((up - down) / (2.0 * eps) - ds[j]).abs() < 1e-2,
-                "log_std {j}"
-            );
-        }
+        assert_gradient("mean", &mut mean.clone(), &dm, 1e-3, 1e-2, |m| {
+            p.log_prob(m, &action) as f64
+        });
+        let mut log_std = p.log_std.clone();
+        assert_gradient("log_std", &mut log_std, &ds, 1e-3, 1e-2, |ls| {
+            p.log_std.copy_from_slice(ls);
+            p.log_prob(&mean, &action) as f64
+        });
     }
 
     #[test]

@@ -19,6 +19,7 @@ mod frozen;
 mod gaussian;
 mod gemm;
 mod grad;
+pub mod grad_check;
 mod mlp;
 mod normalizer;
 mod rmsprop;

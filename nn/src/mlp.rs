@@ -225,6 +225,7 @@ impl Mlp {
 #[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
+    use crate::grad_check::assert_gradient;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -254,35 +255,27 @@ mod tests {
         let mut grads = vec![0.0; net.n_params()];
         let mut gx = vec![0.0; x.len()];
         net.backward(&x, &mut cache, &r, &mut grads, Some(&mut gx));
-        let eps = 1e-3;
-        for k in 0..net.n_params() {
-            let p = net.params[k];
-            net.params[k] = p + eps;
-            let up = loss(&net, &x, batch, &r);
-            net.params[k] = p - eps;
-            let down = loss(&net, &x, batch, &r);
-            net.params[k] = p;
-            let fd = (up - down) / (2.0 * eps as f64);
-            assert!(
-                (fd - grads[k] as f64).abs() < 2e-3 * (1.0 + fd.abs()),
-                "{acts:?} param {k}: fd {fd} vs {}",
-                grads[k]
-            );
-        }
-        let mut xp = x.clone();
-        for k in 0..x.len() {
-            xp[k] = x[k] + eps;
-            let up = loss(&net, &xp, batch, &r);
-            xp[k] = x[k] - eps;
-            let down = loss(&net, &xp, batch, &r);
-            xp[k] = x[k];
-            let fd = (up - down) / (2.0 * eps as f64);
-            assert!(
-                (fd - gx[k] as f64).abs() < 2e-3 * (1.0 + fd.abs()),
-                "{acts:?} input {k}: fd {fd} vs {}",
-                gx[k]
-            );
-        }
+        let mut params = net.params.clone();
+        assert_gradient(
+            &format!("{acts:?} param"),
+            &mut params,
+            &grads,
+            1e-3,
+            2e-3,
+            |p| {
+                net.params.copy_from_slice(p);
+                loss(&net, &x, batch, &r)
+            },
+        );
+        net.params.copy_from_slice(&params);
+        assert_gradient(
+            &format!("{acts:?} input"),
+            &mut x.clone(),
+            &gx,
+            1e-3,
+            2e-3,
+            |xp| loss(&net, xp, batch, &r),
+        );
     }
 
     #[test]

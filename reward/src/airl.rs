@@ -528,6 +528,7 @@ mod tests {
     use super::*;
     use crate::{Ensemble, RewardForm};
     use darl_nn::RunningNorm;
+    use darl_nn::grad_check::assert_gradient;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -588,29 +589,17 @@ mod tests {
                 .expect("both classes");
             let grads = c.grads().to_vec();
             let mut flat = d.params_flat();
-            let eps = 1e-3f32;
+            let what = format!("state_only {state_only} param");
+            assert_gradient(&what, &mut flat, &grads, 1e-3, 3e-3, |p| {
+                d.set_params_flat(p).expect("len");
+                d.gradients(&data.batch(), &is_e, &mut AirlCache::default())
+                    .expect("valid")
+                    .loss as f64
+            });
+            // g, then h (in params_flat order).
             let n_g = d.g().n_params();
-            let mut nonzero = [0usize; 2];
-            for k in 0..flat.len() {
-                let p = flat[k];
-                let at = |v: f32, d: &mut AirlDiscriminator, flat: &mut Vec<f32>| {
-                    flat[k] = v;
-                    d.set_params_flat(flat).expect("len");
-                    d.gradients(&data.batch(), &is_e, &mut AirlCache::default())
-                        .expect("valid")
-                        .loss as f64
-                };
-                let up = at(p + eps, &mut d, &mut flat);
-                let down = at(p - eps, &mut d, &mut flat);
-                flat[k] = p;
-                let fd = (up - down) / (2.0 * eps as f64);
-                assert!(
-                    (fd - grads[k] as f64).abs() < 3e-3 * (1.0 + fd.abs()),
-                    "state_only {state_only} param {k}: fd {fd} vs {}",
-                    grads[k]
-                );
-                nonzero[usize::from(k >= n_g)] += usize::from(grads[k] != 0.0);
-            }
+            let nonzero =
+                [0..n_g, n_g..grads.len()].map(|r| grads[r].iter().filter(|&&g| g != 0.0).count());
             assert!(
                 nonzero.iter().all(|&n| n > 10),
                 "g and h both get gradient: {nonzero:?}"

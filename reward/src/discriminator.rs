@@ -617,6 +617,7 @@ impl Discriminator {
 mod tests {
     use super::*;
     use crate::loss::gail_bce;
+    use darl_nn::grad_check::assert_gradient;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -674,31 +675,18 @@ mod tests {
         d.backward(&obs, &act, &mut c, &gl, Some(&r), &mut grads)
             .expect("shapes");
         let mut flat = d.params_flat();
-        let eps = 1e-3f32;
-        let mut checked = [0usize; 3];
-        let bounds = [
-            d.head().n_params(),
-            d.head().n_params() + d.state_encoder().expect("enc").n_params(),
-        ];
-        for k in 0..flat.len() {
-            let p = flat[k];
-            flat[k] = p + eps;
-            d.set_params_flat(&flat).expect("len");
-            let up = total_loss(&d, &obs, &act, &is_e, &r);
-            flat[k] = p - eps;
-            d.set_params_flat(&flat).expect("len");
-            let down = total_loss(&d, &obs, &act, &is_e, &r);
-            flat[k] = p;
-            let fd = (up - down) / (2.0 * eps as f64);
-            assert!(
-                (fd - grads[k] as f64).abs() < 3e-3 * (1.0 + fd.abs()),
-                "param {k}: fd {fd} vs {}",
-                grads[k]
-            );
-            checked[usize::from(k >= bounds[0]) + usize::from(k >= bounds[1])] +=
-                usize::from(grads[k] != 0.0);
-        }
+        assert_gradient("param", &mut flat, &grads, 1e-3, 3e-3, |p| {
+            d.set_params_flat(p).expect("len");
+            total_loss(&d, &obs, &act, &is_e, &r)
+        });
         d.set_params_flat(&flat).expect("len");
+        // Head, E_s, E_a (in params_flat order) each got gradient.
+        let (head, e_s) = (
+            d.head().n_params(),
+            d.state_encoder().expect("enc").n_params(),
+        );
+        let checked = [0..head, head..head + e_s, head + e_s..grads.len()]
+            .map(|r| grads[r].iter().filter(|&&g| g != 0.0).count());
         assert!(
             checked.iter().all(|&n| n > 10),
             "every net got gradient: {checked:?}"

@@ -375,6 +375,7 @@ pub(crate) fn row_log_q(s: &[f32], mean: &[f32], lv: &[f32]) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use darl_nn::grad_check::assert_gradient;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -431,23 +432,10 @@ mod tests {
             .expect("shapes");
         assert!((stats.nll as f64 + mean_ll(&q, &z, &s, b)).abs() < 1e-5);
         let mut flat = q.params_flat();
-        let eps = 1e-3f32;
-        for k in 0..flat.len() {
-            let p = flat[k];
-            flat[k] = p + eps;
-            q.set_params_flat(&flat).expect("len");
-            let up = -mean_ll(&q, &z, &s, b);
-            flat[k] = p - eps;
-            q.set_params_flat(&flat).expect("len");
-            let down = -mean_ll(&q, &z, &s, b);
-            flat[k] = p;
-            let fd = (up - down) / (2.0 * eps as f64);
-            assert!(
-                (fd - grads[k] as f64).abs() < 3e-3 * (1.0 + fd.abs()),
-                "param {k}: fd {fd} vs {}",
-                grads[k]
-            );
-        }
+        assert_gradient("param", &mut flat, &grads, 1e-3, 3e-3, |p| {
+            q.set_params_flat(p).expect("len");
+            -mean_ll(&q, &z, &s, b)
+        });
     }
 
     #[test]
@@ -461,21 +449,7 @@ mod tests {
             .mean_log_likelihood_grad_z(&z, &s, b, &mut gz, &mut TransitionCache::default())
             .expect("shapes");
         assert!((v as f64 - mean_ll(&q, &z, &s, b)).abs() < 1e-5);
-        let eps = 1e-3f32;
-        for k in 0..z.len() {
-            let x = z[k];
-            z[k] = x + eps;
-            let up = mean_ll(&q, &z, &s, b);
-            z[k] = x - eps;
-            let down = mean_ll(&q, &z, &s, b);
-            z[k] = x;
-            let fd = (up - down) / (2.0 * eps as f64);
-            assert!(
-                (fd - gz[k] as f64).abs() < 3e-3 * (1.0 + fd.abs()),
-                "z {k}: fd {fd} vs {}",
-                gz[k]
-            );
-        }
+        assert_gradient("z", &mut z, &gz, 1e-3, 3e-3, |z| mean_ll(&q, z, &s, b));
     }
 
     #[test]

@@ -170,6 +170,7 @@ mod tests {
         DiscriminatorConfig, EncoderConfig, EncodersConfig, Member, TransitionCache,
         TransitionConfig,
     };
+    use darl_nn::grad_check::assert_gradient;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use rand_distr::StandardNormal;
@@ -229,23 +230,10 @@ mod tests {
         loss(&d, &mut up);
         let grads = up.grads().to_vec();
         let mut flat = d.params_flat();
-        let eps = 1e-3f32;
-        for k in 0..flat.len() {
-            let p = flat[k];
-            flat[k] = p + eps;
-            d.set_params_flat(&flat).expect("len");
-            let hi = loss(&d, &mut up);
-            flat[k] = p - eps;
-            d.set_params_flat(&flat).expect("len");
-            let lo = loss(&d, &mut up);
-            flat[k] = p;
-            let fd = (hi - lo) / (2.0 * eps as f64);
-            assert!(
-                (fd - grads[k] as f64).abs() < 3e-3 * (1.0 + fd.abs()),
-                "param {k}: fd {fd} vs {}",
-                grads[k]
-            );
-        }
+        assert_gradient("param", &mut flat, &grads, 1e-3, 3e-3, |p| {
+            d.set_params_flat(p).expect("len");
+            loss(&d, &mut up)
+        });
         // The MI term must actually move the encoders.
         d.set_params_flat(&flat).expect("len");
         let mut plain = DiscriminatorUpdate::new();

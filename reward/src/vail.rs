@@ -539,6 +539,7 @@ mod tests {
     use super::*;
     use crate::{DiscriminatorCache, Ensemble, RewardForm};
     use darl_nn::RunningNorm;
+    use darl_nn::grad_check::assert_gradient;
 
     fn small(embed: usize) -> VailConfig {
         VailConfig {
@@ -578,34 +579,17 @@ mod tests {
         assert!(s.kl > 0.0);
         let grads = c.grads().to_vec();
         let mut flat = d.params_flat();
-        let eps_fd = 1e-3f32;
-        let bounds = [
-            d.head().n_params(),
-            d.head().n_params() + d.mean_encoder().n_params(),
-        ];
-        let mut nonzero = [0usize; 3];
-        for k in 0..flat.len() {
-            let p = flat[k];
-            let at = |v: f32, d: &mut VailDiscriminator, flat: &mut Vec<f32>| {
-                flat[k] = v;
-                d.set_params_flat(flat).expect("len");
-                d.gradients(&batch, &eps, &mut VailCache::default())
-                    .expect("valid")
-                    .loss as f64
-            };
-            let up = at(p + eps_fd, &mut d, &mut flat);
-            let down = at(p - eps_fd, &mut d, &mut flat);
-            flat[k] = p;
-            let fd = (up - down) / (2.0 * eps_fd as f64);
-            assert!(
-                (fd - grads[k] as f64).abs() < 3e-3 * (1.0 + fd.abs()),
-                "param {k}: fd {fd} vs {}",
-                grads[k]
-            );
-            nonzero[usize::from(k >= bounds[0]) + usize::from(k >= bounds[1])] +=
-                usize::from(grads[k] != 0.0);
-        }
+        assert_gradient("param", &mut flat, &grads, 1e-3, 3e-3, |p| {
+            d.set_params_flat(p).expect("len");
+            d.gradients(&batch, &eps, &mut VailCache::default())
+                .expect("valid")
+                .loss as f64
+        });
         d.set_params_flat(&flat).expect("len");
+        // Head, mean encoder, the rest (in params_flat order) each got gradient.
+        let (head, mean) = (d.head().n_params(), d.mean_encoder().n_params());
+        let nonzero = [0..head, head..head + mean, head + mean..grads.len()]
+            .map(|r| grads[r].iter().filter(|&&g| g != 0.0).count());
         assert!(
             nonzero.iter().all(|&n| n >= 5),
             "D, E^μ and E^σ all get gradient: {nonzero:?}"
@@ -618,8 +602,8 @@ mod tests {
             .zip(c.grads())
             .map(|(a, b)| (a - b).abs())
             .collect();
-        assert!(diff[..bounds[0]].iter().all(|&x| x < 1e-6), "D is KL-free");
-        for (lo, hi) in [(bounds[0], bounds[1]), (bounds[1], diff.len())] {
+        assert!(diff[..head].iter().all(|&x| x < 1e-6), "D is KL-free");
+        for (lo, hi) in [(head, head + mean), (head + mean, diff.len())] {
             assert!(
                 diff[lo..hi].iter().sum::<f32>() > 1e-3,
                 "KL moves [{lo}, {hi})"

@@ -101,6 +101,7 @@ impl Vclub {
 mod tests {
     use super::*;
     use crate::TransitionConfig;
+    use darl_nn::grad_check::assert_gradient;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use rand_distr::StandardNormal;
@@ -138,25 +139,9 @@ mod tests {
             .expect("shapes");
         let want = pos.iter().zip(&neg).map(|(p, n)| p - n).sum::<f32>() / b as f32;
         assert!((base - want).abs() < 1e-5, "{base} vs {want}");
-        let eps = 1e-3f32;
-        for k in 0..z.len() {
-            let x = z[k];
-            z[k] = x + eps;
-            let up = v
-                .estimate_with_perm(&q, &z, &s, b, &perm, None)
-                .expect("ok") as f64;
-            z[k] = x - eps;
-            let down = v
-                .estimate_with_perm(&q, &z, &s, b, &perm, None)
-                .expect("ok") as f64;
-            z[k] = x;
-            let fd = (up - down) / (2.0 * eps as f64);
-            assert!(
-                (fd - gz[k] as f64).abs() < 3e-3 * (1.0 + fd.abs()),
-                "z {k}: fd {fd} vs {}",
-                gz[k]
-            );
-        }
+        assert_gradient("z", &mut z, &gz, 1e-3, 3e-3, |z| {
+            v.estimate_with_perm(&q, z, &s, b, &perm, None).expect("ok") as f64
+        });
         assert!(
             v.estimate_with_perm(&q, &z, &s, b, &[0, 1, 2, 3, 4, 6], None)
                 .is_err()
