@@ -172,6 +172,20 @@ impl TrajectoryLayout {
             len: next_obs + te * od,
         }
     }
+
+    /// The arrays in payload order: name and float range.
+    pub fn arrays(&self) -> [(&'static str, std::ops::Range<usize>); 8] {
+        [
+            ("params", self.params..self.obs),
+            ("obs", self.obs..self.actions),
+            ("actions", self.actions..self.logp),
+            ("logp", self.logp..self.reward),
+            ("reward", self.reward..self.terminated),
+            ("terminated", self.terminated..self.truncated),
+            ("truncated", self.truncated..self.next_obs),
+            ("next_obs", self.next_obs..self.len),
+        ]
+    }
 }
 
 /// Control commands.
@@ -796,6 +810,12 @@ mod tests {
         assert_eq!(l.logp, 38 + 12);
         assert_eq!(l.next_obs, 50 + 4 * 6);
         assert_eq!(l.len, 74 + 30);
+        // The named arrays tile the payload in order.
+        let arrays = l.arrays();
+        assert_eq!(arrays[0].1.start, 0);
+        assert_eq!(arrays[7].1.end, l.len);
+        assert!(arrays.windows(2).all(|w| w[0].1.end == w[1].1.start));
+        assert_eq!(arrays[2], ("actions", 8 + 30..38 + 12));
     }
 
     #[test]

@@ -170,6 +170,14 @@ impl<'a> CdrReader<'a> {
         self.pos = end;
         Ok(s)
     }
+    /// `N` consecutive u32s (a header's leading fields).
+    fn u32s<const N: usize>(&mut self) -> Result<[u32; N], CdrError> {
+        let mut v = [0u32; N];
+        for slot in v.iter_mut() {
+            *slot = self.u32()?;
+        }
+        Ok(v)
+    }
     fn u32(&mut self) -> Result<u32, CdrError> {
         self.align(4);
         let b = self.take(4)?;
@@ -282,10 +290,7 @@ pub fn encode_reward_audit(h: &RewardAuditHeader, payload: &[f32]) -> Vec<u8> {
 /// A recorded reward-audit message: its header and payload length in floats.
 pub fn decode_reward_audit(data: &[u8]) -> Result<(RewardAuditHeader, usize), CdrError> {
     let mut r = CdrReader::new(data)?;
-    let mut v = [0u32; 8];
-    for slot in v.iter_mut() {
-        *slot = r.u32()?;
-    }
+    let v = r.u32s::<8>()?;
     let h = RewardAuditHeader {
         wire_version: v[0],
         kind: v[1],
@@ -327,20 +332,8 @@ pub fn encode_trajectory(h: &TrajectoryHeader, payload: &[f32]) -> Vec<u8> {
     w.u64(h.finished_episodes);
     w.u64(h.finished_return_sum.to_bits());
     w.u64(h.finished_length_sum);
-    let l = TrajectoryLayout::new(h);
-    let bounds = [
-        l.params,
-        l.obs,
-        l.actions,
-        l.logp,
-        l.reward,
-        l.terminated,
-        l.truncated,
-        l.next_obs,
-        l.len,
-    ];
-    for win in bounds.windows(2) {
-        let (a, b) = (win[0].min(payload.len()), win[1].min(payload.len()));
+    for (_, range) in TrajectoryLayout::new(h).arrays() {
+        let (a, b) = (range.start.min(payload.len()), range.end.min(payload.len()));
         w.f32s(&payload[a..b]);
     }
     w.buf
@@ -368,10 +361,7 @@ pub fn decode_trajectory(data: &[u8]) -> Result<RecordedChunk, CdrError> {
 /// carried it (arrays in [`TrajectoryLayout`] order), checking every array's length.
 pub fn decode_trajectory_payload(data: &[u8]) -> Result<(TrajectoryHeader, Vec<f32>), CdrError> {
     let mut r = CdrReader::new(data)?;
-    let mut v = [0u32; 8];
-    for slot in v.iter_mut() {
-        *slot = r.u32()?;
-    }
+    let v = r.u32s::<8>()?;
     let header = TrajectoryHeader {
         wire_version: v[0],
         actor_id: v[1],
@@ -391,27 +381,6 @@ pub fn decode_trajectory_payload(data: &[u8]) -> Result<(TrajectoryHeader, Vec<f
         finished_length_sum: r.u64()?,
     };
     let l = TrajectoryLayout::new(&header);
-    let names = [
-        "params",
-        "obs",
-        "actions",
-        "logp",
-        "reward",
-        "terminated",
-        "truncated",
-        "next_obs",
-    ];
-    let bounds = [
-        l.params,
-        l.obs,
-        l.actions,
-        l.logp,
-        l.reward,
-        l.terminated,
-        l.truncated,
-        l.next_obs,
-        l.len,
-    ];
     if l.len > data.len() {
         return Err(CdrError(format!(
             "chunk header promises {} floats in {} bytes",
@@ -420,9 +389,9 @@ pub fn decode_trajectory_payload(data: &[u8]) -> Result<(TrajectoryHeader, Vec<f
         )));
     }
     let mut payload = Vec::with_capacity(l.len);
-    for (i, name) in names.iter().enumerate() {
+    for (name, range) in l.arrays() {
         let bytes = r.f32s()?;
-        let want = bounds[i + 1] - bounds[i];
+        let want = range.len();
         if bytes.len() / 4 != want {
             return Err(CdrError(format!(
                 "chunk actor {} seq {}: {name} has {} floats, header says {want}",
