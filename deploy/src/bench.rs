@@ -269,7 +269,7 @@ pub fn reward(
     let ens =
         darl_reward::Ensemble::synth(task.name(), task.obs_dim(), task.act_dim(), members, 1)?;
     ens.save(&file)?;
-    let flops_per_pair = darl_reward_server::Evaluator::new(ens, 1).flops_per_pair() as f64;
+    let flops_per_pair = ens.flops_per_pair() as f64;
     // The machine is shared and noisy: measure the GEMM reference before and after
     // serving and report the mean.
     let gemm_before = gemm_rate(threads);

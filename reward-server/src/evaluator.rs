@@ -49,20 +49,6 @@ impl Evaluator {
         &self.ensemble
     }
 
-    /// FLOPs of one pair through every member (multiply-adds count 2).
-    pub fn flops_per_pair(&self) -> usize {
-        self.ensemble
-            .members()
-            .iter()
-            .map(|m| {
-                let d = m.discriminator();
-                d.head().flops_per_row()
-                    + d.state_encoder().map_or(0, |e| e.flops_per_row())
-                    + d.action_encoder().map_or(0, |e| e.flops_per_row())
-            })
-            .sum()
-    }
-
     /// Rewards of `n` pairs (`obs [n, od]`, `act [n, ad]`) into `out [n]`, and each
     /// member's output into `per_member [n, members]` when given.
     pub fn evaluate(

@@ -403,6 +403,19 @@ impl Ensemble {
             .fold(f32::NEG_INFINITY, f32::max)
     }
 
+    /// FLOPs of one pair through every member (multiply-adds count 2).
+    pub fn flops_per_pair(&self) -> usize {
+        self.members
+            .iter()
+            .map(|m| {
+                let d = &m.disc;
+                d.head().flops_per_row()
+                    + d.state_encoder().map_or(0, |e| e.flops_per_row())
+                    + d.action_encoder().map_or(0, |e| e.flops_per_row())
+            })
+            .sum()
+    }
+
     /// A JSON-friendly summary.
     pub fn summary(&self) -> EnsembleSummary {
         EnsembleSummary {
@@ -1085,5 +1098,15 @@ mod tests {
                 .is_err()
         );
         assert!(e.prepare(&obs[1..], &act, &mut inputs).is_err());
+    }
+
+    #[test]
+    fn flops_per_pair_counts_every_layer_of_every_member() {
+        // Hopper DARL member: E_s 11-128-128-32, E_a 3-128-128-8, D 40-128-128-1.
+        let macs = (11 * 128 + 128 * 128 + 128 * 32)
+            + (3 * 128 + 128 * 128 + 128 * 8)
+            + (40 * 128 + 128 * 128 + 128);
+        let e = Ensemble::synth("hopper", 11, 3, 3, 1).expect("synth");
+        assert_eq!(e.flops_per_pair(), 3 * 2 * macs);
     }
 }
