@@ -597,8 +597,10 @@ impl Ensemble {
         let tiles = n.div_ceil(TILE_ROWS);
         for (t, o) in out.chunks_mut(TILE_ROWS).enumerate() {
             let (r0, rows) = (t * TILE_ROWS, o.len());
+            // The next member only while the last tile runs (earlier tiles find this
+            // member's weights in cache already).
             let next = if t + 1 < tiles {
-                Some(d)
+                None
             } else {
                 then.map(|t| &frozen[t])
             };
