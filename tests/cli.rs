@@ -437,9 +437,11 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     let _ = std::fs::remove_dir_all(&dir);
     let (res, learn, runs) = (dir.join("res"), dir.join("learn"), dir.join("runs"));
     let demos = shipped_demos("hopper");
-    let compare = |seeds: &str| {
+    let compare_with = |seeds: &str, budget: &str| {
         darl(&[
             "compare",
+            "--budget",
+            budget,
             "--task",
             "hopper",
             "--perturb",
@@ -461,6 +463,7 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
             "--quiet",
         ])
     };
+    let compare = |seeds: &str| compare_with(seeds, "paper");
     let (ok, out, err) = compare("1");
     assert!(ok, "{err}");
     let s = last_json(&out);
@@ -479,6 +482,31 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     let rc = m["darl"]["rc_mean"].as_f64().expect("darl rc");
     assert!((0.0..=1.0).contains(&rc));
     assert!(m["transferred_policy"]["rc_mean"].is_null());
+    // The paper's budget at tiny scale: 2 iterations for every method, each with its
+    // own g_steps (DARL 5, GAIL 1) of 1,000-sample rounds; B = 8.
+    assert_eq!(
+        (s["budget"].clone(), s["transfer_rounds"].clone()),
+        ("paper".into(), 8.into())
+    );
+    let b = |k: &str, f: &str| m[k]["budget"][f].clone();
+    assert_eq!(
+        [
+            b("darl", "iterations"),
+            b("darl", "ppo_rounds"),
+            b("darl", "env_steps"),
+            b("darl", "members")
+        ],
+        [2, 10, 10_000, 2].map(serde_json::Value::from)
+    );
+    assert_eq!(
+        [b("gail", "ppo_rounds"), b("gail", "members")],
+        [2, 1].map(serde_json::Value::from)
+    );
+    assert_eq!(
+        [b("oracle", "iterations"), b("oracle", "transfer_rounds")],
+        [0, 8].map(serde_json::Value::from)
+    );
+    assert_eq!(b("transferred_policy", "transfer_rounds"), 0);
     let norm: Vec<f64> = ["darl", "gail", "oracle", "transferred_policy"]
         .iter()
         .map(|k| m[*k]["normalized_return"].as_f64().expect("n"))
@@ -539,10 +567,65 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     );
     assert_eq!(stamp(&res.join("runs/darl-s0.json")), before);
     assert!(!err.contains("seed 0"), "seed 0 was run again: {err}");
+    // Another budget on the same result folder is refused, naming the file.
+    let (ok, _, err) = compare_with("1", "equal-steps");
+    assert!(!ok);
+    assert!(
+        err.contains("darl-s0.json") && err.contains("give it its own --out"),
+        "{err}"
+    );
+
+    // Per-member diagnostics of the DARL reward on its transfer run's first round, and
+    // the same members in logit space.
+    let ens = learn.join("darl-i2-s0/reward.ensemble");
+    let (ok, out, err) = darl(&[
+        "ensemble",
+        "members",
+        ens.to_str().expect("utf8"),
+        "--run",
+        runs.join("darl-s0").to_str().expect("utf8"),
+        "--rounds",
+        "1,8",
+        "--out",
+        dir.join("members").to_str().expect("utf8"),
+    ]);
+    assert!(ok, "{err}");
+    let r = last_json(&out);
+    assert_eq!(r["members"].as_array().expect("members").len(), 2);
+    assert_eq!(
+        r["floor"], r["d_min"],
+        "probability space: the floor is D^min"
+    );
+    for d in r["rounds"].as_array().expect("rounds") {
+        let share = d["floor_share"].as_f64().expect("share");
+        assert!(
+            (0.0..=1.0).contains(&share) && d["rows"].as_u64() > Some(0),
+            "{d}"
+        );
+        assert_eq!(
+            d["floor_share_per_member"]
+                .as_array()
+                .expect("per member")
+                .len(),
+            2
+        );
+    }
+    assert!(dir.join("members/members.png").exists());
+    let logit = dir.join("logit.ensemble");
+    let (ok, out, err) = darl(&[
+        "ensemble",
+        "reform",
+        ens.to_str().expect("utf8"),
+        "--space",
+        "logit",
+        "--out",
+        logit.to_str().expect("utf8"),
+    ]);
+    assert!(ok, "{err}");
+    assert_eq!(last_json(&out)["form"]["Normalized"]["space"], "logit");
 
     // The dynamics check on the oracle run's checkpoints; the darl reward against
     // itself must give identical spreads (the check compares like with like).
-    let ens = learn.join("darl-s0/reward.ensemble");
     let (ok, out, err) = darl(&[
         "dynamics-check",
         "--task",

@@ -4,9 +4,15 @@
 //! reward) and the transferred policy (GAIL's policy, evaluated as is). Writes
 //! `summary.json`, `summary.md`, curves and the per-run JSON into the result folder.
 //!
+//! Budgets (`--budget`): `paper` gives every method the paper's 100 iterations of
+//! Algorithm 2 with its own g_steps (DARL 500 PPO rounds, GAIL 100); `equal-steps`
+//! gives every method the same env steps of reward learning (DARL 20 iterations at
+//! small scale, GAIL 100). The transfer length `B` is separate (`--transfer-rounds`).
+//!
 //! Resumable: a run whose JSON is in the result folder is never redone, so a long
 //! comparison spreads over sessions (the run folders themselves may be gone; a
-//! learned reward that is still needed and missing is learned again).
+//! learned reward that is still needed and missing is learned again). A run JSON made
+//! under another budget or `B` is refused, never mixed in.
 
 use crate::expert::Scale;
 use crate::plot::{Series, lines};
@@ -65,6 +71,56 @@ impl CompareScale {
     }
 }
 
+/// How much reward learning each method gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Budget {
+    /// The paper's protocol: every method runs the paper's iterations of Algorithm 2
+    /// (100; 2 at tiny scale) with its own g_steps and d_steps.
+    Paper,
+    /// The same env steps of reward learning for every method (the scale's
+    /// learn_rounds), so a method with larger g_steps gets fewer iterations.
+    EqualSteps,
+}
+
+impl Budget {
+    /// Iterations of Algorithm 2 for a method with `g_steps` on `task` at `scale`.
+    pub fn iterations(self, task: Task, g_steps: usize, scale: CompareScale) -> u32 {
+        match (self, scale) {
+            (Self::Paper, CompareScale::Tiny) => 2,
+            (Self::Paper, _) => darl_reward::paper::iterations(task.name()),
+            (Self::EqualSteps, _) => (scale.learn_rounds() / g_steps.max(1) as u32).max(1),
+        }
+    }
+}
+
+impl std::fmt::Display for Budget {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Paper => "paper",
+            Self::EqualSteps => "equal-steps",
+        })
+    }
+}
+
+/// What one method's numbers stand on (recorded per method and per run).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MethodBudget {
+    /// The rule that set the learning budget.
+    pub budget: Budget,
+    /// Iterations of Algorithm 2 (0 for the oracle).
+    pub iterations: u32,
+    /// PPO rounds of reward learning (iterations × g_steps).
+    pub ppo_rounds: u32,
+    /// Env steps of reward learning.
+    pub env_steps: u64,
+    /// Ensemble members of the learned reward (None for the oracle).
+    pub members: Option<usize>,
+    /// PPO rounds `B` of the fresh policy in the transfer task (0 for the
+    /// transferred policy, which is evaluated as it is).
+    pub transfer_rounds: u32,
+}
+
 /// A comparison.
 #[derive(Debug, Clone)]
 pub struct CompareConfig {
@@ -78,6 +134,12 @@ pub struct CompareConfig {
     pub seeds: u64,
     /// Size.
     pub scale: CompareScale,
+    /// Learning budget rule.
+    pub budget: Budget,
+    /// PPO rounds `B` of every transfer run.
+    pub transfer_rounds: u32,
+    /// Departures from the paper's reward-learning settings, for every method.
+    pub overrides: darl_learner::RewardOverrides,
     /// Demonstrations.
     pub demos: PathBuf,
     /// Result folder (summary, table, curves, per-run JSON).
@@ -106,6 +168,9 @@ pub struct MethodSummary {
     pub normalized_return: f64,
     /// Seeds behind the numbers.
     pub seeds: Vec<u64>,
+    /// The budget its runs had (None for runs made before budgets were recorded:
+    /// those were all `equal-steps`).
+    pub budget: Option<MethodBudget>,
 }
 
 /// `summary.json`.
@@ -117,8 +182,10 @@ pub struct Summary {
     pub perturb: String,
     /// Size.
     pub scale: CompareScale,
-    /// Env steps of each reward-learning run.
-    pub learn_env_steps: u64,
+    /// Learning budget rule (each method's numbers are in its `budget`).
+    pub budget: Budget,
+    /// PPO rounds `B` of each transfer run.
+    pub transfer_rounds: u32,
     /// Env steps of each transfer run.
     pub transfer_env_steps: u64,
     /// Methods (learned rewards, `oracle`, `transferred_policy`).
@@ -140,6 +207,20 @@ pub struct TransferredPolicy {
     pub final_return_se: f64,
     /// Per-episode returns.
     pub final_returns: Vec<f64>,
+    /// The budget of the GAIL run it comes from.
+    #[serde(default)]
+    pub budget: Option<MethodBudget>,
+}
+
+/// A transfer run's per-seed JSON: the report and the budget behind it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CompareRun {
+    /// The learning and transfer budget (None in files written before it was recorded).
+    #[serde(default)]
+    pub budget: Option<MethodBudget>,
+    /// The transfer run.
+    #[serde(flatten)]
+    pub report: TransferReport,
 }
 
 const ORACLE: &str = "oracle";
@@ -149,8 +230,84 @@ impl CompareConfig {
     fn run_json(&self, method: &str, seed: u64) -> PathBuf {
         self.out.join("runs").join(format!("{method}-s{seed}.json"))
     }
-    fn learn_run(&self, algo: Algo, seed: u64) -> PathBuf {
-        self.learn_dir.join(format!("{algo}-s{seed}"))
+    fn learn_run(&self, algo: Algo, seed: u64) -> Result<PathBuf> {
+        Ok(self
+            .learn_dir
+            .join(format!("{algo}-i{}-s{seed}", self.learn_iterations(algo)?)))
+    }
+    fn reward_config(&self, algo: Algo) -> Result<darl_learner::RewardConfig> {
+        let mut rc = darl_learner::RewardConfig::paper(algo, self.task)?;
+        self.overrides.apply(&mut rc)?;
+        Ok(rc)
+    }
+    fn learn_iterations(&self, algo: Algo) -> Result<u32> {
+        let g = self.reward_config(algo)?.g_steps;
+        Ok(self.budget.iterations(self.task, g, self.scale))
+    }
+    /// The budget of `method` (an algo name, the oracle or the transferred policy),
+    /// with `members` of its learned reward when known.
+    fn method_budget(&self, method: &str, members: Option<usize>) -> Result<MethodBudget> {
+        let spr = self.scale.samples_per_round() as u64;
+        if method == ORACLE {
+            return Ok(MethodBudget {
+                budget: self.budget,
+                iterations: 0,
+                ppo_rounds: 0,
+                env_steps: 0,
+                members: None,
+                transfer_rounds: self.transfer_rounds,
+            });
+        }
+        let algo = if method == TRANSFERRED {
+            Algo::Gail
+        } else {
+            method.parse::<Algo>().map_err(anyhow::Error::msg)?
+        };
+        let iterations = self.learn_iterations(algo)?;
+        let ppo_rounds = iterations * self.reward_config(algo)?.g_steps as u32;
+        Ok(MethodBudget {
+            budget: self.budget,
+            iterations,
+            ppo_rounds,
+            env_steps: ppo_rounds as u64 * spr,
+            members,
+            transfer_rounds: if method == TRANSFERRED {
+                0
+            } else {
+                self.transfer_rounds
+            },
+        })
+    }
+    /// Whether the run JSON of `method` and `seed` is there; refuses one made under
+    /// another budget (old files without one count as `equal-steps`) or another `B`.
+    fn have_run(&self, method: &str, seed: u64) -> Result<bool> {
+        let p = self.run_json(method, seed);
+        if !p.exists() {
+            return Ok(false);
+        }
+        let (budget, rounds) = if method == TRANSFERRED {
+            (read::<TransferredPolicy>(&p)?.budget, None)
+        } else {
+            let r: CompareRun = read(&p)?;
+            (r.budget, Some(r.report.rounds))
+        };
+        let want = self.method_budget(method, None)?;
+        let found_rule = budget.map_or(Budget::EqualSteps, |b| b.budget);
+        let same_learning = match budget {
+            Some(b) => (b.budget, b.iterations) == (want.budget, want.iterations),
+            None => found_rule == want.budget,
+        };
+        anyhow::ensure!(
+            same_learning && rounds.is_none_or(|r| r == self.transfer_rounds),
+            "{} was made under budget {found_rule}{} with B = {}, this comparison asks for {}              ({} iterations) with B = {}: give it its own --out",
+            p.display(),
+            budget.map_or(String::new(), |b| format!(" ({} iterations)", b.iterations)),
+            rounds.map_or("-".into(), |r| r.to_string()),
+            want.budget,
+            want.iterations,
+            self.transfer_rounds
+        );
+        Ok(true)
     }
     /// GAIL always takes part: its policy is the transferred-policy baseline.
     fn learned(&self) -> Vec<Algo> {
@@ -166,6 +323,10 @@ impl CompareConfig {
 pub fn run(cfg: &CompareConfig, progress: bool) -> Result<Summary> {
     anyhow::ensure!(cfg.seeds >= 1, "--seeds must be at least 1");
     anyhow::ensure!(!cfg.algos.is_empty(), "--algos names no method");
+    anyhow::ensure!(
+        cfg.transfer_rounds >= 1,
+        "--transfer-rounds must be at least 1"
+    );
     std::fs::create_dir_all(cfg.out.join("runs"))
         .with_context(|| format!("creating {}", cfg.out.display()))?;
     let methods: Vec<String> = cfg
@@ -182,30 +343,32 @@ pub fn run(cfg: &CompareConfig, progress: bool) -> Result<Summary> {
             if shown {
                 done += 1;
             }
-            let needs_transfer = shown && !cfg.run_json(algo.name(), seed).exists();
-            let needs_policy = algo == Algo::Gail && !cfg.run_json(TRANSFERRED, seed).exists();
+            let needs_transfer = shown && !cfg.have_run(algo.name(), seed)?;
+            let needs_policy = algo == Algo::Gail && !cfg.have_run(TRANSFERRED, seed)?;
             if !(needs_transfer || needs_policy) {
                 continue;
             }
-            let learn_dir = ensure_learned(cfg, algo, seed, progress)?;
+            let (learn_dir, members) = ensure_learned(cfg, algo, seed, progress)?;
             if needs_transfer {
                 let report = transfer(
                     cfg,
                     RewardSource::Ensemble(learn_dir.join("reward.ensemble")),
                     algo.name(),
                     seed,
+                    cfg.method_budget(algo.name(), Some(members))?,
                     progress,
                 )?;
                 note(done, total, algo.name(), seed, &report);
             }
             if needs_policy {
-                transferred_policy(cfg, &learn_dir, seed)?;
+                transferred_policy(cfg, &learn_dir, seed, members)?;
             }
             write_summary(cfg, &methods)?;
         }
         done += 1;
-        if !cfg.run_json(ORACLE, seed).exists() {
-            let report = transfer(cfg, RewardSource::True, ORACLE, seed, progress)?;
+        if !cfg.have_run(ORACLE, seed)? {
+            let budget = cfg.method_budget(ORACLE, None)?;
+            let report = transfer(cfg, RewardSource::True, ORACLE, seed, budget, progress)?;
             note(done, total, ORACLE, seed, &report);
             write_summary(cfg, &methods)?;
         }
@@ -223,22 +386,28 @@ fn note(done: usize, total: usize, method: &str, seed: u64, r: &TransferReport) 
     );
 }
 
-/// The reward-learning run of `algo` and `seed`, learned now unless its ensemble and
-/// `learn.json` are there.
-fn ensure_learned(cfg: &CompareConfig, algo: Algo, seed: u64, progress: bool) -> Result<PathBuf> {
-    let dir = cfg.learn_run(algo, seed);
-    if dir.join("learn.json").exists() && dir.join("reward.ensemble").exists() {
-        return Ok(dir);
+/// The reward-learning run of `algo` and `seed` and its members, learned now unless
+/// its ensemble and `learn.json` are there.
+fn ensure_learned(
+    cfg: &CompareConfig,
+    algo: Algo,
+    seed: u64,
+    progress: bool,
+) -> Result<(PathBuf, usize)> {
+    let dir = cfg.learn_run(algo, seed)?;
+    let ens = dir.join("reward.ensemble");
+    if dir.join("learn.json").exists() && ens.exists() {
+        let members = darl_reward::Ensemble::load(&ens)?.len();
+        return Ok((dir, members));
     }
-    let g = darl_learner::RewardConfig::paper(algo, cfg.task)?.g_steps as u32;
-    let iterations = (cfg.scale.learn_rounds() / g).max(1);
     let topo = crate::learn::topology(
         cfg.task,
         algo,
         cfg.scale.learn_scale(),
-        Some(iterations),
+        Some(cfg.learn_iterations(algo)?),
         seed,
         cfg.demos.clone(),
+        cfg.overrides.clone(),
     )?;
     let s = crate::learn::run(&topo, &dir, progress)
         .with_context(|| format!("learning the {algo} reward, seed {seed}"))?;
@@ -248,11 +417,10 @@ fn ensure_learned(cfg: &CompareConfig, algo: Algo, seed: u64, progress: bool) ->
         s.eval_true_return.unwrap_or(f64::NAN),
         s.seconds
     );
-    crate::write_json(&dir.join("learn.json"), &s)?;
     let copy = cfg.out.join("learn");
     std::fs::create_dir_all(&copy)?;
     crate::write_json(&copy.join(format!("{algo}-s{seed}.json")), &s)?;
-    Ok(dir)
+    Ok((dir, s.members))
 }
 
 fn transfer(
@@ -260,25 +428,29 @@ fn transfer(
     reward: RewardSource,
     method: &str,
     seed: u64,
+    budget: MethodBudget,
     progress: bool,
 ) -> Result<TransferReport> {
-    let mut tc = TransferConfig::new(
-        cfg.task,
-        &cfg.perturb,
-        reward,
-        cfg.scale.transfer_rounds(),
-        seed,
-    );
+    let mut tc = TransferConfig::new(cfg.task, &cfg.perturb, reward, cfg.transfer_rounds, seed);
     tc.samples_per_round = cfg.scale.samples_per_round();
     tc.window_steps = tc.samples_per_round as u64;
     let dir = cfg.runs_dir.join(format!("{method}-s{seed}"));
     let report = crate::transfer::run(&tc, &dir, progress)
         .with_context(|| format!("transfer run {method}, seed {seed}"))?;
-    crate::write_json(&cfg.run_json(method, seed), &report)?;
-    Ok(report)
+    let run = CompareRun {
+        budget: Some(budget),
+        report,
+    };
+    crate::write_json(&cfg.run_json(method, seed), &run)?;
+    Ok(run.report)
 }
 
-fn transferred_policy(cfg: &CompareConfig, learn_dir: &Path, seed: u64) -> Result<()> {
+fn transferred_policy(
+    cfg: &CompareConfig,
+    learn_dir: &Path,
+    seed: u64,
+    members: usize,
+) -> Result<()> {
     let path = learn_dir.join("policy.bin");
     let policy = crate::policy::load_for(cfg.task, &path)?;
     let e = evaluate_in_transfer(&policy.agent, cfg.task, &cfg.perturb, seed, 1)?;
@@ -292,6 +464,7 @@ fn transferred_policy(cfg: &CompareConfig, learn_dir: &Path, seed: u64) -> Resul
             final_return: m,
             final_return_se: se,
             final_returns: e.returns,
+            budget: Some(cfg.method_budget(TRANSFERRED, Some(members))?),
         },
     )
 }
@@ -304,13 +477,20 @@ fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
 
 /// Aggregates the per-run JSON there is into `summary.json`, `summary.md` and curves.
 fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
-    // (method, RC mean and se, return mean and se, seeds)
-    type Row = (String, Option<(f64, f64)>, (f64, f64), Vec<u64>);
+    // (method, RC mean and se, return mean and se, seeds, budget)
+    type Row = (
+        String,
+        Option<(f64, f64)>,
+        (f64, f64),
+        Vec<u64>,
+        Option<MethodBudget>,
+    );
     let mut rows: Vec<Row> = Vec::new();
     let mut curves_true = Vec::new();
     let mut curves_learned = Vec::new();
     for m in methods {
         let (mut rcs, mut rets, mut seeds) = (Vec::new(), Vec::new(), Vec::new());
+        let mut budget = None;
         let (mut ct, mut cl) = (Vec::new(), Vec::new());
         for seed in 0..cfg.seeds {
             let p = cfg.run_json(m, seed);
@@ -319,10 +499,14 @@ fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
             }
             seeds.push(seed);
             if m == TRANSFERRED {
-                rets.push(read::<TransferredPolicy>(&p)?.final_return);
+                let t: TransferredPolicy = read(&p)?;
+                rets.push(t.final_return);
+                budget = budget.or(t.budget);
                 continue;
             }
-            let r: TransferReport = read(&p)?;
+            let run: CompareRun = read(&p)?;
+            budget = budget.or(run.budget);
+            let r = run.report;
             rets.push(r.final_return);
             rcs.extend(r.rc);
             let x: Vec<f64> = r.windows.iter().map(|w| w.env_steps as f64).collect();
@@ -335,7 +519,7 @@ fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
             continue;
         }
         let rc = (!rcs.is_empty()).then(|| mean_se(&rcs));
-        rows.push((m.clone(), rc, mean_se(&rets), seeds));
+        rows.push((m.clone(), rc, mean_se(&rets), seeds, budget));
         if !ct.is_empty() {
             curves_true.push((m.clone(), mean_curve(&ct)));
             curves_learned.push((m.clone(), mean_curve(&cl)));
@@ -344,7 +528,7 @@ fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
     let (lo, hi) = crate::transfer::range(rows.iter().map(|r| r.2.0));
     let methods_out: BTreeMap<String, MethodSummary> = rows
         .iter()
-        .map(|(m, rc, ret, seeds)| {
+        .map(|(m, rc, ret, seeds, budget)| {
             (
                 m.clone(),
                 MethodSummary {
@@ -358,6 +542,7 @@ fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
                         1.0
                     },
                     seeds: seeds.clone(),
+                    budget: *budget,
                 },
             )
         })
@@ -367,8 +552,9 @@ fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
         task: cfg.task.name().into(),
         perturb: cfg.perturb.clone(),
         scale: s,
-        learn_env_steps: s.learn_rounds() as u64 * s.samples_per_round() as u64,
-        transfer_env_steps: s.transfer_rounds() as u64 * s.samples_per_round() as u64,
+        budget: cfg.budget,
+        transfer_rounds: cfg.transfer_rounds,
+        transfer_env_steps: cfg.transfer_rounds as u64 * s.samples_per_round() as u64,
         methods: methods_out,
         command: cfg.command.clone(),
     };
@@ -449,15 +635,17 @@ fn mean_curve(curves: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
 
 fn markdown(s: &Summary, order: &[String]) -> String {
     let mut t = format!(
-        "# {} with {} transfer ({} scale)\n\nReward learning {} env steps per run, fresh PPO {} env steps in the 20-env transfer task. \
+        "# {} with {} transfer ({} scale, budget {})\n\nFresh PPO {} rounds ({} env steps) in the 20-env transfer task. \
 RC: reward consistency (Eq. 12) ± standard error over seeds; return: the final policy's deterministic true return in the 20 envs ± standard error; \
-normalized: best method 1, worst 0.\n\n| method | RC | return | normalized | seeds |\n|---|---|---|---|---|\n",
+normalized: best method 1, worst 0; learning: iterations of Algorithm 2 / env steps of reward learning / ensemble members.\n\n\
+| method | RC | return | normalized | seeds | learning |\n|---|---|---|---|---|---|\n",
         s.task,
         s.perturb,
         serde_json::to_string(&s.scale)
             .unwrap_or_default()
             .trim_matches('"'),
-        s.learn_env_steps,
+        s.budget,
+        s.transfer_rounds,
         s.transfer_env_steps
     );
     for m in order {
@@ -469,8 +657,18 @@ normalized: best method 1, worst 0.\n\n| method | RC | return | normalized | see
             Some(a) => format!("{a:.3}{}", pm(r.rc_se, 3)),
             None => "–".into(),
         };
+        let learning = match r.budget {
+            Some(b) if b.iterations > 0 => format!(
+                "{} / {} / {}",
+                b.iterations,
+                b.env_steps,
+                b.members.map_or("?".into(), |m| m.to_string())
+            ),
+            Some(_) => "–".into(),
+            None => "(not recorded: equal-steps)".into(),
+        };
         t += &format!(
-            "| {m} | {rc} | {:.1}{} | {:.2} | {} |\n",
+            "| {m} | {rc} | {:.1}{} | {:.2} | {} | {learning} |\n",
             r.return_mean,
             pm(r.return_se, 1),
             r.normalized_return,

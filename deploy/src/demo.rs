@@ -129,6 +129,7 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
         Some(4),
         seed,
         demos,
+        Default::default(),
     )?;
     let learn_dir = out.join("learn");
     let learned = crate::learn::run(&learn_topo, &learn_dir, false)?;

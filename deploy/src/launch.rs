@@ -61,9 +61,10 @@ pub struct Topology {
     /// Keep every discriminator of a single-discriminator method (snapshots.ensemble).
     #[serde(default)]
     pub keep_snapshots: bool,
-    /// DARL's MI-loss weight η instead of the paper's (0: the ablation without it).
+    /// Departures from the paper's reward-learning settings (`[reward_options]`:
+    /// eta, g_steps, d_steps, ensemble_space, d_learner).
     #[serde(default)]
-    pub eta: Option<f32>,
+    pub reward_options: darl_learner::RewardOverrides,
     /// Train a fresh policy on this frozen reward: the launcher starts a reward server
     /// with it on the run's bus and the learner queries it each round.
     #[serde(default)]
@@ -114,7 +115,7 @@ impl Topology {
             algo: None,
             demos: None,
             keep_snapshots: false,
-            eta: None,
+            reward_options: Default::default(),
             reward_ensemble: None,
         }
     }
@@ -165,10 +166,7 @@ impl Topology {
             (Some(a), Some(d)) => {
                 let algo: darl_learner::Algo = a.parse().map_err(anyhow::Error::msg)?;
                 let mut rc = darl_learner::RewardConfig::paper(algo, self.task)?;
-                if let Some(e) = self.eta {
-                    rc.eta = e;
-                    rc.validate()?;
-                }
+                self.reward_options.apply(&mut rc)?;
                 let demos = darl_learner::expert::Demos::load(d)
                     .with_context(|| format!("loading demos {}", d.display()))?;
                 let (od, ad) = (self.task.obs_dim(), self.task.act_dim());
@@ -439,9 +437,7 @@ impl Roles<'_> {
             if t.keep_snapshots {
                 v.push("--keep-snapshots".into());
             }
-            if let Some(e) = t.eta {
-                v.extend(["--eta".into(), e.to_string()]);
-            }
+            v.extend(t.reward_options.argv());
         }
         if t.reward_ensemble.is_some() {
             v.extend(["--reward-service".into(), bus::service::REWARD.into()]);

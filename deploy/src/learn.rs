@@ -38,7 +38,8 @@ pub struct LearnSummary {
 }
 
 /// The topology of a reward-learning run: `iterations` of Algorithm 2 at `scale`
-/// (each `g_steps` PPO rounds of 1,000 or 10,000 samples).
+/// (each `g_steps` PPO rounds of 1,000 or 10,000 samples), with the paper's settings
+/// but for `overrides`.
 pub fn topology(
     task: Task,
     algo: Algo,
@@ -46,8 +47,10 @@ pub fn topology(
     iterations: Option<u32>,
     seed: u64,
     demos: PathBuf,
+    overrides: darl_learner::RewardOverrides,
 ) -> Result<Topology> {
-    let rc = RewardConfig::paper(algo, task)?;
+    let mut rc = RewardConfig::paper(algo, task)?;
+    overrides.apply(&mut rc)?;
     let actors = 2;
     let (envs, steps, paper_iters) = scale.shape(actors);
     let iterations = iterations.unwrap_or(match scale {
@@ -59,12 +62,14 @@ pub fn topology(
     t.seed = seed;
     t.algo = Some(algo.name().into());
     t.demos = Some(demos);
+    t.reward_options = overrides;
     // The memory buffer makes checkpoints large: take one about every 25 iterations.
     t.checkpoint_every = (25 * rc.g_steps as u32).min(rounds);
     Ok(t)
 }
 
-/// Runs it into `out`.
+/// Runs it into `out`; writes `learn.json` there last (a run folder with it and
+/// `reward.ensemble` is a finished reward-learning run).
 pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> {
     let t0 = std::time::Instant::now();
     let ens_path = out.join("reward.ensemble");
@@ -127,7 +132,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         .filter_map(|r| r["reward"]["iteration"].as_u64())
         .max()
         .unwrap_or(0) as u32;
-    Ok(LearnSummary {
+    let s = LearnSummary {
         task: topo.task.name().into(),
         algo,
         iterations,
@@ -142,5 +147,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         members: ens.len(),
         audit_ok: summary.audit.as_ref().map(|a| a.ok),
         seconds: t0.elapsed().as_secs_f64(),
-    })
+    };
+    crate::write_json(&out.join("learn.json"), &s)?;
+    Ok(s)
 }

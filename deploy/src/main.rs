@@ -150,9 +150,9 @@ enum Command {
         /// Run folder (default runs/learn-<algo>-<task>-s<seed>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// DARL's MI-loss weight η instead of the paper's (0: the ablation without it).
-        #[arg(long)]
-        eta: Option<f32>,
+        /// Departures from the paper's reward-learning settings.
+        #[command(flatten)]
+        overrides: darl_learner::RewardOverrides,
         /// Hide the progress bar.
         #[arg(long)]
         quiet: bool,
@@ -228,19 +228,33 @@ enum Command {
         /// Seeds 0..n.
         #[arg(long, default_value_t = 3)]
         seeds: u64,
-        /// tiny (tests), small (fits a session), paper.
+        /// tiny (tests), small (fits a session), paper: samples per round and the
+        /// default B.
         #[arg(long, value_enum, default_value = "small")]
         scale: darl_deploy::compare::CompareScale,
+        /// paper: every method the paper's 100 iterations of Algorithm 2 with its own
+        /// g_steps (DARL 500 PPO rounds, GAIL 100); equal-steps: the same env steps of
+        /// reward learning for every method.
+        #[arg(long, value_enum, default_value = "paper")]
+        budget: darl_deploy::compare::Budget,
+        /// PPO rounds B of each fresh policy in the transfer task (default by scale:
+        /// tiny 8, small 50, paper 1000).
+        #[arg(long)]
+        transfer_rounds: Option<u32>,
+        /// Departures from the paper's reward-learning settings, for every method.
+        #[command(flatten)]
+        overrides: darl_learner::RewardOverrides,
         /// Demonstrations (default data/experts/<task>/demos.bin).
         #[arg(long)]
         demos: Option<PathBuf>,
-        /// Result folder (default results/transfer/<task>-<perturb>).
+        /// Result folder (default results/transfer/<task>-<perturb>, or
+        /// results/transfer/equal-steps/<task>-<perturb>).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Reward-learning runs, shared by the task's comparisons (default runs/compare/<task>-learn).
         #[arg(long)]
         learn_dir: Option<PathBuf>,
-        /// Transfer runs (default runs/compare/<task>-<perturb>).
+        /// Transfer runs (default runs/compare/<task>-<perturb>-<budget>-b<B>).
         #[arg(long)]
         runs_dir: Option<PathBuf>,
         /// Hide progress bars.
@@ -339,6 +353,41 @@ enum EnsembleCommand {
         seed: u64,
         #[arg(long)]
         out: PathBuf,
+    },
+    /// The same members under another reward form (Eq. 8-10 in logit space, or
+    /// D_learner_i over the memory buffer): exact, since learning never reads the
+    /// exported form. Prints the new summary.
+    Reform {
+        /// The ensemble file.
+        file: PathBuf,
+        /// probability (the paper) or logit.
+        #[arg(long, default_value = "probability")]
+        space: darl_reward::NormSpace,
+        /// batch (the member's own batch) or buffer (a sample of the memory buffer R).
+        #[arg(long, default_value = "batch")]
+        d_learner: darl_reward::LearnerData,
+        /// Where to write the reformed ensemble.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Per-member anchors (D_expert_i, D_learner_i, gap) and, on a transfer run's
+    /// recorded batches, each member's share of pairs at the floor and at c; writes
+    /// members.json and members.png, prints the JSON.
+    Members {
+        /// The ensemble file.
+        file: PathBuf,
+        /// A transfer run folder (with run.mcap) whose fresh policy's batches are read.
+        #[arg(long)]
+        run: Option<PathBuf>,
+        /// Rounds of that run to read (1 = the first).
+        #[arg(long, value_delimiter = ',', default_value = "1,10,25")]
+        rounds: Vec<u64>,
+        /// Pairs read per round.
+        #[arg(long, default_value_t = 10_000)]
+        rows: usize,
+        /// Output folder (default: the ensemble's folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -501,16 +550,16 @@ fn run(command: Command, command_line: String) -> Result<()> {
             seed,
             demos,
             out,
-            eta,
+            overrides,
             quiet,
         } => {
             let demos =
                 demos.unwrap_or_else(|| PathBuf::from(format!("data/experts/{task}/demos.bin")));
             let out =
                 out.unwrap_or_else(|| PathBuf::from(format!("runs/learn-{algo}-{task}-s{seed}")));
-            let mut topo =
-                darl_deploy::learn::topology(task, algo, scale, iterations, seed, demos)?;
-            topo.eta = eta;
+            let topo = darl_deploy::learn::topology(
+                task, algo, scale, iterations, seed, demos, overrides,
+            )?;
             topo.validate()?;
             print_json(&darl_deploy::learn::run(&topo, &out, !quiet)?)
         }
@@ -600,25 +649,37 @@ fn run(command: Command, command_line: String) -> Result<()> {
             algos,
             seeds,
             scale,
+            budget,
+            transfer_rounds,
+            overrides,
             demos,
             out,
             learn_dir,
             runs_dir,
             quiet,
         } => {
+            use darl_deploy::compare::Budget;
+            let b = transfer_rounds.unwrap_or(scale.transfer_rounds());
+            let results = match budget {
+                Budget::Paper => PathBuf::from("results/transfer"),
+                Budget::EqualSteps => PathBuf::from("results/transfer/equal-steps"),
+            };
             let cfg = darl_deploy::compare::CompareConfig {
                 task,
                 algos,
                 seeds,
                 scale,
+                budget,
+                transfer_rounds: b,
+                overrides,
                 demos: demos
                     .unwrap_or_else(|| PathBuf::from(format!("data/experts/{task}/demos.bin"))),
-                out: out
-                    .unwrap_or_else(|| PathBuf::from(format!("results/transfer/{task}-{perturb}"))),
+                out: out.unwrap_or_else(|| results.join(format!("{task}-{perturb}"))),
                 learn_dir: learn_dir
                     .unwrap_or_else(|| PathBuf::from(format!("runs/compare/{task}-learn"))),
-                runs_dir: runs_dir
-                    .unwrap_or_else(|| PathBuf::from(format!("runs/compare/{task}-{perturb}"))),
+                runs_dir: runs_dir.unwrap_or_else(|| {
+                    PathBuf::from(format!("runs/compare/{task}-{perturb}-{budget}-b{b}"))
+                }),
                 perturb,
                 command: command_line,
             };
@@ -646,6 +707,47 @@ fn run(command: Command, command_line: String) -> Result<()> {
                 .with_context(|| format!("writing {}", out.display()))?;
             print_json(&e.summary())
         }
+        Command::Ensemble {
+            what:
+                EnsembleCommand::Reform {
+                    file,
+                    space,
+                    d_learner,
+                    out,
+                },
+        } => {
+            let e = darl_reward::Ensemble::load(&file)
+                .with_context(|| format!("reading {}", file.display()))?;
+            anyhow::ensure!(
+                matches!(e.form(), darl_reward::RewardForm::Normalized { .. }),
+                "{} has the form {}, which does not normalize its members (only DARL and \
+                 GAIL-E ensembles can be reformed)",
+                file.display(),
+                e.form()
+            );
+            let r = e.with_form(darl_reward::RewardForm::normalized(space, d_learner))?;
+            r.save(&out)
+                .with_context(|| format!("writing {}", out.display()))?;
+            print_json(&r.summary())
+        }
+        Command::Ensemble {
+            what:
+                EnsembleCommand::Members {
+                    file,
+                    run,
+                    rounds,
+                    rows,
+                    out,
+                },
+        } => print_json(&darl_deploy::members::run(
+            &darl_deploy::members::MembersConfig {
+                ensemble: file,
+                run,
+                rounds,
+                rows,
+                out,
+            },
+        )?),
         Command::Ensemble {
             what: EnsembleCommand::Info { file },
         } => {

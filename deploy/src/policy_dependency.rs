@@ -18,9 +18,9 @@
 use crate::expert::Scale;
 use crate::launch::{RunOptions, Topology};
 use crate::plot::{Series, heat_map, lines};
+use crate::recorded::Batches;
 use anyhow::{Context, Result};
 use darl_learner::Algo;
-use darl_protocol::bus::TrajectoryLayout;
 use darl_reward::Ensemble;
 use darl_sim::Task;
 use serde::Serialize;
@@ -131,6 +131,7 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
         Some(rounds / g_gail),
         cfg.seed,
         cfg.demos.clone(),
+        Default::default(),
     )?;
     gail.keep_snapshots = true;
     commands.push(format!(
@@ -148,6 +149,7 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
         Some(cfg.iterations),
         cfg.seed,
         cfg.demos.clone(),
+        Default::default(),
     )?;
     commands.push(format!(
         "darl: {}",
@@ -158,7 +160,7 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
     }
     // 3. The data at the end of every DARL iteration (every g_darl-th round).
     let versions: Vec<u64> = (1..=cfg.iterations).map(|t| (t * g_darl) as u64).collect();
-    let data = Data::read(&ppo_dir.join("run.mcap"), cfg.task, &versions, cfg.rows)?;
+    let data = Batches::read(&ppo_dir.join("run.mcap"), cfg.task, &versions, cfg.rows)?;
     let (od, ad) = (cfg.task.obs_dim(), cfg.task.act_dim());
     let load = |p: PathBuf| {
         Ensemble::load_for(&p, cfg.task.name(), od, ad)
@@ -203,76 +205,9 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
     Ok(report)
 }
 
-/// Evenly spaced rows of each iteration's recorded batch.
-struct Data {
-    /// `[rows_total, od]` raw observations.
-    obs: Vec<f32>,
-    /// `[rows_total, ad]` actions as sampled.
-    act: Vec<f32>,
-    /// Row range of each iteration.
-    ranges: Vec<std::ops::Range<usize>>,
-    true_return: Vec<f64>,
-}
-
-impl Data {
-    /// The batches of policy `versions` (in that order) from a recording.
-    fn read(mcap: &Path, task: Task, versions: &[u64], rows: usize) -> Result<Self> {
-        let (od, ad) = (task.obs_dim(), task.act_dim());
-        let mut per: Vec<(Vec<f32>, Vec<f32>, f64, usize)> = versions
-            .iter()
-            .map(|_| (Vec::new(), Vec::new(), 0.0, 0))
-            .collect();
-        let per_chunk_rows = rows.div_ceil(2).max(1);
-        darl_recorder::for_each_chunk(mcap, |h, p| {
-            let Some(v) = versions.iter().position(|&v| v == h.policy_version) else {
-                return;
-            };
-            if h.obs_dim as usize != od {
-                return;
-            }
-            let l = TrajectoryLayout::new(h);
-            let te = (h.steps * h.env_count) as usize;
-            let slot = &mut per[v];
-            let stride = (te / per_chunk_rows).max(1);
-            for k in (0..te).step_by(stride).take(per_chunk_rows) {
-                slot.0
-                    .extend_from_slice(&p[l.obs + k * od..l.obs + (k + 1) * od]);
-                slot.1
-                    .extend_from_slice(&p[l.actions + k * ad..l.actions + (k + 1) * ad]);
-            }
-            slot.2 += p[l.reward..l.reward + te]
-                .iter()
-                .map(|&r| r as f64)
-                .sum::<f64>();
-            slot.3 += te;
-        })
-        .with_context(|| format!("reading {}", mcap.display()))?;
-        let mut d = Data {
-            obs: Vec::new(),
-            act: Vec::new(),
-            ranges: Vec::new(),
-            true_return: Vec::new(),
-        };
-        for (i, (o, a, r, n)) in per.into_iter().enumerate() {
-            anyhow::ensure!(
-                n > 0,
-                "{}: no data of policy version {}",
-                mcap.display(),
-                versions[i]
-            );
-            let start = d.act.len() / ad;
-            d.obs.extend(o);
-            d.act.extend(a);
-            d.ranges.push(start..d.act.len() / ad);
-            d.true_return.push(1000.0 * r / n as f64);
-        }
-        Ok(d)
-    }
-}
-
 /// Precision and derived reward of `window(k)` for k = 1..=m on every iteration's data.
 fn matrices(
-    data: &Data,
+    data: &Batches,
     m: usize,
     window: impl Fn(usize) -> Result<Ensemble, darl_reward::RewardError>,
 ) -> Result<Matrices> {

@@ -57,9 +57,9 @@ pub struct LearnerArgs {
     /// <out>/snapshots.ensemble (for the policy-dependency analysis).
     #[arg(long)]
     pub keep_snapshots: bool,
-    /// DARL's MI-loss weight η instead of the paper's (0: the ablation without it).
-    #[arg(long, requires = "algo")]
-    pub eta: Option<f32>,
+    /// Departures from the paper's reward-learning settings.
+    #[command(flatten)]
+    pub overrides: crate::RewardOverrides,
     /// Train on the rewards of this reward-server service on the run's bus.
     #[arg(long, conflicts_with = "algo")]
     pub reward_service: Option<String>,
@@ -134,9 +134,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
                     .with_context(|| format!("loading demos {}", path.display()))?;
                 let mut rc = crate::RewardConfig::paper(*algo, a.task)?;
                 rc.keep_snapshots = a.keep_snapshots;
-                if let Some(e) = a.eta {
-                    rc.eta = e;
-                }
+                a.overrides.apply(&mut rc)?;
                 Some(crate::RewardLearner::new(rc, a.task, &demos, a.seed)?)
             }
         };
@@ -167,6 +165,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
                 cfg.ppo.samples_per_iter,
                 r.iteration()
             ),
+            format!("reward config: {}", serde_json::to_string(r.config())?),
             format!(
                 "demos: {}",
                 a.demos

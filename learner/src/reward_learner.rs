@@ -27,8 +27,8 @@ use crate::reward_model::{Model, ModelCache, Rows};
 use crate::rollout::Rollout;
 use darl_nn::RunningNorm;
 use darl_reward::{
-    Discriminator, DiscriminatorOptimizer, Ensemble, Member, RewardForm, TransitionCache,
-    TransitionConfig, TransitionNet, paper,
+    Anchors, Discriminator, DiscriminatorOptimizer, Ensemble, LearnerData, MeanOutput, Member,
+    NormSpace, RewardForm, TransitionCache, TransitionConfig, TransitionNet, paper,
 };
 use darl_sim::Task;
 use rand::SeedableRng;
@@ -65,6 +65,13 @@ pub struct RewardConfig {
     /// policy-dependency analysis; their reward stays the current discriminator's).
     #[serde(default)]
     pub keep_snapshots: bool,
+    /// Space of Eq. 8–10 in the exported ensemble (paper-silent; see
+    /// [`darl_reward::NormSpace`]). Learning never reads it.
+    #[serde(default)]
+    pub ensemble_space: NormSpace,
+    /// Learner data behind `D_learner_i` in the exported ensemble (paper-silent).
+    #[serde(default)]
+    pub d_learner: LearnerData,
 }
 
 impl RewardConfig {
@@ -94,6 +101,8 @@ impl RewardConfig {
             backup_interval: paper::backup_interval(name),
             memory_capacity: 5_000_000,
             keep_snapshots: false,
+            ensemble_space: NormSpace::default(),
+            d_learner: LearnerData::default(),
         })
     }
 
@@ -136,6 +145,9 @@ pub struct RewardStats {
     pub d_expert: f32,
     /// Mean D on this iteration's `B^π` after the update.
     pub d_learner: f32,
+    /// Mean D on a sample of the memory buffer `R` after the update (NaN when no
+    /// snapshot was taken).
+    pub d_learner_buffer: f32,
     /// `‖s' − μ(z)‖² / dim` of the last transition step (NaN without one).
     pub transition_mse: f32,
     /// Ensemble members so far.
@@ -217,6 +229,9 @@ pub struct RewardLearner {
 
 /// Discount of PPO (and of AIRL's shaping and DAC's absorbing value).
 const GAMMA: f32 = 0.99;
+
+/// Most rows of `R` behind a snapshot's buffer anchor (a batch's worth).
+const BUFFER_SAMPLE: usize = 10_000;
 
 /// `log π(a|s)` of raw `obs` (`[n, od]`) and `act` (`[n, ad]`) under `agent`.
 fn log_pi(
@@ -497,6 +512,7 @@ impl RewardLearner {
         let mut stats = RewardStats {
             iteration: self.iteration,
             transition_mse: f32::NAN,
+            d_learner_buffer: f32::NAN,
             ..Default::default()
         };
         for _ in 0..self.config.d_steps {
@@ -507,23 +523,53 @@ impl RewardLearner {
                 stats.transition_mse = self.transition_step()?;
             }
         }
-        (stats.d_expert, stats.d_learner) = self.mean_outputs()?;
+        let (expert, batch) = self.mean_outputs()?;
+        (stats.d_expert, stats.d_learner) = (expert.prob, batch.prob);
         if (self.config.algo.uses_ensemble() || self.config.keep_snapshots)
             && (self.iteration as usize - 1).is_multiple_of(self.config.backup_interval)
         {
-            self.members.push(self.model.member(
-                stats.d_expert,
-                stats.d_learner,
-                self.iteration,
-            )?);
+            let buffer = self.buffer_mean_output()?;
+            stats.d_learner_buffer = buffer.prob;
+            let member = self
+                .model
+                .member(expert.prob, batch.prob, self.iteration)?
+                .with_anchors(Anchors {
+                    expert,
+                    batch,
+                    buffer,
+                })?;
+            self.members.push(member);
         }
         stats.members = self.members.len();
         stats.memory = self.memory.len();
         Ok(Some(stats))
     }
 
-    /// Mean D on the real expert rows and on the last batch's real rows.
-    fn mean_outputs(&mut self) -> Result<(f32, f32), LearnerError> {
+    /// Mean output on a uniform sample of the memory buffer `R` (as many rows as a
+    /// batch, at most [`BUFFER_SAMPLE`]), drawn with a generator of its own so that
+    /// measuring it changes nothing else in the run.
+    fn buffer_mean_output(&mut self) -> Result<MeanOutput, LearnerError> {
+        let (dod, ad) = (self.d_obs_dim, self.act_dim);
+        let n = self.memory.len().min(BUFFER_SAMPLE);
+        let mut rng = ChaCha8Rng::seed_from_u64(0xB0FF_E500 ^ u64::from(self.iteration));
+        let (mut obs, mut act, mut next) = (Vec::new(), Vec::new(), Vec::new());
+        self.memory
+            .sample_into(n, &mut rng, &mut obs, &mut act, &mut next);
+        let rows = act.len() / ad;
+        let (done, logp) = (vec![false; rows], vec![0.0; rows]);
+        debug_assert_eq!(obs.len(), rows * dod);
+        let batch = Rows {
+            obs: &obs,
+            act: &act,
+            next: &next,
+            done: &done,
+            log_pi: &logp,
+        };
+        self.model.mean_output(&batch, &mut self.s.model)
+    }
+
+    /// Mean output on the real expert rows and on the last batch's real rows.
+    fn mean_outputs(&mut self) -> Result<(MeanOutput, MeanOutput), LearnerError> {
         let (dod, ad) = (self.d_obs_dim, self.act_dim);
         let (n, n_e) = (self.s.n_real, self.n_expert);
         self.s.e_logp.resize(self.expert_done.len(), 0.0);
@@ -535,9 +581,12 @@ impl RewardLearner {
             done: &self.expert_done[..n_e],
             log_pi: &s.e_logp[..n_e],
         };
-        let d_e = self.model.mean_probability(&expert, &mut s.model)?;
+        let d_e = self.model.mean_output(&expert, &mut s.model)?;
         let d_l = if n == 0 {
-            0.5
+            MeanOutput {
+                prob: 0.5,
+                logit: 0.0,
+            }
         } else {
             let learner = Rows {
                 obs: &s.l_obs[..n * dod],
@@ -546,7 +595,7 @@ impl RewardLearner {
                 done: &s.l_done[..n],
                 log_pi: &s.l_logp[..n],
             };
-            self.model.mean_probability(&learner, &mut s.model)?
+            self.model.mean_output(&learner, &mut s.model)?
         };
         Ok((d_e, d_l))
     }
@@ -701,9 +750,11 @@ impl RewardLearner {
                     "no discriminator was snapshotted: run at least one iteration".into(),
                 ));
             }
-            (self.members.clone(), RewardForm::darl())
+            let form = RewardForm::normalized(self.config.ensemble_space, self.config.d_learner);
+            (self.members.clone(), form)
         } else {
-            let (d_e, d_l) = self.mean_outputs()?;
+            let (e, l) = self.mean_outputs()?;
+            let (d_e, d_l) = (e.prob, l.prob);
             let member = match (self.d_obs_dim > self.obs_dim, self.model.discriminator()) {
                 (true, Some(d)) => Member::new(
                     drop_absorbing_input(d, self.obs_dim)?,
@@ -783,6 +834,50 @@ mod tests {
         for (a, b) in with_flag.iter().zip(&plain) {
             assert!((a - b).abs() < 1e-6, "{a} vs {b}");
         }
+    }
+
+    #[test]
+    fn snapshots_carry_all_anchors_and_the_export_uses_the_chosen_ones() {
+        let task = Task::new(Robot::Hopper);
+        let mut rc = RewardConfig::paper(Algo::Darl, task).expect("config");
+        rc.g_steps = 1;
+        rc.d_learner = LearnerData::Buffer;
+        rc.ensemble_space = NormSpace::Logit;
+        let mut rl = RewardLearner::new(rc, task, &demos(), 5).expect("learner");
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let agent = Agent::new(11, 3, &[8], -0.5, &mut rng).expect("agent");
+        // Every row the same transition: the buffer sample can only hold that row, so
+        // its means must equal the batch's exactly.
+        let mut ro = Rollout::default();
+        ro.resize(8, 2, 11, 3);
+        ro.obs
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = 0.1 * (i % 11) as f32);
+        ro.next_obs.clone_from(&ro.obs);
+        ro.actions
+            .iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = 0.2 * (i % 3) as f32);
+        let stats = rl
+            .after_round(&ro, &agent)
+            .expect("round")
+            .expect("an iteration");
+        let m = &rl.members[0];
+        let a = *m.anchors().expect("measured");
+        assert_eq!(
+            (a.expert.prob, a.batch.prob),
+            (stats.d_expert, stats.d_learner)
+        );
+        assert_eq!(a.buffer, a.batch, "{a:?}");
+        assert_eq!(stats.d_learner_buffer, a.buffer.prob);
+        assert!(a.expert.logit.is_finite() && a.batch.logit < a.expert.logit + 50.0);
+        let e = rl.export(vec![]).expect("export");
+        assert_eq!(
+            e.form(),
+            RewardForm::normalized(NormSpace::Logit, LearnerData::Buffer)
+        );
+        assert_eq!(e.anchor_pairs(), vec![(a.buffer.logit, a.expert.logit)]);
     }
 
     #[test]

@@ -6,8 +6,8 @@ use crate::algo::Algo;
 use crate::error::LearnerError;
 use darl_reward::{
     AirlBatch, AirlCache, AirlDiscriminator, Discriminator, DiscriminatorBatch, DiscriminatorCache,
-    DiscriminatorConfig, DiscriminatorOptimizer, DiscriminatorUpdate, Member, RewardForm,
-    TransitionNet, VailCache, VailConfig, VailDiscriminator, sigmoid,
+    DiscriminatorConfig, DiscriminatorOptimizer, DiscriminatorUpdate, MeanOutput, Member,
+    RewardForm, TransitionNet, VailCache, VailConfig, VailDiscriminator,
 };
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -146,30 +146,26 @@ impl Model {
         Ok(())
     }
 
-    /// Mean discriminator output `D` over `rows` (the `D_expert_i`, `D_learner_i` of
-    /// a snapshot; for AIRL, `D_AIRL = σ(f − log π)`).
-    pub fn mean_probability(
+    /// Mean discriminator output over `rows`, as `D` and as a logit (the anchors of a
+    /// snapshot; for AIRL, `D_AIRL = σ(f − log π)`).
+    pub fn mean_output(
         &self,
         rows: &Rows<'_>,
         c: &mut ModelCache,
-    ) -> Result<f32, LearnerError> {
+    ) -> Result<MeanOutput, LearnerError> {
         let n = rows.len();
         if n == 0 {
             return Err(LearnerError::Mismatch("mean D over zero rows".into()));
         }
-        Ok(match self {
-            Model::Disc(d) => d.mean_probability(rows.obs, rows.act, n, &mut c.disc)?,
-            Model::Airl(a) => {
-                c.logits.resize(n, 0.0);
-                a.policy_rewards(&rows.airl(), &mut c.logits, &mut c.airl)?;
-                c.logits.iter().map(|&l| sigmoid(l) as f64).sum::<f64>() as f32 / n as f32
-            }
+        c.logits.resize(n, 0.0);
+        match self {
+            Model::Disc(d) => d.logits_into(rows.obs, rows.act, n, &mut c.logits, &mut c.disc)?,
+            Model::Airl(a) => a.policy_rewards(&rows.airl(), &mut c.logits, &mut c.airl)?,
             Model::Vail(v) => {
-                c.logits.resize(n, 0.0);
-                v.deterministic_logits(rows.obs, rows.act, n, &mut c.logits, &mut c.vail)?;
-                c.logits.iter().map(|&l| sigmoid(l) as f64).sum::<f64>() as f32 / n as f32
+                v.deterministic_logits(rows.obs, rows.act, n, &mut c.logits, &mut c.vail)?
             }
-        })
+        }
+        Ok(MeanOutput::of_logits(&c.logits)?)
     }
 
     /// One RMSProp step on a minibatch of both classes (DARL: Eq. 7 with `eta` and

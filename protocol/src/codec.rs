@@ -45,7 +45,11 @@ impl FileKind {
     pub fn version(self) -> u32 {
         match self {
             // 2: learner checkpoints carry the episodes in progress.
-            Self::Checkpoint => 2,
+            // 3: ensemble members in it carry their snapshot's anchors.
+            Self::Checkpoint => 3,
+            // 2: members carry mean logits and memory-buffer means (anchors), the
+            // normalized form its space and learner data.
+            Self::Ensemble => 2,
             _ => 1,
         }
     }

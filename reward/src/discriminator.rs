@@ -596,6 +596,18 @@ impl Discriminator {
         self.map_logits(obs, act, rows, out, cache, training_reward)
     }
 
+    /// The logit of every row (`[B]`).
+    pub fn logits_into(
+        &self,
+        obs: &[f32],
+        act: &[f32],
+        rows: usize,
+        out: &mut [f32],
+        cache: &mut DiscriminatorCache,
+    ) -> Result<(), RewardError> {
+        self.map_logits(obs, act, rows, out, cache, |l| l)
+    }
+
     /// Mean `D` over `rows` rows (the `D_expert_i` / `D_learner_i` of a snapshot).
     pub fn mean_probability(
         &self,

@@ -1,5 +1,6 @@
 //! The exported reward: an ensemble of frozen discriminators (Eq. 8–11) and its file.
 
+use crate::anchors::{Anchors, LearnerData, NormSpace};
 use crate::discriminator::TILE_ROWS;
 use crate::error::check_len;
 use crate::loss::sigmoid;
@@ -27,6 +28,9 @@ pub struct Member {
     d_expert: f32,
     d_learner: f32,
     iteration: u32,
+    /// Mean logits and the memory-buffer means, where the snapshot measured them
+    /// (needed by the logit-space and buffer forms of Eq. 8–9).
+    anchors: Option<Anchors>,
 }
 
 impl Member {
@@ -51,7 +55,41 @@ impl Member {
             d_expert,
             d_learner,
             iteration,
+            anchors: None,
         })
+    }
+
+    /// The member with the full set of mean outputs of its snapshot; their
+    /// probabilities on expert data and on the batch must be `D_expert_i` and
+    /// `D_learner_i`.
+    pub fn with_anchors(mut self, anchors: Anchors) -> Result<Self, RewardError> {
+        let what = format!("member {}", self.iteration);
+        anchors.validate(&what)?;
+        if anchors.expert.prob != self.d_expert || anchors.batch.prob != self.d_learner {
+            return Err(RewardError::Config(format!(
+                "{what}: anchors {anchors:?} disagree with D_expert {} / D_learner {}",
+                self.d_expert, self.d_learner
+            )));
+        }
+        self.anchors = Some(anchors);
+        Ok(self)
+    }
+
+    /// All mean outputs of its snapshot, if measured.
+    pub fn anchors(&self) -> Option<&Anchors> {
+        self.anchors.as_ref()
+    }
+
+    /// `(learner, expert)` anchors of Eq. 9 in `space` on `learner` data; `None` when
+    /// the snapshot did not measure them.
+    pub fn anchor_pair(&self, space: NormSpace, learner: LearnerData) -> Option<(f32, f32)> {
+        match (space, learner, &self.anchors) {
+            (NormSpace::Probability, LearnerData::Batch, _) => {
+                Some((self.d_learner, self.d_expert))
+            }
+            (_, _, Some(a)) => Some(a.pick(space, learner)),
+            (_, _, None) => None,
+        }
     }
 
     /// Snapshots `disc` at `iteration`: `D_expert_i` is its mean output on the expert
@@ -107,6 +145,10 @@ pub enum RewardForm {
     Normalized {
         /// Clip threshold of Eq. 10, in (0, 1].
         c: f32,
+        /// Space of Eq. 8–10 (the paper: probabilities).
+        space: NormSpace,
+        /// Data behind `D_learner_i` (the paper is silent; `Batch` so far).
+        learner: LearnerData,
     },
     /// `−log(1 − mean_i D_i)` (Eq. 7's `r_origin`); with one member, GAIL's own reward
     /// `−log(1 − D)` (GAIL, GAIL-B, GAIL-DAC, VAIL).
@@ -116,10 +158,31 @@ pub enum RewardForm {
 }
 
 impl RewardForm {
-    /// The paper's DARL export: Eq. 8–11 with `c` = 0.5.
+    /// The paper's DARL export: Eq. 8–11 with `c` = 0.5, in probability space,
+    /// `D_learner_i` on the member's own batch.
     pub fn darl() -> Self {
+        Self::normalized(NormSpace::Probability, LearnerData::Batch)
+    }
+
+    /// Eq. 8–11 with the paper's `c` in `space`, anchored on `learner` data.
+    pub fn normalized(space: NormSpace, learner: LearnerData) -> Self {
         Self::Normalized {
             c: crate::paper::CLIP_C,
+            space,
+            learner,
+        }
+    }
+}
+
+impl std::fmt::Display for RewardForm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Normalized { c, space, learner } => write!(
+                f,
+                "Eq. 8-11 (c = {c}) in {space} space, D_learner_i on the learner {learner}"
+            ),
+            Self::MeanProbability => f.write_str("-log(1 - mean_i D_i)"),
+            Self::MeanLogit => f.write_str("mean_i logit_i"),
         }
     }
 }
@@ -212,7 +275,7 @@ pub struct EnsembleSummary {
     pub provenance: Vec<String>,
 }
 
-/// Per-member constants of Eq. 8–9, hoisted out of the row loop.
+/// Per-member constants of Eq. 8–9 in the form's space, hoisted out of the row loop.
 struct Norm {
     /// `D_learner_i`.
     lo: f32,
@@ -280,10 +343,21 @@ impl Ensemble {
         {
             return bad("observation normalizer has invalid statistics".into());
         }
-        if let RewardForm::Normalized { c } = self.form
-            && !(c > 0.0 && c <= 1.0)
-        {
-            return bad(format!("clip threshold c = {c} is not in (0, 1]"));
+        if let RewardForm::Normalized { c, space, learner } = self.form {
+            if !(c > 0.0 && c <= 1.0) {
+                return bad(format!("clip threshold c = {c} is not in (0, 1]"));
+            }
+            if let Some(i) = self
+                .members
+                .iter()
+                .position(|m| m.anchor_pair(space, learner).is_none())
+            {
+                return bad(format!(
+                    "member {i} has no {space}-space anchors on the learner {learner}, \
+                     which the form {} needs (learned by an older build?)",
+                    self.form
+                ));
+            }
         }
         for (i, m) in self.members.iter().enumerate() {
             m.disc
@@ -387,20 +461,68 @@ impl Ensemble {
         &self.provenance
     }
 
-    /// `D^min = min_i D_learner_i` (Eq. 8).
-    pub fn d_min(&self) -> f32 {
+    /// The same members under another reward form (e.g. the other space of Eq. 8–10:
+    /// learning never reads the exported form, so this is what learning with that
+    /// form would have exported). Provenance gets a line saying so.
+    pub fn with_form(&self, form: RewardForm) -> Result<Self, RewardError> {
+        let mut e = Self::new(
+            self.task.clone(),
+            self.algo.clone(),
+            self.obs_norm.clone(),
+            self.members.clone(),
+            form,
+        )?;
+        e.provenance = self.provenance.clone();
+        e.provenance
+            .push(format!("reward form changed from {} to {form}", self.form));
+        Ok(e)
+    }
+
+    /// Per member, `(learner, expert)` anchors of Eq. 9 in the form's space (the
+    /// paper's probabilities for the forms that do not normalize).
+    pub fn anchor_pairs(&self) -> Vec<(f32, f32)> {
+        let (space, learner) = match self.form {
+            RewardForm::Normalized { space, learner, .. } => (space, learner),
+            _ => (NormSpace::Probability, LearnerData::Batch),
+        };
         self.members
             .iter()
-            .map(|m| m.d_learner)
+            .map(|m| {
+                m.anchor_pair(space, learner)
+                    .unwrap_or((m.d_learner, m.d_expert))
+            })
+            .collect()
+    }
+
+    /// `D^min = min_i D_learner_i` (Eq. 8), in the form's space.
+    pub fn d_min(&self) -> f32 {
+        self.anchor_pairs()
+            .iter()
+            .map(|p| p.0)
             .fold(f32::INFINITY, f32::min)
     }
 
-    /// `D^max = max_i D_expert_i` (Eq. 8).
+    /// `D^max = max_i D_expert_i` (Eq. 8), in the form's space.
     pub fn d_max(&self) -> f32 {
-        self.members
+        self.anchor_pairs()
             .iter()
-            .map(|m| m.d_expert)
+            .map(|p| p.1)
             .fold(f32::NEG_INFINITY, f32::max)
+    }
+
+    /// The lowest contribution Eq. 10 can give a member, reached when Eq. 9 clips at
+    /// 0: `D^min` (its sigmoid in logit space). `None` for the other forms.
+    pub fn floor(&self) -> Option<f32> {
+        match self.form {
+            RewardForm::Normalized { space, c, .. } => Some(
+                match space {
+                    NormSpace::Probability => self.d_min(),
+                    NormSpace::Logit => crate::sigmoid(self.d_min()),
+                }
+                .min(c),
+            ),
+            _ => None,
+        }
     }
 
     /// FLOPs of one pair through every member (multiply-adds count 2).
@@ -491,7 +613,11 @@ impl Ensemble {
     /// outputs observed during training". The first author's later code (REFERENCE §4)
     /// clamps logits to [learner_i, expert_i], maps them to [−R/2, R/2] and applies a
     /// sigmoid before the clip; that is a different function (a mean of sigmoids of
-    /// rescaled logits is not an affine map of the probabilities) and is not used here.
+    /// rescaled logits is not an affine map of the probabilities). It is available as
+    /// [`NormSpace::Logit`]: Eq. 9 on logits with the members' mean logits as anchors,
+    /// Eq. 8 onto `[L^min, L^max]` (the extreme mean logits), then `σ` and Eq. 10.
+    /// [`LearnerData`] picks whether `D_learner_i` is the mean over the member's own
+    /// batch (the default) or over a sample of the whole memory buffer `R`.
     ///
     /// # Degenerate members
     ///
@@ -670,14 +796,15 @@ impl Ensemble {
         if let Some(pm) = per_member.as_deref() {
             check_len("ensemble per_member", pm.len(), n * m_count)?;
         }
-        let (d_min, d_max) = (self.d_min(), self.d_max());
+        let pairs = self.anchor_pairs();
+        let d_min = pairs.iter().map(|p| p.0).fold(f32::INFINITY, f32::min);
+        let d_max = pairs.iter().map(|p| p.1).fold(f32::NEG_INFINITY, f32::max);
         let span = d_max - d_min;
-        let norms: Vec<Norm> = self
-            .members
+        let norms: Vec<Norm> = pairs
             .iter()
-            .map(|m| Norm {
-                lo: m.d_learner,
-                inv_gap: (!m.is_degenerate()).then(|| 1.0 / (m.d_expert - m.d_learner)),
+            .map(|&(lo, hi)| Norm {
+                lo,
+                inv_gap: ((hi - lo).abs() >= DEGENERATE_GAP).then(|| 1.0 / (hi - lo)),
             })
             .collect();
         let inv_m = 1.0 / m_count as f32;
@@ -685,12 +812,21 @@ impl Ensemble {
             let mut sum = 0.0f32;
             for (i, (&l, nm)) in row.iter().zip(&norms).enumerate() {
                 let (v, acc) = match self.form {
-                    RewardForm::Normalized { c } => {
+                    RewardForm::Normalized { c, space, .. } => {
+                        let x = match space {
+                            NormSpace::Probability => sigmoid(l),
+                            NormSpace::Logit => l,
+                        };
                         let tilde = match nm.inv_gap {
-                            Some(inv) => ((sigmoid(l) - nm.lo) * inv).clamp(0.0, 1.0),
+                            Some(inv) => ((x - nm.lo) * inv).clamp(0.0, 1.0),
                             None => 0.5,
                         };
-                        let v = (tilde * span + d_min).min(c);
+                        let norm = tilde * span + d_min;
+                        let v = match space {
+                            NormSpace::Probability => norm,
+                            NormSpace::Logit => sigmoid(norm),
+                        }
+                        .min(c);
                         (v, v)
                     }
                     // Accumulate 1 − D_i = σ(−l) directly: no cancellation near D = 1.
@@ -779,6 +915,7 @@ impl Ensemble {
 mod tests {
     use super::*;
     use crate::training_reward;
+    use crate::{Anchors, MeanOutput};
     use darl_protocol::CodecError;
     use std::path::PathBuf;
 
@@ -809,9 +946,117 @@ mod tests {
             "darl",
             unit_norm(),
             members,
-            RewardForm::Normalized { c },
+            RewardForm::Normalized {
+                c,
+                space: NormSpace::Probability,
+                learner: LearnerData::Batch,
+            },
         )
         .expect("valid")
+    }
+
+    /// Two linear members with every anchor measured (means given by hand).
+    fn anchored_ensemble(form: RewardForm) -> Result<Ensemble, RewardError> {
+        let mo = |prob, logit| MeanOutput { prob, logit };
+        let members = vec![
+            linear_member(1.0, 0.0, 0.75, 0.25, 0).with_anchors(Anchors {
+                expert: mo(0.75, 2.0),
+                batch: mo(0.25, -2.0),
+                buffer: mo(0.1, -3.0),
+            })?,
+            linear_member(1.0, -(3f32.ln()), 0.5, 0.1, 1).with_anchors(Anchors {
+                expert: mo(0.5, 1.0),
+                batch: mo(0.1, -3.0),
+                buffer: mo(0.05, -4.0),
+            })?,
+        ];
+        Ensemble::new("toy", "darl", unit_norm(), members, form)
+    }
+
+    #[test]
+    fn logit_space_and_buffer_anchors_match_hand_computed_eq_8_to_11() {
+        let obs = [0.0, -2.0];
+        let act = [0.0, 0.0];
+        let check = |form: RewardForm, floor: f32, want_pm: [[f32; 2]; 2], want: [f32; 2]| {
+            let e = anchored_ensemble(form).expect("valid");
+            assert!((e.floor().expect("normalized") - floor).abs() < 1e-7);
+            let (mut r, mut pm) = ([0.0; 2], [0.0; 4]);
+            e.evaluate(
+                &obs,
+                &act,
+                &mut r,
+                Some(&mut pm),
+                &mut EnsembleScratch::default(),
+            )
+            .expect("shapes");
+            for (row, w) in pm.chunks(2).zip(&want_pm) {
+                for (g, w) in row.iter().zip(w) {
+                    assert!((g - w).abs() < 1e-6, "{form}: {pm:?} vs {want_pm:?}");
+                }
+            }
+            for (g, w) in r.iter().zip(&want) {
+                assert!((g - w).abs() < 1e-5, "{form}: {r:?} vs {want:?}");
+            }
+        };
+        // Logit space: anchors (−2, 2) and (−3, 1), L^min −3, L^max 2. Row s = 0:
+        // logits (0, −ln 3) → D̃ (0.5, 0.475) → σ(−0.5), σ(−0.623). Row s = −2: both
+        // below their learner anchor → the floor σ(−3).
+        let floor_logit = 0.047_425_87;
+        check(
+            RewardForm::normalized(NormSpace::Logit, LearnerData::Batch),
+            floor_logit,
+            [[0.377_540_67, 0.349_039_16], [floor_logit, floor_logit]],
+            [0.451_440_85, 0.048_587_35],
+        );
+        // Probability space on buffer anchors (0.1, 0.75) and (0.05, 0.5): D^min 0.05.
+        // Row s = 0: D (0.5, 0.25) → (0.480769, 0.361111). Row s = −2: D (0.1192,
+        // 0.0432) → (0.070680, floor 0.05).
+        check(
+            RewardForm::normalized(NormSpace::Probability, LearnerData::Buffer),
+            0.05,
+            [[0.480_769_23, 0.361_111_1], [0.070_680_07, 0.05]],
+            [0.546_349_5, 0.062_237_21],
+        );
+        // The paper's form reads the plain D_learner_i and ignores the anchors.
+        let paper = anchored_ensemble(RewardForm::darl()).expect("valid");
+        assert_eq!(
+            (paper.d_min(), paper.d_max(), paper.floor()),
+            (0.1, 0.75, Some(0.1))
+        );
+    }
+
+    #[test]
+    fn a_form_needing_anchors_is_refused_without_them_and_reform_keeps_members() {
+        let logit = RewardForm::normalized(NormSpace::Logit, LearnerData::Batch);
+        let err = Ensemble::new(
+            "toy",
+            "darl",
+            unit_norm(),
+            vec![linear_member(1.0, 0.0, 0.75, 0.25, 0)],
+            logit,
+        )
+        .expect_err("no anchors");
+        assert!(err.to_string().contains("no logit-space anchors"), "{err}");
+        let e = anchored_ensemble(RewardForm::darl()).expect("valid");
+        let r = e.with_form(logit).expect("anchors there");
+        assert_eq!((r.members(), r.form()), (e.members(), logit));
+        assert!(r.provenance().last().expect("line").contains("logit space"));
+        // Anchors that contradict D_expert / D_learner are refused.
+        let bad = linear_member(1.0, 0.0, 0.75, 0.25, 0).with_anchors(Anchors {
+            expert: MeanOutput {
+                prob: 0.7,
+                logit: 1.0,
+            },
+            batch: MeanOutput {
+                prob: 0.25,
+                logit: -1.0,
+            },
+            buffer: MeanOutput {
+                prob: 0.2,
+                logit: -1.5,
+            },
+        });
+        assert!(bad.is_err());
     }
 
     #[test]
@@ -1049,7 +1294,11 @@ mod tests {
                 "darl",
                 unit_norm(),
                 vec![m.clone()],
-                RewardForm::Normalized { c: 0.0 }
+                RewardForm::Normalized {
+                    c: 0.0,
+                    space: NormSpace::Probability,
+                    learner: LearnerData::Batch,
+                }
             )
             .is_err()
         );

@@ -22,6 +22,7 @@
 #![deny(missing_docs)]
 
 mod airl;
+mod anchors;
 mod discriminator;
 mod ensemble;
 mod error;
@@ -35,6 +36,7 @@ mod vail;
 mod vclub;
 
 pub use airl::{AirlBatch, AirlCache, AirlConfig, AirlDiscriminator};
+pub use anchors::{Anchors, LearnerData, MeanOutput, NormSpace};
 pub use discriminator::{
     Discriminator, DiscriminatorCache, DiscriminatorConfig, EncoderConfig, EncodersConfig,
 };

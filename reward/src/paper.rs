@@ -38,6 +38,16 @@ pub const VAIL_I_C: f32 = 0.5;
 /// does not give it; this is the value of Peng et al. (2019), the VAIL paper.
 pub const VAIL_ALPHA_BETA: f32 = 1e-5;
 
+/// Iterations of Algorithm 2 for every method: 100, or 200 for Humanoid (Section 6,
+/// "The number of the training iterations is 100 (200 for Humanoid)").
+pub fn iterations(task: &str) -> u32 {
+    if task.eq_ignore_ascii_case("humanoid") {
+        200
+    } else {
+        100
+    }
+}
+
 /// Discriminator backup interval `H`: 1, or 10 for Humanoid (table "Particular
 /// hyper-parameters for DARL").
 pub fn backup_interval(task: &str) -> usize {

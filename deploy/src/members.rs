@@ -1,0 +1,258 @@
+//! `darl ensemble members`: per-member diagnostics of a learned reward, at no env-step
+//! cost. For each member: its anchors `D_expert_i`, `D_learner_i` (in the form's
+//! space, and on both kinds of learner data) and their gap. On the batches a fresh
+//! policy collected in some rounds of a transfer run (read back from its `run.mcap`):
+//! how often each member's Eq. 10 output sits at the floor (Eq. 9 clipped at 0, so
+//! the member gives `D^min` whatever the pair) or at `c`, and the spread of the reward.
+//! A member at the floor on almost every pair tells the policy nothing.
+
+use crate::plot::{Series, lines};
+use crate::recorded::Batches;
+use anyhow::{Context, Result};
+use darl_reward::{Ensemble, EnsembleScratch, LearnerData, NormSpace, RewardForm};
+use darl_sim::Task;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// What to diagnose.
+#[derive(Debug, Clone)]
+pub struct MembersConfig {
+    /// The ensemble file.
+    pub ensemble: PathBuf,
+    /// A transfer run folder with `run.mcap` (its fresh policy's batches); none: the
+    /// anchors only.
+    pub run: Option<PathBuf>,
+    /// PPO rounds of that run whose batches are evaluated (1 = the first).
+    pub rounds: Vec<u64>,
+    /// Rows read per round.
+    pub rows: usize,
+    /// Where `members.json` and `members.png` go (default: beside the ensemble).
+    pub out: Option<PathBuf>,
+}
+
+/// One member's constants.
+#[derive(Debug, Clone, Serialize)]
+pub struct MemberAnchors {
+    /// Snapshot iteration.
+    pub iteration: u32,
+    /// `D_expert_i` in the form's space.
+    pub expert: f32,
+    /// `D_learner_i` in the form's space, on the form's learner data.
+    pub learner: f32,
+    /// `expert − learner`.
+    pub gap: f32,
+    /// Mean probability on its own batch (the paper's `D_learner_i` as we read it).
+    pub d_learner_batch: f32,
+    /// Mean probability on a sample of the memory buffer `R` (None for ensembles
+    /// learned before it was measured).
+    pub d_learner_buffer: Option<f32>,
+}
+
+/// The members on one round's batch.
+#[derive(Debug, Clone, Serialize)]
+pub struct RoundDiagnosis {
+    /// PPO round of the transfer run.
+    pub round: u64,
+    /// Pairs evaluated.
+    pub rows: usize,
+    /// Mean and standard deviation of the served reward over them.
+    pub reward_mean: f64,
+    /// Its standard deviation.
+    pub reward_std: f64,
+    /// Share of all member outputs at the floor.
+    pub floor_share: f64,
+    /// Share of all member outputs at `c`.
+    pub at_c_share: f64,
+    /// Members at the floor on at least 90 % of the pairs.
+    pub members_floor_90: usize,
+    /// Per member, the share of pairs at the floor.
+    pub floor_share_per_member: Vec<f64>,
+}
+
+/// `members.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct MembersReport {
+    /// The ensemble file.
+    pub ensemble: String,
+    /// Its method.
+    pub algo: String,
+    /// Its reward form.
+    pub form: String,
+    /// `D^min`, `D^max` (Eq. 8) in the form's space.
+    pub d_min: f32,
+    /// See `d_min`.
+    pub d_max: f32,
+    /// The lowest Eq. 10 output (`D^min`, or its sigmoid in logit space).
+    pub floor: Option<f32>,
+    /// Clip threshold `c`.
+    pub c: Option<f32>,
+    /// Per member.
+    pub members: Vec<MemberAnchors>,
+    /// The transfer run whose batches were read.
+    pub run: Option<String>,
+    /// Per round read.
+    pub rounds: Vec<RoundDiagnosis>,
+}
+
+/// Runs it; writes `members.json` (and `members.png` with rounds) into the output folder.
+pub fn run(cfg: &MembersConfig) -> Result<MembersReport> {
+    let e = Ensemble::load(&cfg.ensemble)
+        .with_context(|| format!("reading {}", cfg.ensemble.display()))?;
+    let task: Task = e.task().parse().map_err(anyhow::Error::msg)?;
+    let pairs = e.anchor_pairs();
+    let members = e
+        .members()
+        .iter()
+        .zip(&pairs)
+        .map(|(m, &(lo, hi))| MemberAnchors {
+            iteration: m.iteration(),
+            expert: hi,
+            learner: lo,
+            gap: hi - lo,
+            d_learner_batch: m.d_learner(),
+            d_learner_buffer: m
+                .anchor_pair(NormSpace::Probability, LearnerData::Buffer)
+                .map(|p| p.0),
+        })
+        .collect();
+    let c = match e.form() {
+        RewardForm::Normalized { c, .. } => Some(c),
+        _ => None,
+    };
+    let mut rounds = Vec::new();
+    if let Some(run) = &cfg.run {
+        anyhow::ensure!(cfg.rounds.iter().all(|&r| r >= 1), "--rounds counts from 1");
+        // The learner publishes the policy of round r as version r.
+        let b = Batches::read(&run.join("run.mcap"), task, &cfg.rounds, cfg.rows)?;
+        for (i, range) in b.ranges.iter().enumerate() {
+            rounds.push(diagnose_round(&e, &b, range.clone(), cfg.rounds[i], c)?);
+        }
+    }
+    let report = MembersReport {
+        ensemble: cfg.ensemble.display().to_string(),
+        algo: e.algo().into(),
+        form: e.form().to_string(),
+        d_min: e.d_min(),
+        d_max: e.d_max(),
+        floor: e.floor(),
+        c,
+        members,
+        run: cfg.run.as_ref().map(|p| p.display().to_string()),
+        rounds,
+    };
+    let out = match &cfg.out {
+        Some(o) => o.clone(),
+        None => cfg
+            .ensemble
+            .parent()
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+    };
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    crate::write_json(&out.join("members.json"), &report)?;
+    if !report.rounds.is_empty() {
+        plot(&report, &out.join("members.png"))?;
+    }
+    Ok(report)
+}
+
+fn diagnose_round(
+    e: &Ensemble,
+    b: &Batches,
+    range: std::ops::Range<usize>,
+    round: u64,
+    c: Option<f32>,
+) -> Result<RoundDiagnosis> {
+    let (od, ad, m) = (e.obs_dim(), e.act_dim(), e.len());
+    let n = range.len();
+    let obs = &b.obs[range.start * od..range.end * od];
+    let act = &b.act[range.start * ad..range.end * ad];
+    let mut reward = vec![0.0f32; n];
+    let mut per = vec![0.0f32; n * m];
+    e.evaluate(
+        obs,
+        act,
+        &mut reward,
+        Some(&mut per),
+        &mut EnsembleScratch::default(),
+    )?;
+    let (mean, std) = mean_std(&reward);
+    let floor = e.floor();
+    let at = |v: f32, target: Option<f32>| target.is_some_and(|t| (v - t).abs() <= 1e-6);
+    let mut per_member = vec![0usize; m];
+    let (mut at_floor, mut at_c) = (0usize, 0usize);
+    for row in per.chunks_exact(m) {
+        for (j, &v) in row.iter().enumerate() {
+            if at(v, floor) {
+                per_member[j] += 1;
+                at_floor += 1;
+            } else if at(v, c) {
+                at_c += 1;
+            }
+        }
+    }
+    let share: Vec<f64> = per_member
+        .iter()
+        .map(|&k| k as f64 / n.max(1) as f64)
+        .collect();
+    let total = (n * m).max(1) as f64;
+    Ok(RoundDiagnosis {
+        round,
+        rows: n,
+        reward_mean: mean,
+        reward_std: std,
+        floor_share: at_floor as f64 / total,
+        at_c_share: at_c as f64 / total,
+        members_floor_90: share.iter().filter(|&&s| s >= 0.9).count(),
+        floor_share_per_member: share,
+    })
+}
+
+fn mean_std(xs: &[f32]) -> (f64, f64) {
+    let n = xs.len().max(1) as f64;
+    let m = xs.iter().map(|&x| x as f64).sum::<f64>() / n;
+    let v = xs.iter().map(|&x| (x as f64 - m).powi(2)).sum::<f64>() / n;
+    (m, v.sqrt())
+}
+
+fn plot(r: &MembersReport, path: &Path) -> Result<()> {
+    let labels: Vec<String> = r
+        .rounds
+        .iter()
+        .map(|d| format!("round {} (floor share {:.2})", d.round, d.floor_share))
+        .collect();
+    let series: Vec<Series> = r
+        .rounds
+        .iter()
+        .zip(&labels)
+        .map(|(d, l)| Series {
+            label: l,
+            points: d
+                .floor_share_per_member
+                .iter()
+                .enumerate()
+                .map(|(j, &s)| (j as f64, s))
+                .collect(),
+        })
+        .collect();
+    lines(
+        path,
+        &format!(
+            "{}: share of a fresh policy's pairs at each member's floor",
+            r.algo
+        ),
+        "member (snapshot order)",
+        "share of pairs at the floor D^min",
+        &series,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_std_of_a_known_sample() {
+        let (m, s) = mean_std(&[1.0, 3.0]);
+        assert_eq!((m, s), (2.0, 1.0));
+    }
+}

@@ -1,0 +1,125 @@
+//! Departures from the paper's reward-learning settings, as one set of options shared
+//! by the learner's command line and the launcher's topology (ablations such as
+//! η = 0, another g_steps/d_steps schedule, the paper-silent ensemble choices).
+
+use crate::error::LearnerError;
+use crate::reward_learner::RewardConfig;
+use darl_reward::{LearnerData, NormSpace};
+use serde::{Deserialize, Serialize};
+
+/// What differs from [`RewardConfig::paper`]; every field left out keeps the paper's.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, clap::Args)]
+#[serde(deny_unknown_fields)]
+pub struct RewardOverrides {
+    /// DARL's MI-loss weight η instead of the paper's (0: the ablation without it).
+    #[arg(long)]
+    #[serde(default)]
+    pub eta: Option<f32>,
+    /// PPO rounds per iteration of Algorithm 2 instead of the paper's.
+    #[arg(long)]
+    #[serde(default)]
+    pub g_steps: Option<usize>,
+    /// Discriminator updates per iteration instead of the paper's.
+    #[arg(long)]
+    #[serde(default)]
+    pub d_steps: Option<usize>,
+    /// Space of Eq. 8-10 in the exported ensemble: probability (the paper) or logit.
+    #[arg(long)]
+    #[serde(default)]
+    pub ensemble_space: Option<NormSpace>,
+    /// Learner data behind D_learner_i: batch (the member's own) or buffer (memory R).
+    #[arg(long)]
+    #[serde(default)]
+    pub d_learner: Option<LearnerData>,
+}
+
+impl RewardOverrides {
+    /// Whether nothing departs from the paper.
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Applies them to `rc` and checks the result.
+    pub fn apply(&self, rc: &mut RewardConfig) -> Result<(), LearnerError> {
+        if let Some(e) = self.eta {
+            rc.eta = e;
+        }
+        if let Some(g) = self.g_steps {
+            rc.g_steps = g;
+        }
+        if let Some(d) = self.d_steps {
+            rc.d_steps = d;
+        }
+        if let Some(s) = self.ensemble_space {
+            rc.ensemble_space = s;
+        }
+        if let Some(d) = self.d_learner {
+            rc.d_learner = d;
+        }
+        rc.validate()
+    }
+
+    /// The learner's command-line flags for them.
+    pub fn argv(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        let mut flag = |name: &str, value: Option<String>| {
+            if let Some(x) = value {
+                v.extend([format!("--{name}"), x]);
+            }
+        };
+        flag("eta", self.eta.map(|x| x.to_string()));
+        flag("g-steps", self.g_steps.map(|x| x.to_string()));
+        flag("d-steps", self.d_steps.map(|x| x.to_string()));
+        flag("ensemble-space", self.ensemble_space.map(|x| x.to_string()));
+        flag("d-learner", self.d_learner.map(|x| x.to_string()));
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Algo;
+    use clap::Parser;
+    use darl_sim::{Robot, Task};
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        o: RewardOverrides,
+    }
+
+    #[test]
+    fn argv_parses_back_to_the_same_overrides_and_applies() {
+        let o = RewardOverrides {
+            eta: Some(0.0),
+            g_steps: Some(1),
+            d_steps: Some(2),
+            ensemble_space: Some(NormSpace::Logit),
+            d_learner: Some(LearnerData::Buffer),
+        };
+        let mut args = vec!["x".to_string()];
+        args.extend(o.argv());
+        assert_eq!(Cli::parse_from(args).o, o);
+        let mut rc = RewardConfig::paper(Algo::Darl, Task::new(Robot::Hopper)).expect("paper");
+        o.apply(&mut rc).expect("valid");
+        assert_eq!(
+            (
+                rc.eta,
+                rc.g_steps,
+                rc.d_steps,
+                rc.ensemble_space,
+                rc.d_learner
+            ),
+            (0.0, 1, 2, NormSpace::Logit, LearnerData::Buffer)
+        );
+        assert!(
+            RewardOverrides::default().is_empty() && RewardOverrides::default().argv().is_empty()
+        );
+        let bad = RewardOverrides {
+            g_steps: Some(0),
+            ..Default::default()
+        };
+        assert!(bad.apply(&mut rc).is_err());
+    }
+}
