@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
-"""Prints the README's transfer tables from results/transfer/*/summary.json:
-reward consistency (the paper's Table 2 layout) and final true return."""
-import json, glob, os
+"""Prints the README's transfer tables from <dir>/*/summary.json (default
+results/transfer; the equal-steps comparisons are in results/transfer/equal-steps):
+reward consistency (the paper's Table 2 layout) and final true return.
+Usage: python3 deploy/bench/transfer_table.py [dir]"""
+import json, glob, os, sys
 
 PAPER_RC = {  # the paper's Table 2 (gravity transfer, MuJoCo), for reference
     "hopper": {"darl": "0.94 ± 0.01", "gail": "0.83 ± 0.06", "gail-e": "0.87 ± 0.02", "airl-so": "0.57 ± 0.03"},
@@ -23,7 +25,8 @@ def extra_seeds(m, row_seeds):
     return f" ({n} seeds)" if n != row_seeds else ""
 
 
-summaries = [json.load(open(p)) for p in sorted(glob.glob("results/transfer/*/summary.json"))]
+ROOT = sys.argv[1] if len(sys.argv) > 1 else "results/transfer"
+summaries = [json.load(open(p)) for p in sorted(glob.glob(f"{ROOT}/*/summary.json"))]
 print("Reward consistency RC (Eq. 12), mean ± standard error over seeds; the paper's gravity value in brackets:\n")
 print("| task | perturb | seeds | " + " | ".join(METHODS[:4]) + " |")
 print("|---|---|---|" + "---|" * 4)
