@@ -586,6 +586,8 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         runs.join("darl-s0").to_str().expect("utf8"),
         "--rounds",
         "1,8",
+        "--demos",
+        &demos,
         "--out",
         dir.join("members").to_str().expect("utf8"),
     ]);
@@ -611,6 +613,13 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         );
     }
     assert!(dir.join("members/members.png").exists());
+    // The expert reference: the demonstrations score above the fresh policy's start.
+    let expert = &r["expert"];
+    assert!(expert["rows"].as_u64() > Some(0), "{r}");
+    assert!(
+        expert["reward_mean"].as_f64() > r["rounds"][0]["reward_mean"].as_f64(),
+        "{r}"
+    );
     let logit = dir.join("logit.ensemble");
     let (ok, out, err) = darl(&[
         "ensemble",

@@ -9,16 +9,18 @@
 #   f  a's members, Eq. 8-11 in logit space                   (reform + transfer)
 #   g  a's ensemble, B = 200                                 (transfer)
 #   h  DARL, 100 iterations, GAIL-E's schedule g_steps 1, d_steps 1
-# Every transfer run also gets `darl ensemble members` on its rounds 1, 10, 25.
+#   n  a's ensemble in the original robot (perturb none), B = 50: transfer or reward?
+# Every transfer run also gets `darl ensemble members` on its rounds 1, 10, 25 and B,
+# with the expert demonstrations as a reference.
 # Resumes: a row whose JSON is in results/diagnosis/halfcheetah/runs is not redone;
 # a learned reward whose learn.json is there is not learned again. (a)'s rewards are
 # where `darl compare --budget paper` looks for them (runs/compare/halfcheetah-learn).
 # Usage: deploy/bench/diagnosis_halfcheetah.sh [path/to/darl] [seeds] [rows]
-#   e.g. deploy/bench/diagnosis_halfcheetah.sh runs/bin/darl 3 "a e f b h c d g"
+#   e.g. deploy/bench/diagnosis_halfcheetah.sh runs/bin/darl 3 "a e f n b h c d g"
 set -euo pipefail
 DARL=${1:-runs/bin/darl}
 SEEDS=${2:-3}
-ROWS=${3:-a e f b h c d g}
+ROWS=${3:-a e f n b h c d g}
 TASK=halfcheetah
 R=results/diagnosis/$TASK
 L=runs/compare/$TASK-learn
@@ -39,18 +41,23 @@ learn() {
   cp "$dir/learn.json" "$R/learn/$(basename "$dir").json"
 }
 
-# transfer <row> <seed> <ensemble> <B>: a fresh policy on it, and its members' diagnosis.
+# transfer <row> <seed> <ensemble> <B> [perturb]: a fresh policy on it, and its
+# members' diagnosis.
 transfer() {
-  local row=$1 seed=$2 ens=$3 b=$4
-  local json=$R/runs/$row-s$seed.json out=$T/$row-s$seed
-  [ -f "$json" ] && return 0
-  log "transfer $row seed $seed ($ens, B=$b)"
-  nice -n 10 "$DARL" transfer --task $TASK --perturb gravity --reward "$ens" --iters "$b" \
-    --seed "$seed" --out "$out" --quiet > /dev/null
-  nice -n 10 "$DARL" ensemble members "$ens" --run "$out" --rounds 1,10,25 \
-    --out "$R/members/$row-s$seed" > /dev/null
-  cp "$out/transfer.json" "$json"
-  log "done $row seed $seed: $(python3 -c "import json,sys; r=json.load(open('$json')); print('RC', r['rc'], 'final return', round(r['final_return'],1))")"
+  local row=$1 seed=$2 ens=$3 b=$4 perturb=${5:-gravity}
+  local json=$R/runs/$row-s$seed.json out=$T/$row-s$seed mem=$R/members/$row-s$seed
+  if [ ! -f "$json" ]; then
+    log "transfer $row seed $seed ($ens, B=$b, $perturb)"
+    nice -n 10 "$DARL" transfer --task $TASK --perturb "$perturb" --reward "$ens" --iters "$b" \
+      --seed "$seed" --out "$out" --quiet > /dev/null
+    cp "$out/transfer.json" "$json"
+    log "done $row seed $seed: $(python3 -c "import json,sys; r=json.load(open('$json')); print('RC', r['rc'], 'final return', round(r['final_return'],1))")"
+  fi
+  # (Re)made when missing or older than the expert reference in it.
+  if ! grep -qs '"expert": *{' "$mem/members.json"; then
+    nice -n 10 "$DARL" ensemble members "$ens" --run "$out" --rounds 1,10,25,$b \
+      --out "$mem" > /dev/null
+  fi
 }
 
 # eta for row d: eta x (our mean transition loss in a's seed-0 run) = 0.02 x 16.415
@@ -95,6 +102,8 @@ for seed in $(seq 0 $((SEEDS - 1))); do
          transfer f "$seed" "$a/reward-logit.ensemble" 50 ;;
       g) learn "$a" "$seed" --algo darl --iterations 100
          transfer g "$seed" "$a/reward.ensemble" 200 ;;
+      n) learn "$a" "$seed" --algo darl --iterations 100
+         transfer n "$seed" "$a/reward.ensemble" 50 none ;;
       h) learn "$LD/h-g1d1-s$seed" "$seed" --algo darl --iterations 100 --g-steps 1 --d-steps 1
          transfer h "$seed" "$LD/h-g1d1-s$seed/reward.ensemble" 50 ;;
       *) echo "unknown row $row" >&2; exit 2 ;;

@@ -385,6 +385,10 @@ enum EnsembleCommand {
         /// Pairs read per round.
         #[arg(long, default_value_t = 10_000)]
         rows: usize,
+        /// Expert demonstrations scored as a reference (default
+        /// data/experts/<task>/demos.bin when it exists).
+        #[arg(long)]
+        demos: Option<PathBuf>,
         /// Output folder (default: the ensemble's folder).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -737,17 +741,30 @@ fn run(command: Command, command_line: String) -> Result<()> {
                     run,
                     rounds,
                     rows,
+                    demos,
                     out,
                 },
-        } => print_json(&darl_deploy::members::run(
-            &darl_deploy::members::MembersConfig {
-                ensemble: file,
-                run,
-                rounds,
-                rows,
-                out,
-            },
-        )?),
+        } => {
+            let demos = match demos {
+                Some(d) => Some(d),
+                None => {
+                    let e = darl_reward::Ensemble::load(&file)
+                        .with_context(|| format!("reading {}", file.display()))?;
+                    let d = PathBuf::from(format!("data/experts/{}/demos.bin", e.task()));
+                    d.exists().then_some(d)
+                }
+            };
+            print_json(&darl_deploy::members::run(
+                &darl_deploy::members::MembersConfig {
+                    ensemble: file,
+                    run,
+                    rounds,
+                    rows,
+                    demos,
+                    out,
+                },
+            )?)
+        }
         Command::Ensemble {
             what: EnsembleCommand::Info { file },
         } => {

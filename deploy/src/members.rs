@@ -26,6 +26,8 @@ pub struct MembersConfig {
     pub rounds: Vec<u64>,
     /// Rows read per round.
     pub rows: usize,
+    /// Expert demonstrations to score as a reference (None: none).
+    pub demos: Option<PathBuf>,
     /// Where `members.json` and `members.png` go (default: beside the ensemble).
     pub out: Option<PathBuf>,
 }
@@ -53,6 +55,16 @@ pub struct MemberAnchors {
 pub struct RoundDiagnosis {
     /// PPO round of the transfer run.
     pub round: u64,
+    /// True reward per 1,000 steps of the round's whole batch.
+    pub true_return_per_1000_steps: f64,
+    /// The members on its pairs.
+    #[serde(flatten)]
+    pub on: Diagnosis,
+}
+
+/// The members on a set of pairs.
+#[derive(Debug, Clone, Serialize)]
+pub struct Diagnosis {
     /// Pairs evaluated.
     pub rows: usize,
     /// Mean and standard deviation of the served reward over them.
@@ -92,6 +104,8 @@ pub struct MembersReport {
     pub run: Option<String>,
     /// Per round read.
     pub rounds: Vec<RoundDiagnosis>,
+    /// The same on the expert demonstrations, for reference.
+    pub expert: Option<Diagnosis>,
 }
 
 /// Runs it; writes `members.json` (and `members.png` with rounds) into the output folder.
@@ -124,10 +138,43 @@ pub fn run(cfg: &MembersConfig) -> Result<MembersReport> {
         anyhow::ensure!(cfg.rounds.iter().all(|&r| r >= 1), "--rounds counts from 1");
         // The learner publishes the policy of round r as version r.
         let b = Batches::read(&run.join("run.mcap"), task, &cfg.rounds, cfg.rows)?;
-        for (i, range) in b.ranges.iter().enumerate() {
-            rounds.push(diagnose_round(&e, &b, range.clone(), cfg.rounds[i], c)?);
+        let (od, ad) = (e.obs_dim(), e.act_dim());
+        for (i, r) in b.ranges.iter().enumerate() {
+            rounds.push(RoundDiagnosis {
+                round: cfg.rounds[i],
+                true_return_per_1000_steps: b.true_return[i],
+                on: diagnose(
+                    &e,
+                    &b.obs[r.start * od..r.end * od],
+                    &b.act[r.start * ad..r.end * ad],
+                    c,
+                )?,
+            });
         }
     }
+    let expert = match &cfg.demos {
+        Some(p) => {
+            let d = darl_learner::expert::Demos::load(p)
+                .with_context(|| format!("loading demos {}", p.display()))?;
+            anyhow::ensure!(
+                d.task == e.task(),
+                "{} holds demos of {}, the ensemble is for {}",
+                p.display(),
+                d.task,
+                e.task()
+            );
+            // Evenly spaced rows, as many as a round's.
+            let n = d.acts.len() / d.act_dim;
+            let stride = (n / cfg.rows.max(1)).max(1);
+            let (mut obs, mut act) = (Vec::new(), Vec::new());
+            for k in (0..n).step_by(stride).take(cfg.rows) {
+                obs.extend_from_slice(&d.obs[k * d.obs_dim..(k + 1) * d.obs_dim]);
+                act.extend_from_slice(&d.acts[k * d.act_dim..(k + 1) * d.act_dim]);
+            }
+            Some(diagnose(&e, &obs, &act, c)?)
+        }
+        None => None,
+    };
     let report = MembersReport {
         ensemble: cfg.ensemble.display().to_string(),
         algo: e.algo().into(),
@@ -139,6 +186,7 @@ pub fn run(cfg: &MembersConfig) -> Result<MembersReport> {
         members,
         run: cfg.run.as_ref().map(|p| p.display().to_string()),
         rounds,
+        expert,
     };
     let out = match &cfg.out {
         Some(o) => o.clone(),
@@ -149,23 +197,17 @@ pub fn run(cfg: &MembersConfig) -> Result<MembersReport> {
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     crate::write_json(&out.join("members.json"), &report)?;
-    if !report.rounds.is_empty() {
+    if !report.rounds.is_empty() || report.expert.is_some() {
         plot(&report, &out.join("members.png"))?;
     }
     Ok(report)
 }
 
-fn diagnose_round(
-    e: &Ensemble,
-    b: &Batches,
-    range: std::ops::Range<usize>,
-    round: u64,
-    c: Option<f32>,
-) -> Result<RoundDiagnosis> {
-    let (od, ad, m) = (e.obs_dim(), e.act_dim(), e.len());
-    let n = range.len();
-    let obs = &b.obs[range.start * od..range.end * od];
-    let act = &b.act[range.start * ad..range.end * ad];
+/// The members of `e` on raw pairs `obs` (`[n, obs_dim]`), `act` (`[n, act_dim]`).
+fn diagnose(e: &Ensemble, obs: &[f32], act: &[f32], c: Option<f32>) -> Result<Diagnosis> {
+    let m = e.len();
+    let n = act.len() / e.act_dim();
+    anyhow::ensure!(n > 0, "no pairs to diagnose the members on");
     let mut reward = vec![0.0f32; n];
     let mut per = vec![0.0f32; n * m];
     e.evaluate(
@@ -195,8 +237,7 @@ fn diagnose_round(
         .map(|&k| k as f64 / n.max(1) as f64)
         .collect();
     let total = (n * m).max(1) as f64;
-    Ok(RoundDiagnosis {
-        round,
+    Ok(Diagnosis {
         rows: n,
         reward_mean: mean,
         reward_std: std,
@@ -218,11 +259,18 @@ fn plot(r: &MembersReport, path: &Path) -> Result<()> {
     let labels: Vec<String> = r
         .rounds
         .iter()
-        .map(|d| format!("round {} (floor share {:.2})", d.round, d.floor_share))
+        .map(|d| format!("round {} (floor share {:.2})", d.round, d.on.floor_share))
+        .chain(
+            r.expert
+                .iter()
+                .map(|d| format!("expert demos (floor share {:.2})", d.floor_share)),
+        )
         .collect();
     let series: Vec<Series> = r
         .rounds
         .iter()
+        .map(|d| &d.on)
+        .chain(r.expert.iter())
         .zip(&labels)
         .map(|(d, l)| Series {
             label: l,
