@@ -620,6 +620,28 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         expert["reward_mean"].as_f64() > r["rounds"][0]["reward_mean"].as_f64(),
         "{r}"
     );
+    // The same pairs' rewards as CSV: a header, then 2 rounds' rows.
+    let csv = dir.join("pairs.csv");
+    let (ok, out, err) = darl(&[
+        "ensemble",
+        "score",
+        ens.to_str().expect("utf8"),
+        "--run",
+        runs.join("darl-s0").to_str().expect("utf8"),
+        "--rounds",
+        "1,8",
+        "--rows",
+        "100",
+        "--out",
+        csv.to_str().expect("utf8"),
+    ]);
+    assert!(ok, "{err}");
+    let n = last_json(&out)["rows"].as_u64().expect("rows") as usize;
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].starts_with("round,reward,obs_0,") && lines[0].ends_with(",act_2"));
+    assert_eq!(lines.len(), n + 1);
+    assert!(n >= 100, "{n}");
     let logit = dir.join("logit.ensemble");
     let (ok, out, err) = darl(&[
         "ensemble",

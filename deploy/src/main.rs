@@ -393,6 +393,24 @@ enum EnsembleCommand {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// The reward of every pair of some recorded rounds of a run, as CSV (round,
+    /// reward, obs_*, act_*), for analyses outside.
+    Score {
+        /// The ensemble file.
+        file: PathBuf,
+        /// A run folder with run.mcap.
+        #[arg(long)]
+        run: PathBuf,
+        /// Rounds to read (1 = the first).
+        #[arg(long, value_delimiter = ',')]
+        rounds: Vec<u64>,
+        /// Pairs read per round.
+        #[arg(long, default_value_t = 2000)]
+        rows: usize,
+        /// The CSV file.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Subcommand)]
@@ -764,6 +782,19 @@ fn run(command: Command, command_line: String) -> Result<()> {
                     out,
                 },
             )?)
+        }
+        Command::Ensemble {
+            what:
+                EnsembleCommand::Score {
+                    file,
+                    run,
+                    rounds,
+                    rows,
+                    out,
+                },
+        } => {
+            let n = darl_deploy::members::score_csv(&file, &run, &rounds, rows, &out)?;
+            print_json(&serde_json::json!({ "rows": n, "out": out.display().to_string() }))
         }
         Command::Ensemble {
             what: EnsembleCommand::Info { file },

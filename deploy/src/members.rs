@@ -248,6 +248,50 @@ fn diagnose(e: &Ensemble, obs: &[f32], act: &[f32], c: Option<f32>) -> Result<Di
     })
 }
 
+/// `darl ensemble score`: the reward of every pair read from a run's recorded rounds,
+/// as CSV (`round, reward, obs_0.., act_0..`), for analyses outside (e.g. the reward
+/// against one observation feature). Returns the rows written.
+pub fn score_csv(
+    ensemble: &Path,
+    run: &Path,
+    rounds: &[u64],
+    rows: usize,
+    out: &Path,
+) -> Result<usize> {
+    use std::io::Write;
+    let e = Ensemble::load(ensemble).with_context(|| format!("reading {}", ensemble.display()))?;
+    let task: Task = e.task().parse().map_err(anyhow::Error::msg)?;
+    let b = Batches::read(&run.join("run.mcap"), task, rounds, rows)?;
+    let (od, ad) = (e.obs_dim(), e.act_dim());
+    let n = b.act.len() / ad;
+    let mut reward = vec![0.0f32; n];
+    e.rewards(&b.obs, &b.act, &mut reward)?;
+    let file = std::fs::File::create(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    let head: Vec<String> = ["round".to_string(), "reward".to_string()]
+        .into_iter()
+        .chain((0..od).map(|i| format!("obs_{i}")))
+        .chain((0..ad).map(|i| format!("act_{i}")))
+        .collect();
+    writeln!(w, "{}", head.join(","))?;
+    for (k, r) in b.ranges.iter().enumerate() {
+        for i in r.clone() {
+            let mut line = format!("{},{}", rounds[k], reward[i]);
+            for x in b.obs[i * od..(i + 1) * od]
+                .iter()
+                .chain(&b.act[i * ad..(i + 1) * ad])
+            {
+                line.push(',');
+                line.push_str(&x.to_string());
+            }
+            writeln!(w, "{line}")?;
+        }
+    }
+    w.flush()
+        .with_context(|| format!("writing {}", out.display()))?;
+    Ok(n)
+}
+
 fn mean_std(xs: &[f32]) -> (f64, f64) {
     let n = xs.len().max(1) as f64;
     let m = xs.iter().map(|&x| x as f64).sum::<f64>() / n;
