@@ -10,17 +10,19 @@
 #   g  a's ensemble, B = 200                                 (transfer)
 #   h  DARL, 100 iterations, GAIL-E's schedule g_steps 1, d_steps 1
 #   n  a's ensemble in the original robot (perturb none), B = 50: transfer or reward?
+#   i  DARL, 100 iterations, each discriminator update on all 5 batches of its
+#      iteration (--disc-data iteration) instead of the last one
 # Every transfer run also gets `darl ensemble members` on its rounds 1, 10, 25 and B,
 # with the expert demonstrations as a reference.
 # Resumes: a row whose JSON is in results/diagnosis/halfcheetah/runs is not redone;
 # a learned reward whose learn.json is there is not learned again. (a)'s rewards are
 # where `darl compare --budget paper` looks for them (runs/compare/halfcheetah-learn).
 # Usage: deploy/bench/diagnosis_halfcheetah.sh [path/to/darl] [seeds] [rows]
-#   e.g. deploy/bench/diagnosis_halfcheetah.sh runs/bin/darl 3 "a e f n b h c d g"
+#   e.g. deploy/bench/diagnosis_halfcheetah.sh runs/bin/darl 3 "a e f n b h i c d g"
 set -euo pipefail
 DARL=${1:-runs/bin/darl}
 SEEDS=${2:-3}
-ROWS=${3:-a e f n b h c d g}
+ROWS=${3:-a e f n b h i c d g}
 TASK=halfcheetah
 R=results/diagnosis/$TASK
 L=runs/compare/$TASK-learn
@@ -104,6 +106,8 @@ for seed in $(seq 0 $((SEEDS - 1))); do
          transfer g "$seed" "$a/reward.ensemble" 200 ;;
       n) learn "$a" "$seed" --algo darl --iterations 100
          transfer n "$seed" "$a/reward.ensemble" 50 none ;;
+      i) learn "$LD/i-iteration-s$seed" "$seed" --algo darl --iterations 100 --disc-data iteration
+         transfer i "$seed" "$LD/i-iteration-s$seed/reward.ensemble" 50 ;;
       h) learn "$LD/h-g1d1-s$seed" "$seed" --algo darl --iterations 100 --g-steps 1 --d-steps 1
          transfer h "$seed" "$LD/h-g1d1-s$seed/reward.ensemble" 50 ;;
       *) echo "unknown row $row" >&2; exit 2 ;;

@@ -20,6 +20,7 @@ ROWS = [
     ("f", "(a)'s members, Eq. 8-11 in logit space", f"{R}/runs/f-s*.json", None),
     ("g", "(a)'s ensemble, B = 200", f"{R}/runs/g-s*.json", None),
     ("h", "DARL, 100 iterations, g_steps 1, d_steps 1", f"{R}/runs/h-s*.json", f"{R}/learn/h-g1d1-s*.json"),
+    ("i", "DARL, 100 iterations, D updated on all 5 batches of its iteration", f"{R}/runs/i-s*.json", f"{R}/learn/i-iteration-s*.json"),
     ("n", "(a)'s ensemble, no perturbation (original robot)", f"{R}/runs/n-s*.json", None),
 ]
 

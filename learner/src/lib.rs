@@ -34,6 +34,6 @@ pub use error::LearnerError;
 pub use gae::gae;
 pub use ppo::{Ppo, PpoConfig, PpoState, PpoStats};
 pub use returns::{EpisodeReturns, RoundReturns};
-pub use reward_learner::{RewardConfig, RewardLearner, RewardStats};
+pub use reward_learner::{DiscData, RewardConfig, RewardLearner, RewardStats};
 pub use reward_overrides::RewardOverrides;
 pub use rollout::{Collector, CollectorState, EpisodeStats, Rollout};

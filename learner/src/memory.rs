@@ -68,6 +68,31 @@ impl Memory {
         }
     }
 
+    /// Appends the newest `n` rows (fewer if it holds fewer), oldest first, to the
+    /// three outputs.
+    pub fn newest_into(
+        &self,
+        n: usize,
+        obs: &mut Vec<f32>,
+        act: &mut Vec<f32>,
+        next_obs: &mut Vec<f32>,
+    ) {
+        let (od, ad, len) = (self.obs_dim, self.act_dim, self.len());
+        let n = n.min(len);
+        // Once full, row `head` is the oldest; before that, rows are in push order.
+        let end = if len < self.capacity {
+            len
+        } else {
+            self.head + len
+        };
+        for k in end - n..end {
+            let i = k % len;
+            obs.extend_from_slice(&self.obs[i * od..(i + 1) * od]);
+            act.extend_from_slice(&self.act[i * ad..(i + 1) * ad]);
+            next_obs.extend_from_slice(&self.next_obs[i * od..(i + 1) * od]);
+        }
+    }
+
     /// Appends `n` rows drawn uniformly (with replacement) to the three outputs.
     pub fn sample_into(
         &self,
@@ -94,6 +119,28 @@ impl Memory {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn newest_rows_come_oldest_first_before_and_after_wrapping() {
+        let mut m = Memory::new(1, 1, 3);
+        m.push(&[1.0, 2.0], &[10.0, 20.0], &[1.5, 2.5]);
+        let (mut o, mut a, mut n) = (Vec::new(), Vec::new(), Vec::new());
+        m.newest_into(5, &mut o, &mut a, &mut n);
+        assert_eq!(
+            (o, a, n),
+            (vec![1.0, 2.0], vec![10.0, 20.0], vec![1.5, 2.5])
+        );
+        m.push(&[3.0, 4.0], &[30.0, 40.0], &[3.5, 4.5]);
+        let (mut o, mut a, mut n) = (Vec::new(), Vec::new(), Vec::new());
+        m.newest_into(2, &mut o, &mut a, &mut n);
+        assert_eq!(
+            (o, a, n),
+            (vec![3.0, 4.0], vec![30.0, 40.0], vec![3.5, 4.5])
+        );
+        let mut all = Vec::new();
+        m.newest_into(3, &mut all, &mut Vec::new(), &mut Vec::new());
+        assert_eq!(all, vec![2.0, 3.0, 4.0]);
+    }
 
     #[test]
     fn keeps_the_newest_rows_once_full() {

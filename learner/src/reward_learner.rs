@@ -72,6 +72,44 @@ pub struct RewardConfig {
     /// Learner data behind `D_learner_i` in the exported ensemble (paper-silent).
     #[serde(default)]
     pub d_learner: LearnerData,
+    /// Learner rows of each discriminator update when `g_steps > 1` (paper-silent).
+    #[serde(default)]
+    pub disc_data: DiscData,
+}
+
+/// Which learner rows a discriminator update of Algorithm 2 trains on (line "Update
+/// ψ, φ by Eq. 7 with B^π and B^E", after `g_steps` batches). The paper does not say.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DiscData {
+    /// The last batch `B^π` (Algorithm 2 read literally; the other `g_steps − 1`
+    /// batches reach only `R`).
+    #[default]
+    Last,
+    /// All `g_steps` batches of the iteration (as the imitation library's GAIL trains
+    /// its discriminator on everything the generator collected that round), in the
+    /// same number of minibatch steps.
+    Iteration,
+}
+
+impl std::str::FromStr for DiscData {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "last" => Ok(Self::Last),
+            "iteration" => Ok(Self::Iteration),
+            _ => Err(format!("unknown disc data {s:?} (one of: last, iteration)")),
+        }
+    }
+}
+
+impl std::fmt::Display for DiscData {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Last => "last",
+            Self::Iteration => "iteration",
+        })
+    }
 }
 
 impl RewardConfig {
@@ -103,6 +141,7 @@ impl RewardConfig {
             keep_snapshots: false,
             ensemble_space: NormSpace::default(),
             d_learner: LearnerData::default(),
+            disc_data: DiscData::default(),
         })
     }
 
@@ -123,6 +162,14 @@ impl RewardConfig {
         }
         if self.eta > 0.0 && self.algo != Algo::Darl {
             return bad("only darl uses eta");
+        }
+        if self.disc_data == DiscData::Iteration
+            && (self.algo.uses_replay() || matches!(self.algo, Algo::AirlSa | Algo::AirlSo))
+        {
+            return bad(
+                "disc_data iteration is for the on-policy GAIL family and DARL (AIRL \
+                        needs each row's log π, the replay methods sample R)",
+            );
         }
         Ok(())
     }
@@ -622,6 +669,17 @@ impl RewardLearner {
                 .sample_into(n, &mut self.rng, &mut s.obs, &mut s.act, &mut s.next);
             s.done.resize(s.act.len() / ad, false);
             s.logp.resize(s.act.len() / ad, 0.0);
+        } else if self.config.disc_data == DiscData::Iteration && self.config.g_steps > 1 {
+            // Every batch of this iteration: the newest g_steps batches of R (their
+            // done flags and log π matter to AIRL only, which this mode refuses).
+            self.memory.newest_into(
+                self.config.g_steps * s.l_act.len() / ad,
+                &mut s.obs,
+                &mut s.act,
+                &mut s.next,
+            );
+            s.done.resize(s.act.len() / ad, false);
+            s.logp.resize(s.act.len() / ad, 0.0);
         } else {
             s.obs.extend_from_slice(&s.l_obs);
             s.act.extend_from_slice(&s.l_act);
@@ -878,6 +936,38 @@ mod tests {
             RewardForm::normalized(NormSpace::Logit, LearnerData::Buffer)
         );
         assert_eq!(e.anchor_pairs(), vec![(a.buffer.logit, a.expert.logit)]);
+    }
+
+    #[test]
+    fn disc_data_iteration_trains_on_every_batch_of_the_iteration() {
+        let task = Task::new(Robot::Hopper);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let agent = Agent::new(11, 3, &[8], -0.5, &mut rng).expect("agent");
+        let rows_of_update = |disc_data: DiscData| {
+            let mut rc = RewardConfig::paper(Algo::Darl, task).expect("config");
+            (rc.g_steps, rc.eta, rc.disc_data) = (3, 0.0, disc_data);
+            let mut rl = RewardLearner::new(rc, task, &demos(), 5).expect("learner");
+            let mut ro = Rollout::default();
+            ro.resize(4, 2, 11, 3);
+            let mut seen = Vec::new();
+            for round in 0..3 {
+                ro.obs.iter_mut().for_each(|v| *v = round as f32);
+                ro.next_obs.clone_from(&ro.obs);
+                rl.relabel(&mut ro).expect("relabel");
+                let done = rl.after_round(&ro, &agent).expect("round");
+                assert_eq!(done.is_some(), round == 2);
+            }
+            // η = 0: no transition step overwrote the update's rows.
+            for (r, &e) in rl.s.obs.chunks_exact(11).zip(&rl.s.is_expert) {
+                if !e && !seen.contains(&r[0].to_bits()) {
+                    seen.push(r[0].to_bits());
+                }
+            }
+            (rl.s.is_expert.iter().filter(|&&e| !e).count(), seen.len())
+        };
+        // Each batch is 8 rows of one distinct (normalized) state.
+        assert_eq!(rows_of_update(DiscData::Last), (8, 1));
+        assert_eq!(rows_of_update(DiscData::Iteration), (24, 3));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! η = 0, another g_steps/d_steps schedule, the paper-silent ensemble choices).
 
 use crate::error::LearnerError;
-use crate::reward_learner::RewardConfig;
+use crate::reward_learner::{DiscData, RewardConfig};
 use darl_reward::{LearnerData, NormSpace};
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +31,11 @@ pub struct RewardOverrides {
     #[arg(long)]
     #[serde(default)]
     pub d_learner: Option<LearnerData>,
+    /// Learner rows of each discriminator update: last (the last batch) or iteration
+    /// (all g_steps batches of the iteration).
+    #[arg(long)]
+    #[serde(default)]
+    pub disc_data: Option<DiscData>,
 }
 
 impl RewardOverrides {
@@ -56,6 +61,9 @@ impl RewardOverrides {
         if let Some(d) = self.d_learner {
             rc.d_learner = d;
         }
+        if let Some(d) = self.disc_data {
+            rc.disc_data = d;
+        }
         rc.validate()
     }
 
@@ -72,6 +80,7 @@ impl RewardOverrides {
         flag("d-steps", self.d_steps.map(|x| x.to_string()));
         flag("ensemble-space", self.ensemble_space.map(|x| x.to_string()));
         flag("d-learner", self.d_learner.map(|x| x.to_string()));
+        flag("disc-data", self.disc_data.map(|x| x.to_string()));
         v
     }
 }
@@ -97,6 +106,7 @@ mod tests {
             d_steps: Some(2),
             ensemble_space: Some(NormSpace::Logit),
             d_learner: Some(LearnerData::Buffer),
+            disc_data: Some(DiscData::Iteration),
         };
         let mut args = vec!["x".to_string()];
         args.extend(o.argv());
@@ -109,9 +119,17 @@ mod tests {
                 rc.g_steps,
                 rc.d_steps,
                 rc.ensemble_space,
-                rc.d_learner
+                rc.d_learner,
+                rc.disc_data
             ),
-            (0.0, 1, 2, NormSpace::Logit, LearnerData::Buffer)
+            (
+                0.0,
+                1,
+                2,
+                NormSpace::Logit,
+                LearnerData::Buffer,
+                DiscData::Iteration
+            )
         );
         assert!(
             RewardOverrides::default().is_empty() && RewardOverrides::default().argv().is_empty()
