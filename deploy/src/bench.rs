@@ -66,7 +66,7 @@ pub struct NnBench {
     pub gemm_gflops: f64,
 }
 
-/// Times a Hopper-sized policy step ([11] → 256 → 128 → [3]) at `batch` rows against a
+/// Times a Hopper-sized policy step (11 → 256 → 128 → 3) at `batch` rows against a
 /// large square GEMM, both single-threaded through `darl_nn::matmul`.
 pub fn nn(batch: usize, reps: usize) -> Result<NnBench> {
     use darl_nn::{Activation, Adam, Mlp, MlpCache};

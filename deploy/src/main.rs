@@ -1,5 +1,9 @@
 //! `darl`: the DARL-rs command line.
 
+// The doc comments below are clap's help text, where `<task>` and `<out>` are
+// placeholders for the user, not HTML.
+#![allow(rustdoc::invalid_html_tags)]
+
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use darl_deploy::{bench, demo, demos, eval, expert, launch, policy::PolicySpec, render, rollout};

@@ -54,7 +54,7 @@ pub struct LearnerArgs {
     #[arg(long)]
     pub demos: Option<PathBuf>,
     /// Keep every discriminator snapshot of a single-discriminator method in
-    /// <out>/snapshots.ensemble (for the policy-dependency analysis).
+    /// `<out>/snapshots.ensemble` (for the policy-dependency analysis).
     #[arg(long)]
     pub keep_snapshots: bool,
     /// Departures from the paper's reward-learning settings.
@@ -63,7 +63,7 @@ pub struct LearnerArgs {
     /// Train on the rewards of this reward-server service on the run's bus.
     #[arg(long, conflicts_with = "algo")]
     pub reward_service: Option<String>,
-    /// Resume from the checkpoint of this round in <out>/checkpoints.
+    /// Resume from the checkpoint of this round in `<out>/checkpoints`.
     #[arg(long)]
     pub resume_round: Option<u32>,
 }

@@ -1,7 +1,7 @@
 //! The learner's algorithms, free of any bus code so that they run in one process
 //! for tests and across processes for real.
 //!
-//! - [`gae`]: generalized advantage estimation.
+//! - [`mod@gae`]: generalized advantage estimation.
 //! - [`Ppo`]: the clipped-surrogate update (policy and value on two threads).
 //! - [`Collector`] / [`Rollout`]: in-process on-policy collection from a `VecEnv`.
 //! - [`Agent`] / [`PolicyFile`]: what is trained and what is saved.

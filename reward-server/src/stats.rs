@@ -20,7 +20,7 @@ pub struct Stats {
     next: usize,
 }
 
-/// A snapshot of [`Stats`] (published as JSON and printed at exit).
+/// A snapshot of the server's running statistics (published as JSON and printed at exit).
 #[derive(Debug, Clone, Serialize)]
 pub struct StatsReport {
     /// Requests received.

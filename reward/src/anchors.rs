@@ -147,7 +147,7 @@ mod tests {
         for d in [LearnerData::Batch, LearnerData::Buffer] {
             assert_eq!(d.to_string().parse::<LearnerData>(), Ok(d));
         }
-        let e = "prob".parse::<NormSpace>().unwrap_err();
+        let e = "prob".parse::<NormSpace>().expect_err("not a space");
         assert!(e.contains("probability, logit"), "{e}");
     }
 
