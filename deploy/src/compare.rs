@@ -230,10 +230,15 @@ impl CompareConfig {
     fn run_json(&self, method: &str, seed: u64) -> PathBuf {
         self.out.join("runs").join(format!("{method}-s{seed}.json"))
     }
+    /// `<algo>-i<iterations><departures>-s<seed>`: settings that differ from the
+    /// paper's are in the name (e.g. `darl-i100-eta0-s0`), so runs of other settings
+    /// are never taken for this one.
     fn learn_run(&self, algo: Algo, seed: u64) -> Result<PathBuf> {
-        Ok(self
-            .learn_dir
-            .join(format!("{algo}-i{}-s{seed}", self.learn_iterations(algo)?)))
+        Ok(self.learn_dir.join(format!(
+            "{algo}-i{}{}-s{seed}",
+            self.learn_iterations(algo)?,
+            self.reward_config(algo)?.departures(self.task)?
+        )))
     }
     fn reward_config(&self, algo: Algo) -> Result<darl_learner::RewardConfig> {
         let mut rc = darl_learner::RewardConfig::paper(algo, self.task)?;
@@ -397,8 +402,22 @@ fn ensure_learned(
     let dir = cfg.learn_run(algo, seed)?;
     let ens = dir.join("reward.ensemble");
     if dir.join("learn.json").exists() && ens.exists() {
-        let members = darl_reward::Ensemble::load(&ens)?.len();
-        return Ok((dir, members));
+        let e = darl_reward::Ensemble::load(&ens)?;
+        // The learner writes its reward config into the provenance: a run made with
+        // other settings (e.g. before a default changed) is refused, never reused.
+        let want = format!(
+            "reward config: {}",
+            serde_json::to_string(&cfg.reward_config(algo)?)?
+        );
+        let found = e.provenance().iter().find(|l| l.starts_with("reward config: "));
+        anyhow::ensure!(
+            found.is_none_or(|l| *l == want),
+            "{} was learned with {}, this comparison asks for {want}: move it away or \
+             give the comparison another --learn-dir",
+            ens.display(),
+            found.map_or("", |l| l.as_str())
+        );
+        return Ok((dir, e.len()));
     }
     let topo = crate::learn::topology(
         cfg.task,

@@ -145,6 +145,33 @@ impl RewardConfig {
         })
     }
 
+    /// A short name for how it departs from [`RewardConfig::paper`] on `task`
+    /// (`""` for none, else e.g. `"-eta0.1464-g1-d1"`): run folders of different
+    /// settings then never share a name.
+    pub fn departures(&self, task: Task) -> Result<String, LearnerError> {
+        let p = Self::paper(self.algo, task)?;
+        let mut t = String::new();
+        if self.eta != p.eta {
+            t += &format!("-eta{}", self.eta);
+        }
+        if self.g_steps != p.g_steps {
+            t += &format!("-g{}", self.g_steps);
+        }
+        if self.d_steps != p.d_steps {
+            t += &format!("-d{}", self.d_steps);
+        }
+        if self.disc_data != p.disc_data {
+            t += &format!("-disc{}", self.disc_data);
+        }
+        if self.ensemble_space != p.ensemble_space {
+            t += &format!("-{}", self.ensemble_space);
+        }
+        if self.d_learner != p.d_learner {
+            t += &format!("-dl{}", self.d_learner);
+        }
+        Ok(t)
+    }
+
     /// Checks the numbers (also done by [`RewardLearner::new`]).
     pub fn validate(&self) -> Result<(), LearnerError> {
         let bad = |w: &str| Err(LearnerError::Mismatch(format!("reward config: {w}")));
@@ -968,6 +995,16 @@ mod tests {
         // Each batch is 8 rows of one distinct (normalized) state.
         assert_eq!(rows_of_update(DiscData::Last), (8, 1));
         assert_eq!(rows_of_update(DiscData::Iteration), (24, 3));
+    }
+
+    #[test]
+    fn departures_name_every_setting_that_differs_from_the_paper() {
+        let task = Task::new(Robot::Hopper);
+        let mut rc = RewardConfig::paper(Algo::Darl, task).expect("config");
+        assert_eq!(rc.departures(task).expect("ok"), "");
+        (rc.eta, rc.g_steps, rc.disc_data) = (0.0, 1, DiscData::Iteration);
+        rc.d_learner = LearnerData::Buffer;
+        assert_eq!(rc.departures(task).expect("ok"), "-eta0-g1-disciteration-dlbuffer");
     }
 
     #[test]
