@@ -253,7 +253,18 @@ fn demo_runs_the_whole_story_learn_serve_transfer() {
         String::from_utf8_lossy(&o.stderr),
     );
     assert!(o.status.success(), "{err}");
-    let v = last_json(&out);
+    // For a person: a line per stage, a summary naming the files to open; the JSON
+    // in the run folder.
+    for k in 1..=6 {
+        assert!(err.contains(&format!("[{k}/6] ")), "stage {k}: {err}");
+    }
+    assert!(
+        out.contains("reward consistency") && out.contains("learning_curve.png"),
+        "{out}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("json"))
+            .expect("summary.json");
     assert!(
         v["gravity_length_correlation"].as_f64().expect("corr") < -0.5,
         "{v}"

@@ -409,7 +409,10 @@ fn ensure_learned(
             "reward config: {}",
             serde_json::to_string(&cfg.reward_config(algo)?)?
         );
-        let found = e.provenance().iter().find(|l| l.starts_with("reward config: "));
+        let found = e
+            .provenance()
+            .iter()
+            .find(|l| l.starts_with("reward config: "));
         anyhow::ensure!(
             found.is_none_or(|l| *l == want),
             "{} was learned with {}, this comparison asks for {want}: move it away or \

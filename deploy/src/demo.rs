@@ -7,6 +7,10 @@
 //! bus: learn a DARL reward from the shipped demonstrations, serve it, train a fresh
 //! policy on it in the gravity transfer task next to one trained on the true reward,
 //! and report the reward consistency. Everything goes to the run folder.
+//!
+//! A person at the terminal sees one line per stage on stderr as it starts and a
+//! short summary at the end (the numbers, the files to open); the JSON goes to
+//! `<out>/summary.json` (and to stdout instead of the summary with `--json`).
 
 use crate::policy::PolicySpec;
 use crate::transfer::{self, RewardSource, TransferConfig};
@@ -63,9 +67,22 @@ pub struct DemoSummary {
     pub files: Vec<String>,
 }
 
-/// Runs the demo for `task` into `out`.
+/// The stages, for the progress lines.
+const STAGES: usize = 6;
+
+fn stage(k: usize, what: &str) {
+    eprintln!("[{k}/{STAGES}] {what}");
+}
+
+/// Runs the demo for `task` into `out`; writes `summary.json` there.
 pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    stage(
+        1,
+        &format!(
+            "{task}: the 20-env gravity transfer task of seed {seed}, zero-torque episodes in each env"
+        ),
+    );
     let transfer = TransferTask::new(
         task,
         Perturb {
@@ -107,6 +124,7 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
     let plot = out.join("fall_length_vs_gravity.png");
     plot_lengths(task, &results, &plot)?;
     push(plot);
+    stage(2, "drawing the robot and timing the vector env");
     let picture = out.join("robot.png");
     render::render(task, seed, 120, &PolicySpec::Random, &picture)?;
     push(picture);
@@ -132,6 +150,10 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
         Default::default(),
     )?;
     let learn_dir = out.join("learn");
+    stage(
+        3,
+        "learning a DARL reward from the shipped demonstrations (recorder, learner, 2 actors on the bus)",
+    );
     let learned = crate::learn::run(&learn_topo, &learn_dir, false)?;
     push(learn_dir.join("learning_curve.png"));
     let tiny = |reward| {
@@ -141,7 +163,15 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
         c
     };
     let ens = RewardSource::Ensemble(learn_dir.join("reward.ensemble"));
+    stage(
+        4,
+        &format!(
+            "serving it ({} members) and training a fresh policy on it in the 20 gravity envs",
+            learned.members
+        ),
+    );
     let darl = transfer::run(&tiny(ens), &out.join("transfer-darl"), false)?;
+    stage(5, "the same fresh policy on the true reward (the oracle)");
     let oracle = transfer::run(
         &tiny(RewardSource::True),
         &out.join("transfer-oracle"),
@@ -158,7 +188,10 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
     };
     let xs: Vec<f64> = results.iter().map(|r| r.gravity_scale as f64).collect();
     let ys: Vec<f64> = results.iter().map(|r| r.mean_length).collect();
-    Ok(DemoSummary {
+    stage(6, "writing the summary");
+    let summary_file = out.join("summary.json");
+    push(summary_file.clone());
+    let s = DemoSummary {
         task: task.name().into(),
         out: out.display().to_string(),
         gravity_length_correlation: correlation(&xs, &ys),
@@ -171,7 +204,39 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
         oracle_final_return: oracle.final_return,
         oracle_returns: ends(&oracle),
         files,
-    })
+    };
+    crate::write_json(&summary_file, &s)?;
+    Ok(s)
+}
+
+impl DemoSummary {
+    /// A few lines for a person: what ran, the numbers, the files to open.
+    pub fn human(&self) -> String {
+        let f = |x: Option<f64>| x.map_or("n/a".into(), |v| format!("{v:.0}"));
+        let rc = self.transfer_rc.map_or("n/a".into(), |v| format!("{v:.2}"));
+        format!(
+            "DARL-rs demo on {task} (tiny scale, about a minute of training in all):\n\
+             - zero-torque robots fall sooner under stronger gravity: correlation {corr:.2} over the 20 envs\n\
+             - vector env: {sps:.0} env steps/s\n\
+             - learned a DARL reward with {m} members; its learning policy's true return {lp}\n\
+             - fresh policy on the served reward: true return {t0} -> {t1}, final {tf:.0}, reward consistency {rc}\n\
+             - fresh policy on the true reward: {o0} -> {o1}, final {of:.0}\n\
+             Open: {out}/fall_length_vs_gravity.png, {out}/robot.png, {out}/transfer-darl/learning_curve.png\n\
+             All numbers: {out}/summary.json. Full size: darl learn, darl transfer, darl compare (README).",
+            task = self.task,
+            corr = self.gravity_length_correlation,
+            sps = self.steps_per_sec,
+            m = self.learned_members,
+            lp = f(self.learned_policy_return),
+            t0 = f(self.transfer_returns.0),
+            t1 = f(self.transfer_returns.1),
+            tf = self.transfer_final_return,
+            o0 = f(self.oracle_returns.0),
+            o1 = f(self.oracle_returns.1),
+            of = self.oracle_final_return,
+            out = self.out,
+        )
+    }
 }
 
 /// Pearson correlation (0 when either side is constant).

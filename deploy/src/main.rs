@@ -25,8 +25,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// The main job on defaults: today, the robots in a 20-env gravity transfer task
-    /// (fall-time plot, picture, throughput) written to a run folder.
+    /// The main job on defaults, at tiny scale: the 20-env gravity transfer task, then
+    /// learn a DARL reward from the shipped demonstrations, serve it, train a fresh
+    /// policy on it and on the true reward; a summary and the files to open.
     Demo {
         #[arg(long, default_value = "hopper")]
         task: Task,
@@ -35,6 +36,10 @@ enum Command {
         /// Run folder.
         #[arg(long, default_value = "runs/demo")]
         out: PathBuf,
+        /// Print the JSON summary (also in <out>/summary.json) instead of the
+        /// summary for people.
+        #[arg(long)]
+        json: bool,
     },
     /// Run episodes of a policy (zero, random or a policy file); the last line is a JSON summary.
     Rollout {
@@ -499,7 +504,20 @@ fn run(command: Command, command_line: String) -> Result<()> {
         | Command::Serve(_) => {
             anyhow::bail!("role commands are dispatched in main")
         }
-        Command::Demo { task, seed, out } => print_json(&demo::run(task, seed, &out)?),
+        Command::Demo {
+            task,
+            seed,
+            out,
+            json,
+        } => {
+            let s = demo::run(task, seed, &out)?;
+            if json {
+                print_json(&s)
+            } else {
+                println!("{}", s.human());
+                Ok(())
+            }
+        }
         Command::Rollout {
             task,
             policy,

@@ -1004,7 +1004,10 @@ mod tests {
         assert_eq!(rc.departures(task).expect("ok"), "");
         (rc.eta, rc.g_steps, rc.disc_data) = (0.0, 1, DiscData::Iteration);
         rc.d_learner = LearnerData::Buffer;
-        assert_eq!(rc.departures(task).expect("ok"), "-eta0-g1-disciteration-dlbuffer");
+        assert_eq!(
+            rc.departures(task).expect("ok"),
+            "-eta0-g1-disciteration-dlbuffer"
+        );
     }
 
     #[test]
