@@ -215,7 +215,7 @@ impl DemoSummary {
         let f = |x: Option<f64>| x.map_or("n/a".into(), |v| format!("{v:.0}"));
         let rc = self.transfer_rc.map_or("n/a".into(), |v| format!("{v:.2}"));
         format!(
-            "DARL-rs demo on {task} (tiny scale, about a minute of training in all):\n\
+            "DARL-rs demo on {task} (tiny scale: 1,000-sample rounds, a few rounds per stage):\n\
              - zero-torque robots fall sooner under stronger gravity: correlation {corr:.2} over the 20 envs\n\
              - vector env: {sps:.0} env steps/s\n\
              - learned a DARL reward with {m} members; its learning policy's true return {lp}\n\
