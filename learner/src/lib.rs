@@ -1,5 +1,9 @@
-//! The learner's algorithms, free of any bus code so that they run in one process
-//! for tests and across processes for real.
+//! The learner: its algorithms, which hold no bus code so that they run in one
+//! process for tests and across processes for real, and the learner process's bus
+//! side in three modules of their own ([`worker`]: the round loop over iceoryx2
+//! ports; [`wire`]: policy and trajectory payloads; [`cli`]: the process's
+//! arguments and `main`). Nothing outside those three touches the bus (the error
+//! type only wraps its errors).
 //!
 //! - [`mod@gae`]: generalized advantage estimation.
 //! - [`Ppo`]: the clipped-surrogate update (policy and value on two threads).
@@ -10,6 +14,7 @@
 //!   [`algo`] names the methods, [`memory`] is the buffer `R`.
 //! - [`returns`]: whole-episode returns under the true and the trained-on reward.
 //! - [`checkpoint`]: learner and actor checkpoints of bus runs, for exact resume.
+//! - [`reward_overrides`]: departures from the paper's reward-learning settings.
 
 pub mod agent;
 pub mod algo;
