@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The HalfCheetah gravity-transfer diagnosis (results/diagnosis/halfcheetah/): which
 # factor moves DARL's reward consistency. Rows (issue 14):
+# DARL rows use the paper's eta = 0.02 explicitly (the default became row d's).
 #   a  DARL, the paper's 100 iterations                      (learn + B=50 transfer)
 #   b  GAIL-E, 20 iterations                                 (learn + transfer)
 #   c  DARL, 100 iterations, eta = 0                         (learn + transfer)
@@ -85,7 +86,7 @@ for seed in $(seq 0 $((SEEDS - 1))); do
   for row in $ROWS; do
     a=$L/darl-i100-s$seed
     case $row in
-      a) learn "$a" "$seed" --algo darl --iterations 100
+      a) learn "$a" "$seed" --algo darl --iterations 100 --eta 0.02
          transfer a "$seed" "$a/reward.ensemble" 50 ;;
       b) learn "$L/gail-e-i20-s$seed" "$seed" --algo gail-e --iterations 20
          transfer b "$seed" "$L/gail-e-i20-s$seed/reward.ensemble" 50 ;;
@@ -94,21 +95,21 @@ for seed in $(seq 0 $((SEEDS - 1))); do
       d) eta=$(eta_d)
          learn "$LD/d-eta$eta-s$seed" "$seed" --algo darl --iterations 100 --eta "$eta"
          transfer d "$seed" "$LD/d-eta$eta-s$seed/reward.ensemble" 50 ;;
-      e) learn "$a" "$seed" --algo darl --iterations 100
+      e) learn "$a" "$seed" --algo darl --iterations 100 --eta 0.02
          "$DARL" ensemble reform "$a/reward.ensemble" --d-learner buffer \
            --out "$a/reward-buffer.ensemble" > /dev/null
          transfer e "$seed" "$a/reward-buffer.ensemble" 50 ;;
-      f) learn "$a" "$seed" --algo darl --iterations 100
+      f) learn "$a" "$seed" --algo darl --iterations 100 --eta 0.02
          "$DARL" ensemble reform "$a/reward.ensemble" --space logit \
            --out "$a/reward-logit.ensemble" > /dev/null
          transfer f "$seed" "$a/reward-logit.ensemble" 50 ;;
-      g) learn "$a" "$seed" --algo darl --iterations 100
+      g) learn "$a" "$seed" --algo darl --iterations 100 --eta 0.02
          transfer g "$seed" "$a/reward.ensemble" 200 ;;
-      n) learn "$a" "$seed" --algo darl --iterations 100
+      n) learn "$a" "$seed" --algo darl --iterations 100 --eta 0.02
          transfer n "$seed" "$a/reward.ensemble" 50 none ;;
-      i) learn "$LD/i-iteration-s$seed" "$seed" --algo darl --iterations 100 --disc-data iteration
+      i) learn "$LD/i-iteration-s$seed" "$seed" --algo darl --iterations 100 --eta 0.02 --disc-data iteration
          transfer i "$seed" "$LD/i-iteration-s$seed/reward.ensemble" 50 ;;
-      h) learn "$LD/h-g1d1-s$seed" "$seed" --algo darl --iterations 100 --g-steps 1 --d-steps 1
+      h) learn "$LD/h-g1d1-s$seed" "$seed" --algo darl --iterations 100 --eta 0.02 --g-steps 1 --d-steps 1
          transfer h "$seed" "$LD/h-g1d1-s$seed/reward.ensemble" 50 ;;
       *) echo "unknown row $row" >&2; exit 2 ;;
     esac

@@ -17,11 +17,18 @@ case $BUDGET in
   equal-steps) B=50; RES=results/transfer/equal-steps ;;
   *) echo "BUDGET must be paper or equal-steps" >&2; exit 2 ;;
 esac
+# The equal-steps comparisons were made with the paper's eta (then the default);
+# DARL's default eta in HalfCheetah is 0.1464 since (src: learner/src/eta.rs).
+eta_flag() {
+  if [ "$BUDGET" = equal-steps ]; then
+    case $1 in hopper) echo "--eta 0.2" ;; halfcheetah) echo "--eta 0.02" ;; esac
+  fi
+}
 for n in $(seq 1 "$SEEDS"); do
   for task in hopper halfcheetah; do
     for perturb in gravity dof_damping; do
       nice -n 10 "$DARL" compare --task "$task" --perturb "$perturb" --algos darl,gail,gail-e,airl-so \
-        --seeds "$n" --scale small --budget "$BUDGET" --transfer-rounds "$B" --quiet \
+        --seeds "$n" --scale small --budget "$BUDGET" --transfer-rounds "$B" $(eta_flag "$task") --quiet \
         --out "$RES/$task-$perturb" \
         --learn-dir "runs/compare/$task-learn" --runs-dir "runs/compare/$task-$perturb-$BUDGET-b$B"
     done

@@ -240,9 +240,17 @@ impl CompareConfig {
             self.reward_config(algo)?.departures(self.task)?
         )))
     }
+    /// The overrides that apply to `algo`: η is DARL's alone.
+    fn overrides_for(&self, algo: Algo) -> darl_learner::RewardOverrides {
+        let mut o = self.overrides.clone();
+        if algo != Algo::Darl {
+            o.eta = None;
+        }
+        o
+    }
     fn reward_config(&self, algo: Algo) -> Result<darl_learner::RewardConfig> {
-        let mut rc = darl_learner::RewardConfig::paper(algo, self.task)?;
-        self.overrides.apply(&mut rc)?;
+        let mut rc = darl_learner::RewardConfig::defaults(algo, self.task)?;
+        self.overrides_for(algo).apply(&mut rc)?;
         Ok(rc)
     }
     fn learn_iterations(&self, algo: Algo) -> Result<u32> {
@@ -429,7 +437,7 @@ fn ensure_learned(
         Some(cfg.learn_iterations(algo)?),
         seed,
         cfg.demos.clone(),
-        cfg.overrides.clone(),
+        cfg.overrides_for(algo),
     )?;
     let s = crate::learn::run(&topo, &dir, progress)
         .with_context(|| format!("learning the {algo} reward, seed {seed}"))?;

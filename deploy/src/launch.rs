@@ -165,7 +165,7 @@ impl Topology {
             (Some(_), None) => bail!("algo {:?} needs demos", self.algo),
             (Some(a), Some(d)) => {
                 let algo: darl_learner::Algo = a.parse().map_err(anyhow::Error::msg)?;
-                let mut rc = darl_learner::RewardConfig::paper(algo, self.task)?;
+                let mut rc = darl_learner::RewardConfig::defaults(algo, self.task)?;
                 self.reward_options.apply(&mut rc)?;
                 let demos = darl_learner::expert::Demos::load(d)
                     .with_context(|| format!("loading demos {}", d.display()))?;

@@ -49,7 +49,7 @@ pub fn topology(
     demos: PathBuf,
     overrides: darl_learner::RewardOverrides,
 ) -> Result<Topology> {
-    let mut rc = RewardConfig::paper(algo, task)?;
+    let mut rc = RewardConfig::defaults(algo, task)?;
     overrides.apply(&mut rc)?;
     let actors = 2;
     let (envs, steps, paper_iters) = scale.shape(actors);

@@ -250,7 +250,8 @@ enum Command {
         /// tiny 8, small 50, paper 1000).
         #[arg(long)]
         transfer_rounds: Option<u32>,
-        /// Departures from the paper's reward-learning settings, for every method.
+        /// Departures from the default reward-learning settings, for every method
+        /// (η for DARL only).
         #[command(flatten)]
         overrides: darl_learner::RewardOverrides,
         /// Demonstrations (default data/experts/<task>/demos.bin).

@@ -132,7 +132,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
                 let path = a.demos.as_ref().context("--algo needs --demos")?;
                 let demos = crate::expert::Demos::load(path)
                     .with_context(|| format!("loading demos {}", path.display()))?;
-                let mut rc = crate::RewardConfig::paper(*algo, a.task)?;
+                let mut rc = crate::RewardConfig::defaults(*algo, a.task)?;
                 rc.keep_snapshots = a.keep_snapshots;
                 a.overrides.apply(&mut rc)?;
                 Some(crate::RewardLearner::new(rc, a.task, &demos, a.seed)?)

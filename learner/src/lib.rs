@@ -21,6 +21,7 @@ pub mod algo;
 pub mod checkpoint;
 pub mod cli;
 pub mod error;
+pub mod eta;
 pub mod expert;
 pub mod gae;
 pub mod memory;

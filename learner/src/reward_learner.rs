@@ -36,7 +36,8 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-/// The knobs of reward learning; [`RewardConfig::paper`] fills them from the paper's tables.
+/// The knobs of reward learning; [`RewardConfig::paper`] fills them from the paper's
+/// tables, [`RewardConfig::defaults`] with the house's departures from them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RewardConfig {
@@ -143,6 +144,19 @@ impl RewardConfig {
             d_learner: LearnerData::default(),
             disc_data: DiscData::default(),
         })
+    }
+
+    /// The house defaults of `algo` on `task`: the paper's settings but for DARL's η,
+    /// which keeps the paper's `η × transition loss` in our normalized state space
+    /// where we have measured our loss ([`crate::eta`]).
+    pub fn defaults(algo: Algo, task: Task) -> Result<Self, LearnerError> {
+        let mut c = Self::paper(algo, task)?;
+        if algo == Algo::Darl
+            && let Some(eta) = crate::eta::default_eta(task.name())
+        {
+            c.eta = eta;
+        }
+        Ok(c)
     }
 
     /// A short name for how it departs from [`RewardConfig::paper`] on `task`

@@ -1,4 +1,4 @@
-//! Departures from the paper's reward-learning settings, as one set of options shared
+//! Departures from the default reward-learning settings, as one set of options shared
 //! by the learner's command line and the launcher's topology (ablations such as
 //! η = 0, another g_steps/d_steps schedule, the paper-silent ensemble choices).
 
@@ -7,11 +7,13 @@ use crate::reward_learner::{DiscData, RewardConfig};
 use darl_reward::{LearnerData, NormSpace};
 use serde::{Deserialize, Serialize};
 
-/// What differs from [`RewardConfig::paper`]; every field left out keeps the paper's.
+/// What differs from [`RewardConfig::defaults`]; every field left out keeps its value.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, clap::Args)]
 #[serde(deny_unknown_fields)]
 pub struct RewardOverrides {
-    /// DARL's MI-loss weight η instead of the paper's (0: the ablation without it).
+    /// DARL's MI-loss weight η instead of the default (the paper's, kept at the
+    /// paper's η × transition loss in our state space where measured: HalfCheetah
+    /// 0.1464 for the paper's 0.02; 0: the ablation without it).
     #[arg(long)]
     #[serde(default)]
     pub eta: Option<f32>,

@@ -74,6 +74,25 @@ pub fn eta(task: &str) -> Option<f32> {
     })
 }
 
+/// The average transition loss `‖s' − s̃'‖² / Dim(s)` per task, raw state units
+/// (the table "Values of η and the corresponding average transition loss"; the paper
+/// finds `η × loss` nearly constant across tasks, 0.1-0.44). `None` for a task the
+/// table does not list (Humanoid).
+pub fn transition_loss(task: &str) -> Option<f32> {
+    Some(match task.to_ascii_lowercase().as_str() {
+        "ant" => 0.357,
+        "energylim-ant" => 0.282,
+        "disable-ant" => 0.389,
+        "halfcheetah" => 16.415,
+        "hopper" => 1.678,
+        "walker2d" => 4.410,
+        "energylim-halfcheetah" => 5.105,
+        "energylim-hopper" => 1.318,
+        "energylim-walker2d" => 4.399,
+        _ => return None,
+    })
+}
+
 /// Policy updates per iteration (table "g_steps and d_steps"): 10 for every method on
 /// Humanoid and for DARL on energy-limited tasks, 5 for DARL elsewhere, 2 for the other
 /// methods on energy-limited tasks, else 1. Every method but `darl` counts as one of

@@ -1,0 +1,82 @@
+//! DARL's MI weight η in our state space.
+//!
+//! The paper tunes η per task against its transition loss `‖s' − s̃'‖² / Dim(s)` in
+//! raw state units, and finds `η × loss` nearly constant across tasks (0.1-0.44).
+//! Our transition net predicts *normalized* next states (expert statistics), so its
+//! loss is O(1) whatever the task, and with `q`'s log-variance bounded by a tanh the
+//! vCLUB term's scale follows the loss: the paper's η is then too weak where its raw
+//! loss was large. In HalfCheetah (paper loss 16.4, ours 2.24) the paper's η = 0.02
+//! let the vCLUB estimate grow to 8-11 nats during learning; the fresh policy on the
+//! learned reward ran backwards in 2 of 2 seeds checked (results/diagnosis/halfcheetah,
+//! rows a and d), and η = 0.02 × 16.415 / 2.24 held it near 0-1 nats and transferred.
+//!
+//! So DARL's default η keeps the paper's `η × loss` product in our space: the paper's
+//! η × its loss / our measured loss, where we have measured it; elsewhere the
+//! paper's η.
+
+use darl_reward::paper;
+
+/// Our mean transition loss per iteration (`transition_mse` of the learner's
+/// metrics: `‖s' − μ(z)‖² / dim` on normalized states) in a paper-budget DARL run
+/// with the paper's η, where measured. HalfCheetah: seed 0 of
+/// results/diagnosis/halfcheetah row a (`darl learn --task halfcheetah --algo darl
+/// --iterations 100 --seed 0`, mean over its 100 iterations: 2.24).
+pub fn measured_transition_loss(task: &str) -> Option<f32> {
+    match task.to_ascii_lowercase().as_str() {
+        "halfcheetah" => Some(2.2424),
+        _ => None,
+    }
+}
+
+/// DARL's default η on `task`: the paper's `η × loss` over our loss where measured,
+/// else the paper's η (`None` when the paper gives none).
+pub fn default_eta(task: &str) -> Option<f32> {
+    let eta = paper::eta(task)?;
+    Some(
+        match (paper::transition_loss(task), measured_transition_loss(task)) {
+            (Some(theirs), Some(ours)) => round4(eta * theirs / ours),
+            _ => eta,
+        },
+    )
+}
+
+/// Four significant digits, so the default prints as it was tested (0.1464).
+fn round4(x: f32) -> f32 {
+    let e = 10f32.powi(3 - x.abs().log10().floor() as i32);
+    (x * e).round() / e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halfcheetah_gets_the_paper_product_over_our_loss_others_the_paper_eta() {
+        // The η of row d of the diagnosis, where it was tested.
+        let hc = default_eta("halfcheetah").expect("eta");
+        assert_eq!(hc, 0.1464);
+        assert_ne!(Some(hc), paper::eta("halfcheetah"));
+        assert_eq!(default_eta("hopper"), paper::eta("hopper"));
+        assert_eq!(default_eta("humanoid"), paper::eta("humanoid"));
+        assert_eq!(default_eta("nope"), None);
+        assert_eq!(round4(0.146_408_4), 0.1464);
+    }
+
+    #[test]
+    fn the_house_defaults_depart_from_the_paper_only_in_darls_halfcheetah_eta() {
+        use crate::{Algo, RewardConfig};
+        use darl_sim::{Robot, Task};
+        let hc = Task::new(Robot::HalfCheetah);
+        let d = RewardConfig::defaults(Algo::Darl, hc).expect("defaults");
+        let p = RewardConfig::paper(Algo::Darl, hc).expect("paper");
+        assert_eq!((d.eta, p.eta), (0.1464, 0.02));
+        assert_eq!(d.departures(hc).expect("ok"), "-eta0.1464");
+        let hopper = Task::new(Robot::Hopper);
+        for (algo, task) in [(Algo::Darl, hopper), (Algo::GailE, hc), (Algo::Gail, hc)] {
+            assert_eq!(
+                RewardConfig::defaults(algo, task).expect("defaults"),
+                RewardConfig::paper(algo, task).expect("paper")
+            );
+        }
+    }
+}
