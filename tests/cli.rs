@@ -653,6 +653,40 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     assert!(lines[0].starts_with("round,reward,obs_0,") && lines[0].ends_with(",act_2"));
     assert_eq!(lines.len(), n + 1);
     assert!(n >= 100, "{n}");
+    // Two rewards on the same pairs, per bin of Hopper's height (feature 0): the
+    // same ensemble twice gives the same curve, and every pair lands in a bin.
+    let label = |l: &str| format!("{l}={}", ens.display());
+    let (ok, out, err) = darl(&[
+        "ensemble",
+        "by-feature",
+        "--reward",
+        &label("a"),
+        "--reward",
+        &label("b"),
+        "--data",
+        &format!("{}:1,8", runs.join("darl-s0").display()),
+        "--rows",
+        "100",
+        "--feature",
+        "0",
+        "--bin-width",
+        "0.1",
+        "--min-pairs",
+        "1",
+        "--out",
+        dir.join("by_height").to_str().expect("utf8"),
+    ]);
+    assert!(ok, "{err}");
+    let c = last_json(&out);
+    assert_eq!(c[0]["bins"], c[1]["bins"]);
+    let pairs: u64 = c[0]["bins"]
+        .as_array()
+        .expect("bins")
+        .iter()
+        .map(|b| b[2].as_u64().expect("n"))
+        .sum();
+    assert_eq!(pairs as usize, n, "{c}");
+    assert!(dir.join("by_height.png").exists());
     let logit = dir.join("logit.ensemble");
     let (ok, out, err) = darl(&[
         "ensemble",

@@ -403,6 +403,34 @@ enum EnsembleCommand {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Several rewards on the same recorded pairs, averaged per bin of one observation
+    /// feature (e.g. HalfCheetah's forward velocity, 8); JSON and PNG at --out.
+    ByFeature {
+        /// label=path of each ensemble.
+        #[arg(long = "reward", value_parser = parse_labelled, required = true)]
+        rewards: Vec<(String, PathBuf)>,
+        /// run-folder:round,round,... to read pairs from (repeatable).
+        #[arg(long = "data", value_parser = parse_data, required = true)]
+        data: Vec<(PathBuf, Vec<u64>)>,
+        /// Pairs read per round.
+        #[arg(long, default_value_t = 2000)]
+        rows: usize,
+        /// The observation feature.
+        #[arg(long)]
+        feature: usize,
+        /// Its name on the plot.
+        #[arg(long)]
+        feature_name: Option<String>,
+        /// Bin width in the feature's raw units.
+        #[arg(long, default_value_t = 1.0)]
+        bin_width: f64,
+        /// Fewest pairs a bin needs to be shown.
+        #[arg(long, default_value_t = 20)]
+        min_pairs: usize,
+        /// Output path without extension (.json and .png are written).
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// The reward of every pair of some recorded rounds of a run, as CSV (round,
     /// reward, obs_*, act_*), for analyses outside.
     Score {
@@ -820,6 +848,30 @@ fn run(command: Command, command_line: String) -> Result<()> {
             print_json(&serde_json::json!({ "rows": n, "out": out.display().to_string() }))
         }
         Command::Ensemble {
+            what:
+                EnsembleCommand::ByFeature {
+                    rewards,
+                    data,
+                    rows,
+                    feature,
+                    feature_name,
+                    bin_width,
+                    min_pairs,
+                    out,
+                },
+        } => print_json(&darl_deploy::members::by_feature(
+            &darl_deploy::members::ByFeatureConfig {
+                ensembles: rewards,
+                data,
+                rows,
+                feature,
+                feature_name,
+                bin_width,
+                min_pairs,
+                out,
+            },
+        )?),
+        Command::Ensemble {
             what: EnsembleCommand::Info { file },
         } => {
             let e = darl_reward::Ensemble::load(&file)
@@ -938,4 +990,27 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `label=path`.
+fn parse_labelled(s: &str) -> Result<(String, PathBuf), String> {
+    let (l, p) = s
+        .split_once('=')
+        .ok_or_else(|| format!("{s:?}: expected label=path"))?;
+    Ok((l.to_string(), PathBuf::from(p)))
+}
+
+/// `run-folder:1,10,25`.
+fn parse_data(s: &str) -> Result<(PathBuf, Vec<u64>), String> {
+    let (run, rounds) = s
+        .rsplit_once(':')
+        .ok_or_else(|| format!("{s:?}: expected run-folder:round,round,..."))?;
+    let rounds = rounds
+        .split(',')
+        .map(|r| {
+            r.parse::<u64>()
+                .map_err(|e| format!("{s:?}: round {r:?}: {e}"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((PathBuf::from(run), rounds))
 }

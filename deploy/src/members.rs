@@ -292,6 +292,99 @@ pub fn score_csv(
     Ok(n)
 }
 
+/// `darl ensemble by-feature`: several rewards on the same recorded pairs, each
+/// pair's reward averaged per bin of one observation feature (e.g. HalfCheetah's
+/// forward velocity, feature 8): does a learned reward order what the true one
+/// orders? Writes `<out>.json` and `<out>.png`.
+#[derive(Debug, Clone)]
+pub struct ByFeatureConfig {
+    /// The rewards, with their labels.
+    pub ensembles: Vec<(String, PathBuf)>,
+    /// Run folders with the rounds to read from each (`run.mcap` inside).
+    pub data: Vec<(PathBuf, Vec<u64>)>,
+    /// Pairs read per round.
+    pub rows: usize,
+    /// The observation feature.
+    pub feature: usize,
+    /// Its name on the plot (default "observation <feature>").
+    pub feature_name: Option<String>,
+    /// Bin width in the feature's raw units.
+    pub bin_width: f64,
+    /// Fewest pairs a bin needs to be shown.
+    pub min_pairs: usize,
+    /// Output path without extension.
+    pub out: PathBuf,
+}
+
+/// One reward's mean per bin.
+#[derive(Debug, Clone, Serialize)]
+pub struct FeatureCurve {
+    /// Its label.
+    pub label: String,
+    /// `(bin centre, mean reward, pairs)`.
+    pub bins: Vec<(f64, f64, usize)>,
+}
+
+/// Runs it.
+pub fn by_feature(cfg: &ByFeatureConfig) -> Result<Vec<FeatureCurve>> {
+    anyhow::ensure!(!cfg.ensembles.is_empty(), "name at least one ensemble");
+    anyhow::ensure!(cfg.bin_width > 0.0, "--bin-width must be positive");
+    let first = Ensemble::load(&cfg.ensembles[0].1)
+        .with_context(|| format!("reading {}", cfg.ensembles[0].1.display()))?;
+    let task: Task = first.task().parse().map_err(anyhow::Error::msg)?;
+    let (od, ad) = (task.obs_dim(), task.act_dim());
+    anyhow::ensure!(cfg.feature < od, "{task} has {od} observation features");
+    let (mut obs, mut act) = (Vec::new(), Vec::new());
+    for (run, rounds) in &cfg.data {
+        let b = Batches::read(&run.join("run.mcap"), task, rounds, cfg.rows)?;
+        obs.extend(b.obs);
+        act.extend(b.act);
+    }
+    let n = act.len() / ad;
+    let bin = |i: usize| (obs[i * od + cfg.feature] as f64 / cfg.bin_width).round() as i64;
+    let mut curves = Vec::new();
+    for (label, path) in &cfg.ensembles {
+        let e = Ensemble::load_for(path, task.name(), od, ad)
+            .with_context(|| format!("reading {}", path.display()))?;
+        let mut r = vec![0.0f32; n];
+        e.rewards(&obs, &act, &mut r)?;
+        let mut sums: std::collections::BTreeMap<i64, (f64, usize)> = Default::default();
+        for (i, &v) in r.iter().enumerate() {
+            let s = sums.entry(bin(i)).or_default();
+            s.0 += v as f64;
+            s.1 += 1;
+        }
+        curves.push(FeatureCurve {
+            label: label.clone(),
+            bins: sums
+                .into_iter()
+                .filter(|(_, (_, k))| *k >= cfg.min_pairs)
+                .map(|(b, (s, k))| (b as f64 * cfg.bin_width, s / k as f64, k))
+                .collect(),
+        });
+    }
+    crate::write_json(&cfg.out.with_extension("json"), &curves)?;
+    let series: Vec<Series> = curves
+        .iter()
+        .map(|c| Series {
+            label: &c.label,
+            points: c.bins.iter().map(|b| (b.0, b.1)).collect(),
+        })
+        .collect();
+    let name = cfg
+        .feature_name
+        .clone()
+        .unwrap_or_else(|| format!("observation {}", cfg.feature));
+    lines(
+        &cfg.out.with_extension("png"),
+        &format!("{task}: learned reward per step against {name}"),
+        &format!("{name} (bins of {})", cfg.bin_width),
+        "mean learned reward per step",
+        &series,
+    )?;
+    Ok(curves)
+}
+
 fn mean_std(xs: &[f32]) -> (f64, f64) {
     let n = xs.len().max(1) as f64;
     let m = xs.iter().map(|&x| x as f64).sum::<f64>() / n;
