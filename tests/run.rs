@@ -325,3 +325,33 @@ fn two_runs_in_parallel_do_not_interfere() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn a_second_run_on_a_folder_in_use_is_refused_and_the_first_finishes() {
+    let dir = tmp("lock");
+    let topo = topology(&dir, 20, 3);
+    let out = dir.join("run");
+    let first = start(&topo, &out);
+    wait_for_rounds(&out, 1);
+    let second = Command::new(env!("CARGO_BIN_EXE_darl"))
+        .args([
+            "run",
+            topo.to_str().expect("utf8"),
+            "--out",
+            out.to_str().expect("utf8"),
+            "--quiet",
+        ])
+        .output()
+        .expect("darl runs");
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(!second.status.success());
+    assert!(err.contains("is in use by another run (pid "), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(finish(first)["iterations"], 20);
+    assert_eq!(
+        metrics_len(&out),
+        20,
+        "the refused run touched the first one's metrics"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

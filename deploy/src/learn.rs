@@ -72,10 +72,12 @@ pub fn topology(
 /// `reward.ensemble` is a finished reward-learning run).
 pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> {
     let t0 = std::time::Instant::now();
+    let _lock = crate::launch::RunLock::acquire(out)?;
     let ens_path = out.join("reward.ensemble");
     // Never leave a previous run's ensemble looking like this run's result.
     let _ = std::fs::remove_file(&ens_path);
-    let summary = crate::launch::run(
+    let _ = std::fs::remove_file(out.join("learn.json"));
+    let summary = crate::launch::run_locked(
         topo,
         out,
         RunOptions {

@@ -197,10 +197,11 @@ pub fn round_returns(out: &Path) -> Result<Vec<(u64, RoundReturns)>> {
 pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferReport> {
     let t0 = std::time::Instant::now();
     let topo = cfg.topology()?;
+    let _lock = crate::launch::RunLock::acquire(out)?;
     let report_path = out.join("transfer.json");
     let _ = std::fs::remove_file(&report_path);
     let resume = crate::launch::resumable(&topo, out);
-    let summary = crate::launch::run(&topo, out, RunOptions { progress, resume })?;
+    let summary = crate::launch::run_locked(&topo, out, RunOptions { progress, resume })?;
     let rounds = round_returns(out)?;
     let w = windows(&rounds, cfg.window_steps);
     let policy = darl_learner::PolicyFile::load(&out.join("policy.bin"))
