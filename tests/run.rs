@@ -355,3 +355,125 @@ fn a_second_run_on_a_folder_in_use_is_refused_and_the_first_finishes() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A tmpfs mounted for a test, unmounted (and its folder removed) on drop.
+struct SmallDisk(PathBuf);
+
+impl SmallDisk {
+    /// `None` (with the reason printed) where tmpfs cannot be mounted, e.g. not root.
+    fn mount(dir: PathBuf, options: &str) -> Option<Self> {
+        std::fs::create_dir_all(&dir).expect("mount point");
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", options, "tmpfs"])
+            .arg(&dir)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !ok {
+            eprintln!(
+                "skipped: cannot mount a tmpfs at {} (needs root)",
+                dir.display()
+            );
+            let _ = std::fs::remove_dir_all(&dir);
+            return None;
+        }
+        Some(Self(dir))
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+#[test]
+fn a_full_disk_ends_the_run_with_the_cause_and_leaves_no_temporary_file() {
+    let Some(disk) = SmallDisk::mount(tmp("full-disk"), "size=600k") else {
+        return;
+    };
+    let out = disk.0.join("run");
+    let r = Command::new(env!("CARGO_BIN_EXE_darl"))
+        .args([
+            "expert",
+            "--task",
+            "hopper",
+            "--scale",
+            "tiny",
+            "--iterations",
+            "3",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .expect("darl runs");
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success());
+    assert!(
+        err.contains("No space left on device") || err.contains("is full"),
+        "the cause is not named: {err}"
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("exit status: 101"),
+        "{err}"
+    );
+    let leftovers: Vec<_> = walk(&out)
+        .into_iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    assert!(
+        !out.join("policy.bin").exists(),
+        "a result that looks complete"
+    );
+}
+
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            v.extend(walk(&p));
+        } else {
+            v.push(p);
+        }
+    }
+    v
+}
+
+#[test]
+fn a_read_only_run_folder_is_named_in_the_error() {
+    let Some(disk) = SmallDisk::mount(tmp("ro-disk"), "ro,size=100k") else {
+        return;
+    };
+    let out = disk.0.join("run");
+    for args in [
+        &[
+            "expert",
+            "--task",
+            "hopper",
+            "--scale",
+            "tiny",
+            "--iterations",
+            "3",
+        ][..],
+        &[
+            "transfer", "--task", "hopper", "--reward", "true", "--iters", "2", "--quiet",
+        ][..],
+    ] {
+        let r = Command::new(env!("CARGO_BIN_EXE_darl"))
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .expect("darl runs");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(!r.status.success());
+        assert!(
+            err.contains("Read-only file system") && err.contains(out.to_str().expect("utf8")),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}

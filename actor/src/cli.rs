@@ -3,6 +3,7 @@
 use crate::{ActorConfig, run};
 use clap::Parser;
 use darl_sim::{Perturb, Task};
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -73,7 +74,9 @@ pub fn main(a: ActorArgs) -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("darl-actor {}: error: {e}", cfg.actor_id);
+            // Not eprintln!: it panics when stderr (the role's log) cannot be written,
+            // e.g. on a full disk, and the error would be lost in a panic.
+            let _ = writeln!(std::io::stderr(), "darl-actor {}: error: {e}", cfg.actor_id);
             ExitCode::FAILURE
         }
     }

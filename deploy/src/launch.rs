@@ -424,6 +424,23 @@ pub fn run_locked(topo: &Topology, out: &Path, opts: RunOptions) -> Result<RunSu
     rt.block_on(supervise(topo, out, opts, resume_round))
 }
 
+/// Why a role's failure was probably the disk's, if it was: a probe write into the
+/// run folder runs out of space. Its log may be cut short for the same reason, so the
+/// launcher says it here.
+fn disk_full(out: &Path) -> Option<String> {
+    let probe = out.join(".space-probe");
+    let r = std::fs::write(&probe, vec![0u8; 64 * 1024]);
+    let _ = std::fs::remove_file(&probe);
+    match r {
+        Err(e) if e.kind() == std::io::ErrorKind::StorageFull => Some(format!(
+            "the disk under {} is full (its logs may be cut short too); free space there \
+             or give the run another folder",
+            out.display()
+        )),
+        _ => None,
+    }
+}
+
 /// The command lines of the roles.
 struct Roles<'a> {
     topo: &'a Topology,
@@ -880,9 +897,22 @@ async fn supervise(
             ),
             None => "it left no complete checkpoint".into(),
         };
+        if let Some(full) = disk_full(out) {
+            bail!("the learner failed ({status}): {full}; {hint}");
+        }
+        let log = out.join("learner.log");
+        let said = std::fs::read_to_string(&log)
+            .ok()
+            .and_then(|t| {
+                t.lines()
+                    .rev()
+                    .find(|l| l.contains("error"))
+                    .map(|l| format!(": {}", l.trim()))
+            })
+            .unwrap_or_default();
         bail!(
-            "the learner failed ({status}); see {}/learner.log; {hint}",
-            out.display()
+            "the learner failed ({status}){said}; see {}; {hint}",
+            log.display()
         );
     }
     let (n, last) = read_progress(&metrics);

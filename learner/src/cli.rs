@@ -75,7 +75,9 @@ pub fn main(a: LearnerArgs) -> ExitCode {
     match run_main(a) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("darl-learner: error: {e:#}");
+            // Not eprintln!: it panics when stderr (the role's log) cannot be written,
+            // e.g. on a full disk, and the error would be lost in a panic.
+            let _ = writeln!(std::io::stderr(), "darl-learner: error: {e:#}");
             ExitCode::FAILURE
         }
     }

@@ -130,8 +130,13 @@ pub fn write_file<T: Serialize>(path: &Path, kind: FileKind, value: &T) -> Resul
         path: path.into(),
         source,
     };
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    // On failure (a full disk, say) remove the temporary file: nothing half-written
+    // is left beside the real one.
+    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written.map_err(io)
 }
 
 /// Reads and checks a file of `kind` from `path`.

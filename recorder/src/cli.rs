@@ -4,6 +4,7 @@ use crate::{RecorderConfig, audit, repair, run};
 use anyhow::{Context, Result};
 use clap::Parser;
 use std::collections::BTreeMap;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -42,7 +43,9 @@ pub fn main(a: RecorderArgs) -> ExitCode {
     match run_main(a) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("darl-recorder: error: {e:#}");
+            // Not eprintln!: it panics when stderr (the role's log) cannot be written,
+            // e.g. on a full disk, and the error would be lost in a panic.
+            let _ = writeln!(std::io::stderr(), "darl-recorder: error: {e:#}");
             ExitCode::FAILURE
         }
     }

@@ -3,6 +3,7 @@
 use crate::server::{ServerBuilder, run};
 use anyhow::{Context, Result};
 use clap::Parser;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -48,7 +49,9 @@ pub fn main(a: ServeArgs) -> ExitCode {
     match run_main(a) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("darl-reward-server: error: {e:#}");
+            // Not eprintln!: it panics when stderr (the role's log) cannot be written,
+            // e.g. on a full disk, and the error would be lost in a panic.
+            let _ = writeln!(std::io::stderr(), "darl-reward-server: error: {e:#}");
             ExitCode::FAILURE
         }
     }
