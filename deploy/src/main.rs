@@ -974,6 +974,7 @@ fn main() -> ExitCode {
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
         .init();
+    darl_protocol::logging::route_iceoryx2_logs_to_tracing();
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
     let command = match cli.command {
         Command::Actor(a) => return darl_actor::cli::main(a),

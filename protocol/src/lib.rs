@@ -7,6 +7,7 @@
 
 pub mod bus;
 pub mod codec;
+pub mod logging;
 pub mod record;
 
 pub use codec::{CodecError, FileKind, read_file, write_file};

@@ -8,5 +8,6 @@ fn main() -> ExitCode {
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
         .init();
+    darl_protocol::logging::route_iceoryx2_logs_to_tracing();
     darl_reward_server::cli::main(darl_reward_server::cli::ServeArgs::parse())
 }
