@@ -6,13 +6,18 @@
 //! loss is O(1) whatever the task, and with `q`'s log-variance bounded by a tanh the
 //! vCLUB term's scale follows the loss: the paper's η is then too weak where its raw
 //! loss was large. In HalfCheetah (paper loss 16.4, ours 2.24) the paper's η = 0.02
-//! let the vCLUB estimate grow to 8-11 nats during learning; the fresh policy on the
-//! learned reward ran backwards in 2 of 2 seeds checked (results/diagnosis/halfcheetah,
-//! rows a and d), and η = 0.02 × 16.415 / 2.24 held it near 0-1 nats and transferred.
+//! let the vCLUB estimate grow to 5-11 nats during learning, and fresh policies on
+//! the learned reward reached RC 0.49 ± 0.19 and a final true return of −722 ± 1343
+//! (3 seeds; seed 0 ran backwards: that reward pays −3 m/s as well as +3 m/s);
+//! η = 0.02 × 16.415 / 2.24 = 0.1464 held it near 0-4 nats and gave RC 0.79 ± 0.12,
+//! return 1385 ± 784 (results/diagnosis/halfcheetah, rows a and d). Not settled by
+//! 3 seeds (seed 2 reversed), and the learning run's own policy does not learn to
+//! run with it (−4 to −203): the ensemble transfers, its members one by one do not
+//! teach.
 //!
 //! So DARL's default η keeps the paper's `η × loss` product in our space: the paper's
 //! η × its loss / our measured loss, where we have measured it; elsewhere the
-//! paper's η.
+//! paper's η (`--eta` sets any, e.g. the paper's 0.02).
 
 use darl_reward::paper;
 
