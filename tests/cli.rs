@@ -1,23 +1,9 @@
 //! Runs the real `darl` binary and checks what it prints and writes.
 
+mod common;
+
+use common::{TempDir, darl, last_json};
 use std::process::Command;
-
-fn darl(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_darl"))
-        .args(args)
-        .output()
-        .expect("the darl binary runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn last_json(stdout: &str) -> serde_json::Value {
-    let line = stdout.lines().last().expect("some output");
-    serde_json::from_str(line).expect("last line is JSON")
-}
 
 #[test]
 fn rollout_prints_a_json_summary_and_gravity_shortens_zero_action_episodes() {
@@ -94,7 +80,8 @@ fn bench_layers_times_every_layer_of_a_member_both_ways() {
 
 #[test]
 fn render_writes_a_png() {
-    let dir = std::env::temp_dir().join(format!("darl-render-{}", std::process::id()));
+    let tmp = TempDir::new("render");
+    let dir = tmp.path().to_path_buf();
     let file = dir.join("walker.png");
     let (ok, out, err) = darl(&[
         "render",
@@ -110,7 +97,6 @@ fn render_writes_a_png() {
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
     assert!(bytes.len() > 10_000, "suspiciously small image");
     assert_eq!(last_json(&out)["task"], "walker2d");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
@@ -125,7 +111,8 @@ fn bad_arguments_fail_with_a_message() {
 
 #[test]
 fn expert_then_demos_then_eval_policy_and_rollout_with_the_file() {
-    let dir = std::env::temp_dir().join(format!("darl-expert-{}", std::process::id()));
+    let tmp = TempDir::new("expert");
+    let dir = tmp.path().to_path_buf();
     let d = |name: &str| dir.join(name).to_str().expect("utf8").to_string();
     let (ok, out, err) = darl(&[
         "expert",
@@ -236,12 +223,12 @@ fn expert_then_demos_then_eval_policy_and_rollout_with_the_file() {
         &d("demos.bin"),
     ]);
     assert!(!ok && err.contains("not a DARL"), "{err}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn demo_runs_the_whole_story_learn_serve_transfer() {
-    let dir = std::env::temp_dir().join(format!("darl-demo-{}", std::process::id()));
+    let tmp = TempDir::new("demo");
+    let dir = tmp.path().to_path_buf();
     // From the repository root, as the README runs it (the demo reads the shipped demos).
     let o = Command::new(env!("CARGO_BIN_EXE_darl"))
         .args(["demo", "--out", dir.to_str().expect("utf8")])
@@ -290,12 +277,12 @@ fn demo_runs_the_whole_story_learn_serve_transfer() {
     ] {
         assert!(dir.join(f).exists(), "{f} missing");
     }
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn expert_in_process_at_tiny_scale_trains_without_a_bus() {
-    let dir = std::env::temp_dir().join(format!("darl-expert-ip-{}", std::process::id()));
+    let tmp = TempDir::new("expert-ip");
+    let dir = tmp.path().to_path_buf();
     let run = dir.join("run");
     let (ok, out, err) = darl(&[
         "expert",
@@ -316,12 +303,12 @@ fn expert_in_process_at_tiny_scale_trains_without_a_bus() {
         !run.join("run.mcap").exists(),
         "in-process runs record nothing"
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn bench_pipeline_reports_throughput_and_bus_share() {
-    let dir = std::env::temp_dir().join(format!("darl-bench-pipe-{}", std::process::id()));
+    let tmp = TempDir::new("bench-pipe");
+    let dir = tmp.path().to_path_buf();
     let (ok, out, err) = darl(&[
         "bench",
         "pipeline",
@@ -337,7 +324,6 @@ fn bench_pipeline_reports_throughput_and_bus_share() {
     let f = j["bus_time_fraction"].as_f64().expect("fraction");
     assert!(f > 0.0 && f < 1.0, "{j}");
     assert!(j["env_steps_per_sec"].as_f64().expect("rate") > 0.0);
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 fn shipped_demos(task: &str) -> String {
@@ -349,7 +335,8 @@ fn shipped_demos(task: &str) -> String {
 
 #[test]
 fn learn_writes_an_ensemble_that_ensemble_info_describes() {
-    let dir = std::env::temp_dir().join(format!("darl-learn-{}", std::process::id()));
+    let tmp = TempDir::new("learn");
+    let dir = tmp.path().to_path_buf();
     let run = dir.join("run");
     let (ok, out, err) = darl(&[
         "learn",
@@ -393,12 +380,12 @@ fn learn_writes_an_ensemble_that_ensemble_info_describes() {
     let (ok, _, err) = darl(&["ensemble", "info", cut.to_str().expect("utf8")]);
     assert!(!ok);
     assert!(err.contains("cut.ensemble"), "{err}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn learn_refuses_demos_of_another_task_and_unknown_algos_without_leaving_output() {
-    let dir = std::env::temp_dir().join(format!("darl-learn-bad-{}", std::process::id()));
+    let tmp = TempDir::new("learn-bad");
+    let dir = tmp.path().to_path_buf();
     let run = dir.join("run");
     let (ok, _, err) = darl(&[
         "learn",
@@ -436,7 +423,6 @@ fn learn_refuses_demos_of_another_task_and_unknown_algos_without_leaving_output(
     ]);
     assert!(!ok);
     assert!(err.contains("unknown algo 'gial'"), "{err}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// `darl compare` at tiny scale: learn (darl, gail) → transfer on the served rewards,
@@ -444,8 +430,8 @@ fn learn_refuses_demos_of_another_task_and_unknown_algos_without_leaving_output(
 /// seed adds only seed 1. Also drives `darl dynamics-check` on the runs it left.
 #[test]
 fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
-    let dir = std::env::temp_dir().join(format!("darl-compare-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = TempDir::new("compare");
+    let dir = tmp.path().to_path_buf();
     let (res, learn, runs) = (dir.join("res"), dir.join("learn"), dir.join("runs"));
     let demos = shipped_demos("hopper");
     let compare_with = |seeds: &str, budget: &str| {
@@ -735,5 +721,4 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     ]);
     assert!(!ok);
     assert!(err.contains("/nonexistent/reward.ensemble"), "{err}");
-    let _ = std::fs::remove_dir_all(dir);
 }

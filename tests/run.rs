@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn tmp(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("darl-e2e-{}-{name}", std::process::id()))
-}
+mod common;
+
+use common::TempDir;
 
 fn topology(dir: &Path, iterations: u32, seed: u64) -> PathBuf {
     topology_with(dir, iterations, seed, "")
@@ -113,7 +113,8 @@ fn fingerprint(m: &[serde_json::Value]) -> Vec<(Option<f64>, f64, String)> {
 
 #[test]
 fn learner_and_two_actors_improve_the_true_return() {
-    let dir = tmp("learn");
+    let tmp = TempDir::new("e2e-learn");
+    let dir = tmp.path().to_path_buf();
     let summary = finish(start(&topology(&dir, 8, 0), &dir.join("run")));
     assert_eq!(summary["iterations"], 8);
     let m = metrics(&dir.join("run"));
@@ -165,12 +166,12 @@ fn learner_and_two_actors_improve_the_true_return() {
             .expect("config stored")
             .contains("steps = 125")
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn a_resumed_run_matches_an_uninterrupted_one() {
-    let dir = tmp("resume");
+    let tmp = TempDir::new("e2e-resume");
+    let dir = tmp.path().to_path_buf();
     let every = "checkpoint_every = 2\n";
     let whole = finish(start(&topology_with(&dir, 6, 3, every), &dir.join("whole")));
     assert_eq!(whole["iterations"], 6);
@@ -190,12 +191,12 @@ fn a_resumed_run_matches_an_uninterrupted_one() {
         fingerprint(&metrics(&part)),
         "resumed rounds differ from the uninterrupted run"
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn a_killed_learner_ends_the_run_naming_its_last_checkpoint() {
-    let dir = tmp("learner-kill");
+    let tmp = TempDir::new("e2e-learner-kill");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("run");
     let child = start(&topology_with(&dir, 200, 0, "checkpoint_every = 2\n"), &out);
     wait_for_rounds(&out, 5);
@@ -206,12 +207,12 @@ fn a_killed_learner_ends_the_run_naming_its_last_checkpoint() {
     assert!(err.contains("the learner failed"), "{err}");
     assert!(err.contains("last checkpoint is round"), "{err}");
     assert!(err.contains("--resume"), "{err}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn a_killed_recorder_leaves_a_file_that_audit_flags_and_repairs() {
-    let dir = tmp("recorder-kill");
+    let tmp = TempDir::new("e2e-recorder-kill");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("run");
     let child = start(&topology(&dir, 400, 0), &out);
     wait_for_rounds(&out, 3);
@@ -260,12 +261,12 @@ fn a_killed_recorder_leaves_a_file_that_audit_flags_and_repairs() {
         })
         .collect();
     assert!(left.is_empty(), "{} segments left behind", left.len());
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn a_killed_actor_is_restarted_and_no_round_is_lost_or_doubled() {
-    let dir = tmp("kill");
+    let tmp = TempDir::new("e2e-kill");
+    let dir = tmp.path().to_path_buf();
     let out = dir.join("run");
     let child = start(&topology(&dir, 40, 1), &out);
     // Wait until a few rounds are done, then SIGKILL actor 0.
@@ -289,7 +290,6 @@ fn a_killed_actor_is_restarted_and_no_round_is_lost_or_doubled() {
     }
     // The recording holds both actors' chunks, the restarted one's included.
     assert_eq!(summary["audit"]["ok"], true, "{summary}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 fn metrics_len(out: &Path) -> usize {
@@ -300,7 +300,8 @@ fn metrics_len(out: &Path) -> usize {
 
 #[test]
 fn two_runs_in_parallel_do_not_interfere() {
-    let dir = tmp("parallel");
+    let tmp = TempDir::new("e2e-parallel");
+    let dir = tmp.path().to_path_buf();
     let topo_a = topology(&dir.join("a"), 5, 7);
     let alone = finish(start(&topo_a, &dir.join("alone")));
     assert_eq!(alone["iterations"], 5);
@@ -323,12 +324,12 @@ fn two_runs_in_parallel_do_not_interfere() {
         fingerprint(&metrics(&dir.join("a-run"))),
         fingerprint(&metrics(&dir.join("b-run")))
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]
 fn a_second_run_on_a_folder_in_use_is_refused_and_the_first_finishes() {
-    let dir = tmp("lock");
+    let tmp = TempDir::new("e2e-lock");
+    let dir = tmp.path().to_path_buf();
     let topo = topology(&dir, 20, 3);
     let out = dir.join("run");
     let first = start(&topo, &out);
@@ -353,7 +354,6 @@ fn a_second_run_on_a_folder_in_use_is_refused_and_the_first_finishes() {
         20,
         "the refused run touched the first one's metrics"
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// A tmpfs mounted for a test, unmounted (and its folder removed) on drop.
@@ -390,7 +390,10 @@ impl Drop for SmallDisk {
 
 #[test]
 fn a_full_disk_ends_the_run_with_the_cause_and_leaves_no_temporary_file() {
-    let Some(disk) = SmallDisk::mount(tmp("full-disk"), "size=600k") else {
+    let Some(disk) = SmallDisk::mount(
+        std::env::temp_dir().join(format!("darl-{}-full-disk", std::process::id())),
+        "size=600k",
+    ) else {
         return;
     };
     let out = disk.0.join("run");
@@ -444,7 +447,10 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn a_read_only_run_folder_is_named_in_the_error() {
-    let Some(disk) = SmallDisk::mount(tmp("ro-disk"), "ro,size=100k") else {
+    let Some(disk) = SmallDisk::mount(
+        std::env::temp_dir().join(format!("darl-{}-ro-disk", std::process::id())),
+        "ro,size=100k",
+    ) else {
         return;
     };
     let out = disk.0.join("run");

@@ -10,32 +10,13 @@ use std::time::{Duration, Instant};
 
 const SERVICE: &str = "darl/reward";
 
-struct Bus {
-    prefix: String,
-    root: PathBuf,
-}
+mod common;
 
-impl Bus {
-    fn new(name: &str) -> Self {
-        let prefix = format!("t{}{name}", std::process::id());
-        let root = std::env::temp_dir().join(format!("darl-serve-{prefix}"));
-        let _ = std::fs::remove_dir_all(&root);
-        std::fs::create_dir_all(&root).expect("tmp");
-        Self { prefix, root }
-    }
-    fn iso(&self) -> Option<(String, PathBuf)> {
-        Some((self.prefix.clone(), self.root.join("iox")))
-    }
-    fn client(&self, timeout_ms: u64) -> RewardClient {
-        RewardClient::connect(SERVICE, self.iso(), Duration::from_millis(timeout_ms))
-            .expect("client connects")
-    }
-}
+use common::Bus;
 
-impl Drop for Bus {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.root);
-    }
+fn client(bus: &Bus, timeout_ms: u64) -> RewardClient {
+    RewardClient::connect(SERVICE, bus.iso(), Duration::from_millis(timeout_ms))
+        .expect("client connects")
 }
 
 fn synth(bus: &Bus, members: usize) -> (PathBuf, Ensemble) {
@@ -108,7 +89,7 @@ fn a_served_ensemble_answers_like_the_file_for_several_clients() {
         for c in 0..3 {
             let (bus, e) = (&bus, &e);
             s.spawn(move || {
-                let mut client = bus.client(10_000);
+                let mut client = client(bus, 10_000);
                 for n in [1, 37, 700] {
                     let (obs, act) = pairs(n, c);
                     let (mut got, mut pm) = (Vec::new(), Vec::new());
@@ -152,7 +133,7 @@ fn bad_input_gets_a_reason_and_the_server_goes_on() {
     let bus = Bus::new("bad");
     let (path, _) = synth(&bus, 2);
     let server = serve(&bus, &path, &["--max-pairs", "100"]);
-    let mut c = bus.client(10_000);
+    let mut c = client(&bus, 10_000);
     let good = |n: u32| RewardRequestHeader {
         wire_version: WIRE_VERSION,
         obs_dim: 11,
@@ -200,7 +181,7 @@ fn bad_input_gets_a_reason_and_the_server_goes_on() {
     }
     // A client that dies with a request in flight: send, then drop everything.
     {
-        let mut dying = bus.client(1);
+        let mut dying = client(&bus, 1);
         let (obs, act) = pairs(100, 1);
         let _ = dying.rewards(&obs, &act, 11, 3, &mut Vec::new());
     }
@@ -226,7 +207,7 @@ fn clients_get_an_error_while_the_server_is_gone_then_reconnect() {
     let bus = Bus::new("restart");
     let (path, _) = synth(&bus, 3);
     let server = serve(&bus, &path, &[]);
-    let mut c = bus.client(1000);
+    let mut c = client(&bus, 1000);
     let (obs, act) = pairs(8, 2);
     let mut first = Vec::new();
     c.rewards(&obs, &act, 11, 3, &mut first).expect("before");
@@ -281,7 +262,7 @@ fn every_answered_request_has_its_recorded_response() {
         std::thread::sleep(Duration::from_millis(10));
     }
     let server = serve(&bus, &path, &[]);
-    let mut c = bus.client(10_000);
+    let mut c = client(&bus, 10_000);
     for n in [3, 4, 5, 6] {
         let (obs, act) = pairs(n, n);
         c.rewards(&obs, &act, 11, 3, &mut Vec::new())
@@ -385,8 +366,7 @@ fn python_client_gets_the_same_rewards_as_rust() {
     let (n, seed) = (9, 4);
     let (obs, act) = py_pairs(n, 11, 3, seed);
     let mut want = Vec::new();
-    let reply = bus
-        .client(10_000)
+    let reply = client(&bus, 10_000)
         .rewards(&obs, &act, 11, 3, &mut want)
         .expect("Rust rewards");
     let iox = bus.root.join("iox");
