@@ -306,7 +306,7 @@ pub struct ByFeatureConfig {
     pub rows: usize,
     /// The observation feature.
     pub feature: usize,
-    /// Its name on the plot (default "observation <feature>").
+    /// Its name on the plot (default `observation <feature>`).
     pub feature_name: Option<String>,
     /// Bin width in the feature's raw units.
     pub bin_width: f64,
