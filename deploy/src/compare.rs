@@ -413,21 +413,23 @@ fn ensure_learned(
         let e = darl_reward::Ensemble::load(&ens)?;
         // The learner writes its reward config into the provenance: a run made with
         // other settings (e.g. before a default changed) is refused, never reused.
-        let want = format!(
-            "reward config: {}",
-            serde_json::to_string(&cfg.reward_config(algo)?)?
-        );
-        let found = e
+        // Parsed, not compared as text: fields added later take their defaults.
+        let want = cfg.reward_config(algo)?;
+        if let Some(line) = e
             .provenance()
             .iter()
-            .find(|l| l.starts_with("reward config: "));
-        anyhow::ensure!(
-            found.is_none_or(|l| *l == want),
-            "{} was learned with {}, this comparison asks for {want}: move it away or \
-             give the comparison another --learn-dir",
-            ens.display(),
-            found.map_or("", |l| l.as_str())
-        );
+            .find_map(|l| l.strip_prefix("reward config: "))
+        {
+            let found: darl_learner::RewardConfig = serde_json::from_str(line)
+                .with_context(|| format!("{}: reading its reward config", ens.display()))?;
+            anyhow::ensure!(
+                found == want,
+                "{} was learned with {line}, this comparison asks for {}: move it away or \
+                 give the comparison another --learn-dir",
+                ens.display(),
+                serde_json::to_string(&want)?
+            );
+        }
         return Ok((dir, e.len()));
     }
     let topo = crate::learn::topology(
