@@ -8,7 +8,8 @@
 //! loss was large. In HalfCheetah (paper loss 16.4, ours 2.24) the paper's η = 0.02
 //! let the vCLUB estimate grow to 5-11 nats during learning, and fresh policies on
 //! the learned reward reached RC 0.49 ± 0.19 and a final true return of −722 ± 1343
-//! (3 seeds; seed 0 ran backwards: that reward pays −3 m/s as well as +3 m/s);
+//! (3 seeds; seed 0 ran backwards: that reward pays −3 m/s as well as +3 m/s), no
+//! different from η = 0 (RC 0.53 ± 0.24): at the paper's η the MI term did nothing;
 //! η = 0.02 × 16.415 / 2.24 = 0.1464 held it near 0-4 nats and gave RC 0.79 ± 0.12,
 //! return 1385 ± 784 (results/diagnosis/halfcheetah, rows a and d). Not settled by
 //! 3 seeds (seed 2 reversed), and the learning run's own policy does not learn to
