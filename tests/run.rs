@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 mod common;
 
-use common::TempDir;
+use common::{TempDir, darl};
 
 fn topology(dir: &Path, iterations: u32, seed: u64) -> PathBuf {
     topology_with(dir, iterations, seed, "")
@@ -334,18 +334,14 @@ fn a_second_run_on_a_folder_in_use_is_refused_and_the_first_finishes() {
     let out = dir.join("run");
     let first = start(&topo, &out);
     wait_for_rounds(&out, 1);
-    let second = Command::new(env!("CARGO_BIN_EXE_darl"))
-        .args([
-            "run",
-            topo.to_str().expect("utf8"),
-            "--out",
-            out.to_str().expect("utf8"),
-            "--quiet",
-        ])
-        .output()
-        .expect("darl runs");
-    let err = String::from_utf8_lossy(&second.stderr);
-    assert!(!second.status.success());
+    let (ok, _, err) = darl(&[
+        "run",
+        topo.to_str().expect("utf8"),
+        "--out",
+        out.to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    assert!(!ok);
     assert!(err.contains("is in use by another run (pid "), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(finish(first)["iterations"], 20);
@@ -360,8 +356,10 @@ fn a_second_run_on_a_folder_in_use_is_refused_and_the_first_finishes() {
 struct SmallDisk(PathBuf);
 
 impl SmallDisk {
-    /// `None` (with the reason printed) where tmpfs cannot be mounted, e.g. not root.
-    fn mount(dir: PathBuf, options: &str) -> Option<Self> {
+    /// A tmpfs with mount `options` at `<tmp>/darl-<pid>-<name>`; `None` (with the
+    /// reason printed) where tmpfs cannot be mounted, e.g. not root.
+    fn mount(name: &str, options: &str) -> Option<Self> {
+        let dir = std::env::temp_dir().join(format!("darl-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("mount point");
         let ok = Command::new("mount")
             .args(["-t", "tmpfs", "-o", options, "tmpfs"])
@@ -390,29 +388,23 @@ impl Drop for SmallDisk {
 
 #[test]
 fn a_full_disk_ends_the_run_with_the_cause_and_leaves_no_temporary_file() {
-    let Some(disk) = SmallDisk::mount(
-        std::env::temp_dir().join(format!("darl-{}-full-disk", std::process::id())),
-        "size=600k",
-    ) else {
+    let Some(disk) = SmallDisk::mount("full-disk", "size=600k") else {
         return;
     };
     let out = disk.0.join("run");
-    let r = Command::new(env!("CARGO_BIN_EXE_darl"))
-        .args([
-            "expert",
-            "--task",
-            "hopper",
-            "--scale",
-            "tiny",
-            "--iterations",
-            "3",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .expect("darl runs");
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert!(!r.status.success());
+    let out_s = out.to_str().expect("utf8");
+    let (ok, _, err) = darl(&[
+        "expert",
+        "--task",
+        "hopper",
+        "--scale",
+        "tiny",
+        "--iterations",
+        "3",
+        "--out",
+        out_s,
+    ]);
+    assert!(!ok);
     assert!(
         err.contains("No space left on device") || err.contains("is full"),
         "the cause is not named: {err}"
@@ -447,10 +439,7 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 
 #[test]
 fn a_read_only_run_folder_is_named_in_the_error() {
-    let Some(disk) = SmallDisk::mount(
-        std::env::temp_dir().join(format!("darl-{}-ro-disk", std::process::id())),
-        "ro,size=100k",
-    ) else {
+    let Some(disk) = SmallDisk::mount("ro-disk", "ro,size=100k") else {
         return;
     };
     let out = disk.0.join("run");
@@ -468,14 +457,9 @@ fn a_read_only_run_folder_is_named_in_the_error() {
             "transfer", "--task", "hopper", "--reward", "true", "--iters", "2", "--quiet",
         ][..],
     ] {
-        let r = Command::new(env!("CARGO_BIN_EXE_darl"))
-            .args(args)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .expect("darl runs");
-        let err = String::from_utf8_lossy(&r.stderr);
-        assert!(!r.status.success());
+        let out_s = out.to_str().expect("utf8");
+        let (ok, _, err) = darl(&[args, &["--out", out_s]].concat());
+        assert!(!ok);
         assert!(
             err.contains("Read-only file system") && err.contains(out.to_str().expect("utf8")),
             "{args:?}: {err}"

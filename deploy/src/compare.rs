@@ -312,7 +312,8 @@ impl CompareConfig {
         };
         anyhow::ensure!(
             same_learning && rounds.is_none_or(|r| r == self.transfer_rounds),
-            "{} was made under budget {found_rule}{} with B = {}, this comparison asks for {}              ({} iterations) with B = {}: give it its own --out",
+            "{} was made under budget {found_rule}{} with B = {}, this comparison asks for {} \
+             ({} iterations) with B = {}: give it its own --out",
             p.display(),
             budget.map_or(String::new(), |b| format!(" ({} iterations)", b.iterations)),
             rounds.map_or("-".into(), |r| r.to_string()),

@@ -134,7 +134,7 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
     push(bench_file);
 
     // Learn -> serve -> transfer at tiny scale (1,000-sample rounds).
-    let demos = PathBuf::from(format!("data/experts/{task}/demos.bin"));
+    let demos = crate::demos::shipped(task);
     anyhow::ensure!(
         demos.exists(),
         "{} is missing: run the demo from the repository root",

@@ -7,6 +7,12 @@ use darl_sim::Task;
 use serde::Serialize;
 use std::path::Path;
 
+/// The shipped demonstrations of `task` (`data/experts/<task>/demos.bin`, relative
+/// to the repository root): every command's default.
+pub fn shipped(task: impl std::fmt::Display) -> std::path::PathBuf {
+    std::path::PathBuf::from(format!("data/experts/{task}/demos.bin"))
+}
+
 /// What `demos` prints last.
 #[derive(Debug, Serialize)]
 pub struct DemosSummary {

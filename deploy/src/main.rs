@@ -626,8 +626,7 @@ fn run(command: Command, command_line: String) -> Result<()> {
             overrides,
             quiet,
         } => {
-            let demos =
-                demos.unwrap_or_else(|| PathBuf::from(format!("data/experts/{task}/demos.bin")));
+            let demos = demos.unwrap_or_else(|| demos::shipped(task));
             let out =
                 out.unwrap_or_else(|| PathBuf::from(format!("runs/learn-{algo}-{task}-s{seed}")));
             let topo = darl_deploy::learn::topology(
@@ -651,8 +650,7 @@ fn run(command: Command, command_line: String) -> Result<()> {
                 iterations,
                 seed,
                 rows,
-                demos: demos
-                    .unwrap_or_else(|| PathBuf::from(format!("data/experts/{task}/demos.bin"))),
+                demos: demos.unwrap_or_else(|| demos::shipped(task)),
                 out: out.unwrap_or_else(|| PathBuf::from(format!("runs/policy-dependency-{task}"))),
                 results,
             };
@@ -745,8 +743,7 @@ fn run(command: Command, command_line: String) -> Result<()> {
                 budget,
                 transfer_rounds: b,
                 overrides,
-                demos: demos
-                    .unwrap_or_else(|| PathBuf::from(format!("data/experts/{task}/demos.bin"))),
+                demos: demos.unwrap_or_else(|| demos::shipped(task)),
                 out: out.unwrap_or_else(|| results.join(format!("{task}-{perturb}"))),
                 learn_dir: learn_dir
                     .unwrap_or_else(|| PathBuf::from(format!("runs/compare/{task}-learn"))),
@@ -813,27 +810,16 @@ fn run(command: Command, command_line: String) -> Result<()> {
                     demos,
                     out,
                 },
-        } => {
-            let demos = match demos {
-                Some(d) => Some(d),
-                None => {
-                    let e = darl_reward::Ensemble::load(&file)
-                        .with_context(|| format!("reading {}", file.display()))?;
-                    let d = PathBuf::from(format!("data/experts/{}/demos.bin", e.task()));
-                    d.exists().then_some(d)
-                }
-            };
-            print_json(&darl_deploy::members::run(
-                &darl_deploy::members::MembersConfig {
-                    ensemble: file,
-                    run,
-                    rounds,
-                    rows,
-                    demos,
-                    out,
-                },
-            )?)
-        }
+        } => print_json(&darl_deploy::members::run(
+            &darl_deploy::members::MembersConfig {
+                ensemble: file,
+                run,
+                rounds,
+                rows,
+                demos,
+                out,
+            },
+        )?),
         Command::Ensemble {
             what:
                 EnsembleCommand::Score {

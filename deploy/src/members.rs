@@ -26,7 +26,8 @@ pub struct MembersConfig {
     pub rounds: Vec<u64>,
     /// Rows read per round.
     pub rows: usize,
-    /// Expert demonstrations to score as a reference (None: none).
+    /// Expert demonstrations to score as a reference (None: the task's shipped ones
+    /// when they exist).
     pub demos: Option<PathBuf>,
     /// Where `members.json` and `members.png` go (default: beside the ensemble).
     pub out: Option<PathBuf>,
@@ -152,7 +153,11 @@ pub fn run(cfg: &MembersConfig) -> Result<MembersReport> {
             });
         }
     }
-    let expert = match &cfg.demos {
+    let demos = cfg
+        .demos
+        .clone()
+        .or_else(|| Some(crate::demos::shipped(task)).filter(|p| p.exists()));
+    let expert = match &demos {
         Some(p) => {
             let d = darl_learner::expert::Demos::load(p)
                 .with_context(|| format!("loading demos {}", p.display()))?;
@@ -333,6 +338,13 @@ pub fn by_feature(cfg: &ByFeatureConfig) -> Result<Vec<FeatureCurve>> {
         .with_context(|| format!("reading {}", cfg.ensembles[0].1.display()))?;
     let task: Task = first.task().parse().map_err(anyhow::Error::msg)?;
     let (od, ad) = (task.obs_dim(), task.act_dim());
+    // All of them, each read once, before the pairs: a wrong file fails at once.
+    let mut ensembles = vec![(cfg.ensembles[0].0.clone(), first)];
+    for (label, path) in &cfg.ensembles[1..] {
+        let e = Ensemble::load_for(path, task.name(), od, ad)
+            .with_context(|| format!("reading {}", path.display()))?;
+        ensembles.push((label.clone(), e));
+    }
     anyhow::ensure!(cfg.feature < od, "{task} has {od} observation features");
     let (mut obs, mut act) = (Vec::new(), Vec::new());
     for (run, rounds) in &cfg.data {
@@ -343,9 +355,7 @@ pub fn by_feature(cfg: &ByFeatureConfig) -> Result<Vec<FeatureCurve>> {
     let n = act.len() / ad;
     let bin = |i: usize| (obs[i * od + cfg.feature] as f64 / cfg.bin_width).round() as i64;
     let mut curves = Vec::new();
-    for (label, path) in &cfg.ensembles {
-        let e = Ensemble::load_for(path, task.name(), od, ad)
-            .with_context(|| format!("reading {}", path.display()))?;
+    for (label, e) in &ensembles {
         let mut r = vec![0.0f32; n];
         e.rewards(&obs, &act, &mut r)?;
         let mut sums: std::collections::BTreeMap<i64, (f64, usize)> = Default::default();
