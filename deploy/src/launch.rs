@@ -61,8 +61,8 @@ pub struct Topology {
     /// Keep every discriminator of a single-discriminator method (snapshots.ensemble).
     #[serde(default)]
     pub keep_snapshots: bool,
-    /// Departures from the paper's reward-learning settings (`[reward_options]`:
-    /// eta, g_steps, d_steps, ensemble_space, d_learner).
+    /// Departures from the default reward-learning settings (`[reward_options]`:
+    /// eta, g_steps, d_steps, ensemble_space, d_learner, disc_data).
     #[serde(default)]
     pub reward_options: darl_learner::RewardOverrides,
     /// Train a fresh policy on this frozen reward: the launcher starts a reward server

@@ -38,8 +38,8 @@ pub struct LearnSummary {
 }
 
 /// The topology of a reward-learning run: `iterations` of Algorithm 2 at `scale`
-/// (each `g_steps` PPO rounds of 1,000 or 10,000 samples), with the paper's settings
-/// but for `overrides`.
+/// (each `g_steps` PPO rounds of 1,000 or 10,000 samples), with the default settings
+/// ([`RewardConfig::defaults`]) but for `overrides`.
 pub fn topology(
     task: Task,
     algo: Algo,

@@ -57,7 +57,7 @@ pub struct LearnerArgs {
     /// `<out>/snapshots.ensemble` (for the policy-dependency analysis).
     #[arg(long)]
     pub keep_snapshots: bool,
-    /// Departures from the paper's reward-learning settings.
+    /// Departures from the default reward-learning settings (need --algo).
     #[command(flatten)]
     pub overrides: crate::RewardOverrides,
     /// Train on the rewards of this reward-server service on the run's bus.
@@ -84,6 +84,11 @@ pub fn main(a: LearnerArgs) -> ExitCode {
 }
 
 fn run_main(a: LearnerArgs) -> Result<()> {
+    // As `--eta` did (clap's `requires = "algo"`) before it joined the overrides.
+    anyhow::ensure!(
+        a.algo.is_some() || a.overrides.is_empty(),
+        "--eta, --g-steps, --d-steps, --ensemble-space, --d-learner and --disc-data need --algo"
+    );
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let metrics_path = a.out.join("metrics.jsonl");
     let ckpt_dir = crate::checkpoint::dir(&a.out);
