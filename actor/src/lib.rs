@@ -57,9 +57,6 @@ pub enum ActorError {
     /// Learner-side decoding.
     #[error(transparent)]
     Learner(#[from] darl_learner::LearnerError),
-    /// An iceoryx2 call failed.
-    #[error("iceoryx2: {0}")]
-    Ipc(String),
     /// The learner did not take a chunk within the send timeout.
     #[error("the learner did not accept chunk {seq} within {timeout:?}: is it gone?")]
     LearnerGone {
@@ -68,10 +65,6 @@ pub enum ActorError {
         /// The timeout.
         timeout: Duration,
     },
-}
-
-fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> ActorError + '_ {
-    move |e| ActorError::Ipc(format!("{what}: {e:?}"))
 }
 
 /// How the actor ended.
@@ -116,27 +109,23 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         tracing::info!(actor = cfg.actor_id, round = r, "resumed from checkpoint");
     }
 
-    let config = bus::isolated_config(&cfg.prefix, &cfg.root)?;
-    let node = NodeBuilder::new()
-        .config(&config)
-        .create::<ipc::Service>()
-        .map_err(ipc("node"))?;
+    let node = bus::node(&cfg.prefix, &cfg.root)?;
     let policy_sub = bus::open_policy(&node)?
         .subscriber_builder()
         .create()
-        .map_err(ipc("policy subscriber"))?;
+        .map_err(bus::ipc("policy subscriber"))?;
     let control_sub = bus::open_control(&node)?
         .subscriber_builder()
         .create()
-        .map_err(ipc("control subscriber"))?;
+        .map_err(bus::ipc("control subscriber"))?;
     let policy_listener = bus::open_event(&node, service::POLICY_EVENT)?
         .listener_builder()
         .create()
-        .map_err(ipc("policy listener"))?;
+        .map_err(bus::ipc("policy listener"))?;
     let traj_notifier = bus::open_event(&node, service::TRAJECTORY_EVENT)?
         .notifier_builder()
         .create()
-        .map_err(ipc("trajectory notifier"))?;
+        .map_err(bus::ipc("trajectory notifier"))?;
     let mut heartbeat = Heartbeat::new(
         &node,
         role::ACTOR_BASE + cfg.actor_id,
@@ -171,7 +160,7 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
             }
         })
         .create()
-        .map_err(ipc("trajectory publisher"))?;
+        .map_err(bus::ipc("trajectory publisher"))?;
     tracing::info!(
         actor = cfg.actor_id,
         envs = cfg.n_envs,
@@ -188,7 +177,7 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         {
             return Ok(ActorExit::Signal);
         }
-        while let Some(s) = control_sub.receive().map_err(ipc("control receive"))? {
+        while let Some(s) = control_sub.receive().map_err(bus::ipc("control receive"))? {
             if s.user_header().command == Command::Stop as u32 {
                 tracing::info!(actor = cfg.actor_id, "stop command");
                 return Ok(ActorExit::Stopped);
@@ -196,7 +185,7 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         }
         // Newest policy wins; older ones still queued are skipped.
         let mut newest = None;
-        while let Some(s) = policy_sub.receive().map_err(ipc("policy receive"))? {
+        while let Some(s) = policy_sub.receive().map_err(bus::ipc("policy receive"))? {
             let h = *s.user_header();
             if h.policy_version > last_version {
                 newest = Some(unpack_policy(&h, s.payload()).map(|p| (h, p)));
@@ -208,7 +197,7 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
                 Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => {
                     return Ok(ActorExit::Signal);
                 }
-                Err(e) => return Err(ActorError::Ipc(format!("policy wait: {e:?}"))),
+                Err(e) => return Err(bus::ipc("policy wait")(e).into()),
             }
         };
         let (ph, (policy, obs_norm)) = msg?;
@@ -230,7 +219,7 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         );
         let sample = publisher
             .loan_slice_uninit(chunk_len)
-            .map_err(ipc("loan"))?;
+            .map_err(bus::ipc("loan"))?;
         // Pack straight into the loaned shared-memory slice: no heap buffer, no serialization.
         let mut sample = sample.write_from_fn(|_| 0.0);
         pack_chunk(&h, &ro, &params_flat, sample.payload_mut());
@@ -246,9 +235,9 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
             Err(iceoryx2::port::SendError::UnableToDeliver) => {
                 return Err(ActorError::LearnerGone { seq, timeout });
             }
-            Err(e) => return Err(ActorError::Ipc(format!("send: {e:?}"))),
+            Err(e) => return Err(bus::ipc("send")(e).into()),
         }
-        traj_notifier.notify().map_err(ipc("notify"))?;
+        traj_notifier.notify().map_err(bus::ipc("notify"))?;
         tracing::debug!(
             actor = cfg.actor_id,
             version,

@@ -5,7 +5,7 @@
 //! child on Ctrl-C, and audits the recorded `run.mcap` at the end.
 
 use anyhow::{Context, Result, bail};
-use darl_protocol::bus::{self, Command as BusCommand, ControlHeader, WIRE_VERSION, role};
+use darl_protocol::bus::{self, role};
 use darl_sim::{Perturb, Task};
 use iceoryx2::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -568,7 +568,7 @@ impl Roles<'_> {
 /// The launcher's own bus ports: control (to stop everyone) and heartbeats.
 struct Watch {
     _node: Node<ipc::Service>,
-    control: iceoryx2::port::publisher::Publisher<ipc::Service, [f32], ControlHeader>,
+    control: bus::ControlPublisher,
     heartbeats: iceoryx2::port::subscriber::Subscriber<
         ipc::Service,
         [f32],
@@ -579,19 +579,15 @@ struct Watch {
 
 impl Watch {
     fn new(bus: &Bus) -> Result<Self> {
-        let cfg = bus::isolated_config(&bus.prefix, &bus.root)?;
-        let node = NodeBuilder::new()
-            .config(&cfg)
-            .create::<ipc::Service>()
-            .map_err(|e| anyhow::anyhow!("launcher bus node: {e:?}"))?;
+        let node = bus::node(&bus.prefix, &bus.root)?;
         let control = bus::open_control(&node)?
             .publisher_builder()
             .create()
-            .map_err(|e| anyhow::anyhow!("control publisher: {e:?}"))?;
+            .map_err(bus::ipc("control publisher"))?;
         let heartbeats = bus::open_heartbeat(&node)?
             .subscriber_builder()
             .create()
-            .map_err(|e| anyhow::anyhow!("heartbeat subscriber: {e:?}"))?;
+            .map_err(bus::ipc("heartbeat subscriber"))?;
         Ok(Self {
             _node: node,
             control,
@@ -601,13 +597,8 @@ impl Watch {
     }
 
     fn stop_everyone(&self) {
-        if let Ok(mut s) = self.control.loan_slice_uninit(0) {
-            *s.user_header_mut() = ControlHeader {
-                wire_version: WIRE_VERSION,
-                command: BusCommand::Stop as u32,
-            };
-            let _ = s.write_from_slice(&[]).send();
-        }
+        // Best effort: the children are killed after a grace period anyway.
+        let _ = bus::send_stop(&self.control);
     }
 
     fn drain(&mut self) {

@@ -10,9 +10,7 @@ use crate::returns::{EpisodeReturns, RoundReturns};
 use crate::reward_learner::{RewardLearner, RewardStats};
 use crate::rollout::Rollout;
 use crate::wire::{pack_policy, unpack_chunk};
-use darl_protocol::bus::{
-    self, Command, ControlHeader, Heartbeat, MetricsHeader, WIRE_VERSION, role, service,
-};
+use darl_protocol::bus::{self, Heartbeat, role, service};
 use darl_sim::Task;
 use iceoryx2::node::NodeWaitFailure;
 use iceoryx2::port::update_connections::UpdateConnections;
@@ -91,10 +89,6 @@ pub struct RoundLog {
     pub returns: RoundReturns,
 }
 
-fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> LearnerError + '_ {
-    move |e| LearnerError::Mismatch(format!("iceoryx2 {what}: {e:?}"))
-}
-
 /// Runs all rounds; `on_round` sees each log line. Returns the trained PPO state.
 /// With a `reward` learner, PPO trains on its learned reward (relabelled before each
 /// update) and the learner is updated after each round. SIGINT/SIGTERM end the run
@@ -135,39 +129,35 @@ pub fn run(
         }
         None => (Ppo::new(cfg.ppo.clone(), od, ad, cfg.seed)?, 1, 0),
     };
-    let config = bus::isolated_config(&cfg.prefix, &cfg.root)?;
-    let node = NodeBuilder::new()
-        .config(&config)
-        .create::<ipc::Service>()
-        .map_err(ipc("node"))?;
+    let node = bus::node(&cfg.prefix, &cfg.root)?;
     let policy_pub = bus::open_policy(&node)?
         .publisher_builder()
         .initial_max_slice_len(1 << 16)
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
-        .map_err(ipc("policy publisher"))?;
+        .map_err(bus::ipc("policy publisher"))?;
     let control_pub = bus::open_control(&node)?
         .publisher_builder()
         .create()
-        .map_err(ipc("control publisher"))?;
+        .map_err(bus::ipc("control publisher"))?;
     let traj_sub = bus::open_trajectory(&node)?
         .subscriber_builder()
         .create()
-        .map_err(ipc("trajectory subscriber"))?;
+        .map_err(bus::ipc("trajectory subscriber"))?;
     let policy_notifier = bus::open_event(&node, service::POLICY_EVENT)?
         .notifier_builder()
         .create()
-        .map_err(ipc("policy notifier"))?;
+        .map_err(bus::ipc("policy notifier"))?;
     let traj_listener = bus::open_event(&node, service::TRAJECTORY_EVENT)?
         .listener_builder()
         .create()
-        .map_err(ipc("trajectory listener"))?;
+        .map_err(bus::ipc("trajectory listener"))?;
     let metrics_pub = bus::open_metrics(&node)?
         .publisher_builder()
         .initial_max_slice_len(4096)
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
-        .map_err(ipc("metrics publisher"))?;
+        .map_err(bus::ipc("metrics publisher"))?;
     let mut heartbeat = Heartbeat::new(&node, role::LEARNER, Duration::from_secs(1))?;
     let mut reward_client = match &cfg.reward_service {
         Some(name) => Some(
@@ -194,18 +184,20 @@ pub fn run(
         let mut h = pack_policy(&ppo.agent, version, &mut payload)?;
         let mut sample = policy_pub
             .loan_slice_uninit(payload.len())
-            .map_err(ipc("policy loan"))?;
+            .map_err(bus::ipc("policy loan"))?;
         h.sent_unix_ns = bus::unix_ns();
         *sample.user_header_mut() = h;
         sample
             .write_from_slice(&payload)
             .send()
-            .map_err(ipc("policy send"))?;
+            .map_err(bus::ipc("policy send"))?;
         // The wake-up is on the actors' side of the clock (their `policy_bus_ns` runs
         // from `sent_unix_ns`): waking them may deschedule this thread on a busy
         // machine, which delays nothing, so it is not counted here.
         let publish_seconds = t_pub.elapsed().as_secs_f64();
-        policy_notifier.notify().map_err(ipc("policy notify"))?;
+        policy_notifier
+            .notify()
+            .map_err(bus::ipc("policy notify"))?;
         // Bus time on this round's critical path: the slowest actor's policy transit,
         // packing and chunk transit, plus the learner's publish and unpacking.
         let (mut actor_bus_max, mut unpack_seconds) = (0.0f64, 0.0f64);
@@ -228,9 +220,9 @@ pub fn run(
             // kept policy only when the publisher updates its connections.
             policy_pub
                 .update_connections()
-                .map_err(ipc("policy connections"))?;
+                .map_err(bus::ipc("policy connections"))?;
             let mut any = false;
-            while let Some(s) = traj_sub.receive().map_err(ipc("trajectory receive"))? {
+            while let Some(s) = traj_sub.receive().map_err(bus::ipc("trajectory receive"))? {
                 any = true;
                 let ch = *s.user_header();
                 let id = ch.actor_id as usize;
@@ -346,7 +338,7 @@ pub fn run(
             returns,
         };
         heartbeat.beat(env_steps, version);
-        publish_metrics(&metrics_pub, &log)?;
+        bus::publish_json(&metrics_pub, role::LEARNER, &log)?;
         if cfg.checkpoint_every > 0 && round % cfg.checkpoint_every == 0 {
             let c = LearnerCheckpoint {
                 task: task.name().into(),
@@ -365,36 +357,9 @@ pub fn run(
         on_round(&log);
     }
     // Tell the actors we are done.
-    let mut stop = control_pub
-        .loan_slice_uninit(0)
-        .map_err(ipc("control loan"))?;
-    *stop.user_header_mut() = ControlHeader {
-        wire_version: WIRE_VERSION,
-        command: Command::Stop as u32,
-    };
-    stop.write_from_slice(&[])
-        .send()
-        .map_err(ipc("control send"))?;
-    policy_notifier.notify().map_err(ipc("policy notify"))?;
+    bus::send_stop(&control_pub)?;
+    policy_notifier
+        .notify()
+        .map_err(bus::ipc("policy notify"))?;
     Ok(ppo)
-}
-
-/// One round's log line on the metrics topic (for the recorder).
-fn publish_metrics(
-    publisher: &iceoryx2::port::publisher::Publisher<ipc::Service, [u8], MetricsHeader>,
-    log: &RoundLog,
-) -> Result<(), LearnerError> {
-    let json = serde_json::to_vec(log)
-        .map_err(|e| LearnerError::Mismatch(format!("metrics to JSON: {e}")))?;
-    let mut s = publisher
-        .loan_slice_uninit(json.len())
-        .map_err(ipc("metrics loan"))?;
-    *s.user_header_mut() = MetricsHeader {
-        wire_version: WIRE_VERSION,
-        role: role::LEARNER,
-    };
-    s.write_from_slice(&json)
-        .send()
-        .map_err(ipc("metrics send"))?;
-    Ok(())
 }

@@ -20,9 +20,6 @@ pub enum RecorderError {
     /// Bus setup.
     #[error(transparent)]
     Bus(#[from] darl_protocol::bus::BusError),
-    /// An iceoryx2 call failed.
-    #[error("iceoryx2 {0}")]
-    Ipc(String),
     /// The request makes no sense.
     #[error("{0}")]
     Usage(String),

@@ -7,7 +7,6 @@ use crate::error::RecorderError;
 use darl_protocol::bus::{self, Command, role, service};
 use darl_protocol::record::{self, topic};
 use iceoryx2::node::NodeWaitFailure;
-use iceoryx2::prelude::*;
 use mcap::records::{MessageHeader, Metadata};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -130,7 +129,7 @@ impl Mcap {
         let ch = self
             .channels
             .get_mut(topic)
-            .ok_or_else(|| RecorderError::Ipc(format!("no channel for {topic}")))?;
+            .ok_or_else(|| RecorderError::Usage(format!("no MCAP channel for topic {topic}")))?;
         self.w.write_to_known_channel(
             &MessageHeader {
                 channel_id: ch.id,
@@ -147,45 +146,37 @@ impl Mcap {
     }
 }
 
-fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> RecorderError + '_ {
-    move |e| RecorderError::Ipc(format!("{what}: {e:?}"))
-}
-
 /// Records until a stop command (plus `linger`) or SIGINT/SIGTERM, then writes the
 /// MCAP summary and returns the message counts.
 pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
-    let config = match &cfg.isolation {
-        Some((prefix, root)) => bus::isolated_config(prefix, root)?,
-        None => Config::global_config().clone(),
+    let node = match &cfg.isolation {
+        Some((prefix, root)) => bus::node(prefix, root)?,
+        None => bus::shared_node()?,
     };
-    let node = NodeBuilder::new()
-        .config(&config)
-        .create::<ipc::Service>()
-        .map_err(ipc("node"))?;
     let policy = bus::open_policy(&node)?
         .subscriber_builder()
         .create()
-        .map_err(ipc("policy subscriber"))?;
+        .map_err(bus::ipc("policy subscriber"))?;
     let traj = bus::open_trajectory(&node)?
         .subscriber_builder()
         .create()
-        .map_err(ipc("trajectory subscriber"))?;
+        .map_err(bus::ipc("trajectory subscriber"))?;
     let control = bus::open_control(&node)?
         .subscriber_builder()
         .create()
-        .map_err(ipc("control subscriber"))?;
+        .map_err(bus::ipc("control subscriber"))?;
     let heartbeat = bus::open_heartbeat(&node)?
         .subscriber_builder()
         .create()
-        .map_err(ipc("heartbeat subscriber"))?;
+        .map_err(bus::ipc("heartbeat subscriber"))?;
     let metrics = bus::open_metrics(&node)?
         .subscriber_builder()
         .create()
-        .map_err(ipc("metrics subscriber"))?;
+        .map_err(bus::ipc("metrics subscriber"))?;
     let traj_listener = bus::open_event(&node, service::TRAJECTORY_EVENT)?
         .listener_builder()
         .create()
-        .map_err(ipc("trajectory listener"))?;
+        .map_err(bus::ipc("trajectory listener"))?;
     let audits = cfg
         .reward_services
         .iter()
@@ -193,9 +184,9 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
             bus::open_reward_audit(&node, name)?
                 .subscriber_builder()
                 .create()
-                .map_err(ipc("reward audit subscriber"))
+                .map_err(bus::ipc("reward audit subscriber"))
         })
-        .collect::<Result<Vec<_>, RecorderError>>()?;
+        .collect::<Result<Vec<_>, bus::BusError>>()?;
     let mut mcap = Mcap::create(cfg)?;
     if let Some(f) = &cfg.ready_file {
         std::fs::write(f, b"ready\n").map_err(|e| RecorderError::Io {
@@ -214,21 +205,21 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
             break "signal";
         }
         let mut any = false;
-        while let Some(s) = policy.receive().map_err(ipc("policy receive"))? {
+        while let Some(s) = policy.receive().map_err(bus::ipc("policy receive"))? {
             any = true;
             mcap.write(
                 topic::POLICY,
                 &record::encode_policy(s.user_header(), s.payload()),
             )?;
         }
-        while let Some(s) = traj.receive().map_err(ipc("trajectory receive"))? {
+        while let Some(s) = traj.receive().map_err(bus::ipc("trajectory receive"))? {
             any = true;
             mcap.write(
                 topic::TRAJECTORY,
                 &record::encode_trajectory(s.user_header(), s.payload()),
             )?;
         }
-        while let Some(s) = heartbeat.receive().map_err(ipc("heartbeat receive"))? {
+        while let Some(s) = heartbeat.receive().map_err(bus::ipc("heartbeat receive"))? {
             any = true;
             let h = s.user_header();
             let v = serde_json::json!({
@@ -240,7 +231,7 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
             mcap.write(topic::HEARTBEAT, v.to_string().as_bytes())?;
         }
         for sub in &audits {
-            while let Some(s) = sub.receive().map_err(ipc("reward audit receive"))? {
+            while let Some(s) = sub.receive().map_err(bus::ipc("reward audit receive"))? {
                 any = true;
                 mcap.write(
                     topic::REWARD_AUDIT,
@@ -248,11 +239,11 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
                 )?;
             }
         }
-        while let Some(s) = metrics.receive().map_err(ipc("metrics receive"))? {
+        while let Some(s) = metrics.receive().map_err(bus::ipc("metrics receive"))? {
             any = true;
             mcap.write(topic::METRICS, s.payload())?;
         }
-        while let Some(s) = control.receive().map_err(ipc("control receive"))? {
+        while let Some(s) = control.receive().map_err(bus::ipc("control receive"))? {
             any = true;
             let h = s.user_header();
             let cmd = Command::from_u32(h.command);

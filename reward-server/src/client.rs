@@ -3,7 +3,7 @@
 //! server died or is restarting) is an error; the next call reconnects.
 
 use crate::error::ServeError;
-use crate::server::node_config;
+use crate::server::node;
 use darl_protocol::bus::{
     self, RewardReason, RewardRequestHeader, RewardResponseHeader, RewardStatus, WIRE_VERSION,
     reward_flags,
@@ -69,11 +69,7 @@ impl RewardClient {
         isolation: Option<(String, PathBuf)>,
         timeout: Duration,
     ) -> Result<Self, ServeError> {
-        let config = node_config(&isolation)?;
-        let node = NodeBuilder::new()
-            .config(&config)
-            .create::<ipc::Service>()
-            .map_err(|e| ServeError::Ipc(format!("node: {e:?}")))?;
+        let node = node(&isolation)?;
         let mut c = Self {
             service: service.into(),
             node,
@@ -93,11 +89,11 @@ impl RewardClient {
             .initial_max_slice_len(1024)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
-            .map_err(|e| ServeError::Ipc(format!("client: {e:?}")))?;
+            .map_err(bus::ipc("client"))?;
         let notifier = bus::open_reward_event(&self.node, &self.service)?
             .notifier_builder()
             .create()
-            .map_err(|e| ServeError::Ipc(format!("notifier: {e:?}")))?;
+            .map_err(bus::ipc("notifier"))?;
         let done = bus::open_reward_done(&self.node, &self.service)
             .ok()
             .and_then(|f| f.listener_builder().create().ok());
@@ -151,16 +147,16 @@ impl RewardClient {
             ..
         }) = self.ports.as_ref()
         else {
-            return Err(ServeError::Ipc("not connected".into()));
+            return Err(ServeError::Protocol("not connected".into()));
         };
         let mut req = port
             .loan_slice_uninit(payload.len())
-            .map_err(|e| ServeError::Ipc(format!("loan: {e:?}")))?;
+            .map_err(bus::ipc("loan"))?;
         *req.user_header_mut() = header;
         let pending = req
             .write_from_slice(payload)
             .send()
-            .map_err(|e| ServeError::Ipc(format!("send: {e:?}")))?;
+            .map_err(bus::ipc("send"))?;
         let _ = notifier.notify();
         let t0 = Instant::now();
         loop {
@@ -169,7 +165,7 @@ impl RewardClient {
                 Ok(None) => {}
                 Err(e) => {
                     self.ports = None;
-                    return Err(ServeError::Ipc(format!("receive: {e:?}")));
+                    return Err(bus::ipc("receive")(e).into());
                 }
             }
             let waited = t0.elapsed();
@@ -234,7 +230,7 @@ impl RewardClient {
         }
         let m = h.members as usize;
         if h.request_id != id || h.count as usize != n || p.len() < n {
-            return Err(ServeError::Ipc(format!(
+            return Err(ServeError::Protocol(format!(
                 "response {} for {n} pairs of request {id} ({} floats)",
                 h.request_id,
                 p.len()

@@ -12,9 +12,9 @@ pub enum ServeError {
     /// Bus setup.
     #[error(transparent)]
     Bus(#[from] darl_protocol::bus::BusError),
-    /// An iceoryx2 call failed.
-    #[error("iceoryx2 {0}")]
-    Ipc(String),
+    /// The server's response does not answer the request.
+    #[error("reward protocol: {0}")]
+    Protocol(String),
     /// Filesystem error.
     #[error("{path}: {source}")]
     Io {

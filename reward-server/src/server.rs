@@ -14,8 +14,8 @@ use crate::error::ServeError;
 use crate::evaluator::Evaluator;
 use crate::stats::{Stats, StatsReport};
 use darl_protocol::bus::{
-    self, MetricsHeader, RewardAuditHeader, RewardReason, RewardRequestHeader,
-    RewardResponseHeader, RewardStatus, WIRE_VERSION, audit_kind, reward_flags, role,
+    self, RewardAuditHeader, RewardReason, RewardRequestHeader, RewardResponseHeader, RewardStatus,
+    WIRE_VERSION, audit_kind, reward_flags, role,
 };
 use darl_reward::Ensemble;
 use iceoryx2::node::NodeWaitFailure;
@@ -120,15 +120,11 @@ pub fn ensemble_hash(bytes: &[u8]) -> u64 {
     h
 }
 
-fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> ServeError + '_ {
-    move |e| ServeError::Ipc(format!("{what}: {e:?}"))
-}
-
-/// The node config of a server or client: isolated, or iceoryx2's defaults.
-pub fn node_config(isolation: &Option<(String, PathBuf)>) -> Result<Config, ServeError> {
+/// The node of a server or client: on an isolated bus, or on iceoryx2's shared one.
+pub fn node(isolation: &Option<(String, PathBuf)>) -> Result<Node<ipc::Service>, ServeError> {
     Ok(match isolation {
-        Some((prefix, root)) => bus::isolated_config(prefix, root)?,
-        None => Config::global_config().clone(),
+        Some((prefix, root)) => bus::node(prefix, root)?,
+        None => bus::shared_node()?,
     })
 }
 
@@ -178,38 +174,34 @@ pub fn run(cfg: &ServerConfig, on_ready: impl FnOnce()) -> Result<StatsReport, S
     );
     let mut eval = Evaluator::new(ensemble, cfg.threads);
 
-    let config = node_config(&cfg.isolation)?;
-    let node = NodeBuilder::new()
-        .config(&config)
-        .create::<ipc::Service>()
-        .map_err(ipc("node"))?;
+    let node = node(&cfg.isolation)?;
     let service = bus::open_reward(&node, &cfg.service, cfg.max_clients)?;
     let server = service
         .server_builder()
         .initial_max_slice_len(1024)
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
-        .map_err(ipc("server"))?;
+        .map_err(bus::ipc("server"))?;
     let listener = bus::open_reward_event(&node, &cfg.service)?
         .listener_builder()
         .create()
-        .map_err(ipc("listener"))?;
+        .map_err(bus::ipc("listener"))?;
     let done = bus::open_reward_done(&node, &cfg.service)?
         .notifier_builder()
         .create()
-        .map_err(ipc("done notifier"))?;
+        .map_err(bus::ipc("done notifier"))?;
     let audit = bus::open_reward_audit(&node, &cfg.service)?
         .publisher_builder()
         .initial_max_slice_len(1024)
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
-        .map_err(ipc("audit publisher"))?;
+        .map_err(bus::ipc("audit publisher"))?;
     let stats_pub = bus::open_reward_stats(&node, &cfg.service)?
         .publisher_builder()
         .initial_max_slice_len(1024)
         .allocation_strategy(AllocationStrategy::PowerOfTwo)
         .create()
-        .map_err(ipc("stats publisher"))?;
+        .map_err(bus::ipc("stats publisher"))?;
     on_ready();
 
     let t0 = Instant::now();
@@ -227,7 +219,7 @@ pub fn run(cfg: &ServerConfig, on_ready: impl FnOnce()) -> Result<StatsReport, S
             break;
         }
         pending.clear();
-        while let Some(req) = server.receive().map_err(ipc("receive"))? {
+        while let Some(req) = server.receive().map_err(bus::ipc("receive"))? {
             pending.push((req, Instant::now()));
             if pending.len() >= 64 {
                 break;
@@ -397,18 +389,7 @@ fn audit_response(
     }
 }
 
-fn publish_stats(
-    p: &iceoryx2::port::publisher::Publisher<ipc::Service, [u8], MetricsHeader>,
-    r: &StatsReport,
-) {
-    let Ok(json) = serde_json::to_vec(r) else {
-        return;
-    };
-    if let Ok(mut s) = p.loan_slice_uninit(json.len()) {
-        *s.user_header_mut() = MetricsHeader {
-            wire_version: WIRE_VERSION,
-            role: role::REWARD_SERVER,
-        };
-        let _ = s.write_from_slice(&json).send();
-    }
+fn publish_stats(p: &bus::JsonPublisher, r: &StatsReport) {
+    // Stats are advisory: a lost message is not an error.
+    let _ = bus::publish_json(p, role::REWARD_SERVER, r);
 }
