@@ -9,7 +9,7 @@ cargo build --release -q -p darl-deploy
 darl=./target/release/darl
 tasks=("$@")
 [ ${#tasks[@]} -gt 0 ] || tasks=(hopper walker2d halfcheetah ant energylim-hopper energylim-walker2d energylim-halfcheetah energylim-ant)
-iterations() { case "$1" in *ant) echo 400 ;; *) echo 300 ;; esac; }
+rounds() { case "$1" in *ant) echo 400 ;; *) echo 300 ;; esac; }
 # Energy-limited tasks charge 3|a|^2: with the default exploration noise (std 0.6) the
 # noise alone costs more than staying alive earns, and PPO learns to fall at once.
 # A smaller initial std (0.2) keeps exploration affordable; HalfCheetah, which
@@ -19,7 +19,7 @@ for task in "${tasks[@]}"; do
   run=runs/expert-$task-s0
   dest=data/experts/$task
   mkdir -p "$run" "$dest"
-  "$darl" expert --task "$task" --iterations "$(iterations "$task")" --seed 0 --init-log-std "$(log_std "$task")" --out "$run" > "$run/summary.json"
+  "$darl" expert --task "$task" --rounds "$(rounds "$task")" --seed 0 --init-log-std "$(log_std "$task")" --out "$run" > "$run/summary.json"
   cp "$run/policy.bin" "$run/learning_curve.png" "$run/metrics.jsonl" "$dest/"
   "$darl" demos --task "$task" --episodes 8 --seed 0 --out "$dest/demos.bin" | tail -n 1 > "$dest/demos.json"
   "$darl" eval-policy --task "$task" --policy "$dest/policy.bin" --episodes 5 --seed 1 | tail -n 1 > "$dest/eval.json"

@@ -410,7 +410,7 @@ fn learn_refuses_demos_of_another_task_and_unknown_algos_without_leaving_output(
     std::fs::write(
         &topo,
         format!(
-            "task = \"hopper\"\nactors = 1\nsteps = 10\niterations = 1\nalgo = \"gial\"\ndemos = \"{}\"\n",
+            "task = \"hopper\"\nactors = 1\nsteps = 10\nrounds = 1\nalgo = \"gial\"\ndemos = \"{}\"\n",
             shipped_demos("hopper")
         ),
     )

@@ -17,7 +17,7 @@ fn topology(dir: &Path, iterations: u32, seed: u64) -> PathBuf {
 fn topology_with(dir: &Path, iterations: u32, seed: u64, extra: &str) -> PathBuf {
     std::fs::create_dir_all(dir).expect("tmp dir");
     let p = dir.join(format!("topology-{iterations}.toml"));
-    std::fs::write(&p, format!("task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\niterations = {iterations}\nseed = {seed}\n{extra}")).expect("write topology");
+    std::fs::write(&p, format!("task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\nrounds = {iterations}\nseed = {seed}\n{extra}")).expect("write topology");
     p
 }
 
@@ -116,7 +116,7 @@ fn learner_and_two_actors_improve_the_true_return() {
     let tmp = TempDir::new("e2e-learn");
     let dir = tmp.path().to_path_buf();
     let summary = finish(start(&topology(&dir, 8, 0), &dir.join("run")));
-    assert_eq!(summary["iterations"], 8);
+    assert_eq!(summary["rounds"], 8);
     let m = metrics(&dir.join("run"));
     let first = m[0]["train_return"].as_f64().expect("episodes in round 1");
     let last = m[7]["train_return"].as_f64().expect("episodes in round 8");
@@ -174,7 +174,7 @@ fn a_resumed_run_matches_an_uninterrupted_one() {
     let dir = tmp.path().to_path_buf();
     let every = "checkpoint_every = 2\n";
     let whole = finish(start(&topology_with(&dir, 6, 3, every), &dir.join("whole")));
-    assert_eq!(whole["iterations"], 6);
+    assert_eq!(whole["rounds"], 6);
     // The same run stopped after round 4, then continued to 6 from its checkpoint.
     let part = dir.join("part");
     finish(start(&topology_with(&dir, 4, 3, every), &part));
@@ -184,7 +184,7 @@ fn a_resumed_run_matches_an_uninterrupted_one() {
         &["--resume"],
     ));
     assert_eq!(resumed["resumed_from"], 4, "{resumed}");
-    assert_eq!(resumed["iterations"], 6);
+    assert_eq!(resumed["rounds"], 6);
     assert_eq!(resumed["audit"]["ok"], true, "{resumed}");
     assert_eq!(
         fingerprint(&metrics(&dir.join("whole"))),
@@ -277,7 +277,7 @@ fn a_killed_actor_is_restarted_and_no_round_is_lost_or_doubled() {
         summary["actor_restarts"].as_u64().expect("restarts") >= 1,
         "{summary}"
     );
-    assert_eq!(summary["iterations"], 40);
+    assert_eq!(summary["rounds"], 40);
     let m = metrics(&out);
     for (i, r) in m.iter().enumerate() {
         assert_eq!(r["iteration"], i as u64 + 1, "rounds out of order");
@@ -304,7 +304,7 @@ fn two_runs_in_parallel_do_not_interfere() {
     let dir = tmp.path().to_path_buf();
     let topo_a = topology(&dir.join("a"), 5, 7);
     let alone = finish(start(&topo_a, &dir.join("alone")));
-    assert_eq!(alone["iterations"], 5);
+    assert_eq!(alone["rounds"], 5);
     let topo_b = topology(&dir.join("b"), 5, 8);
     let (a, b) = (
         start(&topo_a, &dir.join("a-run")),
@@ -312,7 +312,7 @@ fn two_runs_in_parallel_do_not_interfere() {
     );
     let (sa, sb) = (finish(a), finish(b));
     assert_eq!(
-        (sa["iterations"].clone(), sb["iterations"].clone()),
+        (sa["rounds"].clone(), sb["rounds"].clone()),
         (5.into(), 5.into())
     );
     // Same seed, same numbers, whether or not another run shares the machine and bus.
@@ -344,7 +344,7 @@ fn a_second_run_on_a_folder_in_use_is_refused_and_the_first_finishes() {
     assert!(!ok);
     assert!(err.contains("is in use by another run (pid "), "{err}");
     assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(finish(first)["iterations"], 20);
+    assert_eq!(finish(first)["rounds"], 20);
     assert_eq!(
         metrics_len(&out),
         20,

@@ -438,7 +438,7 @@ fn a_fresh_policy_trains_on_a_served_reward_through_darl_run() {
     std::fs::write(
         &topo,
         format!(
-            "task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\niterations = 3\nreward_ensemble = \"{}\"\n",
+            "task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\nrounds = 3\nreward_ensemble = \"{}\"\n",
             path.display()
         ),
     )
@@ -462,7 +462,7 @@ fn a_fresh_policy_trains_on_a_served_reward_through_darl_run() {
     let text = String::from_utf8_lossy(&res.stdout);
     let summary: serde_json::Value =
         serde_json::from_str(text.lines().last().expect("summary")).expect("JSON");
-    assert_eq!(summary["iterations"], 3);
+    assert_eq!(summary["rounds"], 3);
     assert_eq!(summary["audit"]["ok"], true, "{summary}");
     // Every round queried the server once: a request and a response each, recorded.
     assert_eq!(
@@ -488,7 +488,7 @@ fn a_run_whose_reward_server_dies_stops_at_once_and_says_why() {
     std::fs::write(
         &topo,
         format!(
-            "task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\niterations = 1000\nreward_ensemble = \"{}\"\n",
+            "task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\nrounds = 1000\nreward_ensemble = \"{}\"\n",
             path.display()
         ),
     )

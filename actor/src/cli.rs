@@ -2,14 +2,18 @@
 
 use crate::{ActorConfig, run};
 use clap::Parser;
+use darl_protocol::Argv;
 use darl_sim::{Perturb, Task};
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
+/// Seconds a publish waits for the learner unless `--send-timeout` says otherwise.
+pub const DEFAULT_SEND_TIMEOUT_S: f64 = 30.0;
+
 /// Arguments of an actor process.
-#[derive(Parser)]
+#[derive(Debug, Clone, PartialEq, Parser)]
 #[command(name = "darl-actor", about = "DARL-rs rollout actor")]
 pub struct ActorArgs {
     /// This actor's id (0-based).
@@ -37,7 +41,7 @@ pub struct ActorArgs {
     #[arg(long, default_value = "none")]
     pub perturb: Perturb,
     /// Seconds a publish may wait for the learner.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = DEFAULT_SEND_TIMEOUT_S)]
     pub send_timeout: f64,
     /// Write checkpoints after every round divisible by this (0: never).
     #[arg(long, default_value_t = 0)]
@@ -48,6 +52,26 @@ pub struct ActorArgs {
     /// Resume from this actor's checkpoint of that round.
     #[arg(long)]
     pub resume_round: Option<u32>,
+}
+
+impl ActorArgs {
+    /// The command line that parses back to these arguments (for launchers).
+    pub fn argv(&self) -> Argv {
+        let mut v = Argv::default();
+        v.flag("actor-id", self.actor_id)
+            .flag("task", self.task)
+            .flag("envs", self.envs)
+            .flag("steps", self.steps)
+            .flag("seed", self.seed)
+            .flag("prefix", &self.prefix)
+            .path("root", &self.root)
+            .flag("perturb", self.perturb)
+            .flag("send-timeout", self.send_timeout)
+            .flag("checkpoint-every", self.checkpoint_every)
+            .path("checkpoint-dir", &self.checkpoint_dir)
+            .opt("resume-round", self.resume_round);
+        v
+    }
 }
 
 /// Runs an actor from its arguments inside a span; maps the outcome to an exit code.
@@ -79,5 +103,34 @@ pub fn main(a: ActorArgs) -> ExitCode {
             let _ = writeln!(std::io::stderr(), "darl-actor {}: error: {e}", cfg.actor_id);
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use darl_sim::Robot;
+
+    #[test]
+    fn argv_parses_back_to_the_same_arguments() {
+        // Every field away from its default, so that a flag argv() forgot shows up.
+        let a = ActorArgs {
+            actor_id: 3,
+            task: Task::new(Robot::Walker2d),
+            envs: 7,
+            steps: 11,
+            seed: 5,
+            prefix: "run_1".into(),
+            root: "/tmp/bus root".into(),
+            perturb: "gravity".parse().expect("perturb"),
+            send_timeout: 2.5,
+            checkpoint_every: 4,
+            checkpoint_dir: "/tmp/ck".into(),
+            resume_round: Some(8),
+        };
+        assert_eq!(
+            ActorArgs::try_parse_from(a.argv().with_program("darl-actor")).expect("parses"),
+            a
+        );
     }
 }

@@ -14,8 +14,8 @@ use std::path::{Path, PathBuf};
 pub struct ExpertSummary {
     /// Task.
     pub task: String,
-    /// Iterations trained.
-    pub iterations: u32,
+    /// PPO rounds trained.
+    pub rounds: u32,
     /// Env steps trained.
     pub env_steps: u64,
     /// Best deterministic evaluation return (the saved policy's).
@@ -35,7 +35,7 @@ pub fn run(cfg: &ExpertConfig, out: &Path, command: &str) -> Result<ExpertSummar
     let metrics_path = out.join("metrics.jsonl");
     let mut metrics = std::fs::File::create(&metrics_path)
         .with_context(|| format!("creating {}", metrics_path.display()))?;
-    let bar = indicatif::ProgressBar::new(cfg.iterations as u64);
+    let bar = indicatif::ProgressBar::new(cfg.rounds as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{elapsed_precise} [{bar:30}] {pos}/{len} it  {msg}",
@@ -75,7 +75,7 @@ pub fn run(cfg: &ExpertConfig, out: &Path, command: &str) -> Result<ExpertSummar
         provenance: Provenance {
             command: command.into(),
             seed: cfg.seed,
-            iterations: cfg.iterations,
+            iterations: cfg.rounds,
             env_steps,
             commit: git_commit(),
         },
@@ -106,7 +106,7 @@ pub fn run(cfg: &ExpertConfig, out: &Path, command: &str) -> Result<ExpertSummar
     )?;
     Ok(ExpertSummary {
         task: cfg.task.name().into(),
-        iterations: cfg.iterations,
+        rounds: cfg.rounds,
         env_steps,
         best_eval_return: best,
         last_eval_return: last.and_then(|l| l.eval_return),
@@ -188,8 +188,8 @@ pub fn run_bus(
     let dir = darl_learner::checkpoint::dir(out);
     let params = vec![darl_sim::DynamicsParams::default()];
     let mut evals: Vec<(u32, f64, darl_learner::Agent)> = Vec::new();
-    for r in (1..=topo.iterations)
-        .filter(|r| topo.checkpoint_every > 0 && r % topo.checkpoint_every == 0)
+    for r in
+        (1..=topo.rounds).filter(|r| topo.checkpoint_every > 0 && r % topo.checkpoint_every == 0)
     {
         let c = darl_learner::checkpoint::LearnerCheckpoint::load(&dir, r)?;
         let agent = darl_learner::Ppo::from_state(c.ppo).agent;
@@ -197,7 +197,7 @@ pub fn run_bus(
         evals.push((r, e.mean_return().unwrap_or(f64::NEG_INFINITY), agent));
     }
     let final_policy = PolicyFile::load(&out.join("policy.bin"))?;
-    if evals.last().is_none_or(|(r, _, _)| *r != topo.iterations) {
+    if evals.last().is_none_or(|(r, _, _)| *r != topo.rounds) {
         let e = darl_learner::expert::evaluate(
             &final_policy.agent,
             task,
@@ -206,7 +206,7 @@ pub fn run_bus(
             topo.seed,
         )?;
         evals.push((
-            topo.iterations,
+            topo.rounds,
             e.mean_return().unwrap_or(f64::NEG_INFINITY),
             final_policy.agent.clone(),
         ));
@@ -216,7 +216,7 @@ pub fn run_bus(
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .cloned()
         .context("no policy to evaluate")?;
-    let env_steps = (topo.iterations as usize * topo.samples_per_round()) as u64;
+    let env_steps = (topo.rounds as usize * topo.samples_per_round()) as u64;
     let policy_path = out.join("policy.bin");
     PolicyFile {
         task: task.name().into(),
@@ -263,7 +263,7 @@ pub fn run_bus(
     )?;
     Ok(ExpertSummary {
         task: task.name().into(),
-        iterations: topo.iterations,
+        rounds: topo.rounds,
         env_steps,
         best_eval_return: best,
         last_eval_return: evals.last().map(|e| e.1),

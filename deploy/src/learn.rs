@@ -60,7 +60,7 @@ pub fn topology(
     let rounds = iterations * rc.g_steps as u32;
     let mut t = Topology::new(task, actors, envs, steps, rounds);
     t.seed = seed;
-    t.algo = Some(algo.name().into());
+    t.algo = Some(algo);
     t.demos = Some(demos);
     t.reward_options = overrides;
     // The memory buffer makes checkpoints large: take one about every 25 iterations.
@@ -101,7 +101,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
             .filter_map(|r| Some((r["env_steps"].as_f64()?, r[key].as_f64()?)))
             .collect()
     };
-    let algo = topo.algo.clone().unwrap_or_default();
+    let algo = topo.algo.map(|a| a.to_string()).unwrap_or_default();
     let policy = darl_learner::PolicyFile::load(&out.join("policy.bin"))?;
     let eval = darl_learner::expert::evaluate(
         &policy.agent,
@@ -138,7 +138,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         task: topo.task.name().into(),
         algo,
         iterations,
-        rounds: topo.iterations,
+        rounds: topo.rounds,
         env_steps: rows
             .last()
             .and_then(|r| r["env_steps"].as_u64())

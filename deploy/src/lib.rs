@@ -2,6 +2,7 @@
 //! point that `main.rs` calls after parsing arguments.
 
 pub mod bench;
+pub mod cli;
 pub mod compare;
 pub mod consistency;
 pub mod demo;

@@ -88,7 +88,7 @@ impl TransferConfig {
         let steps = self.samples_per_round.div_ceil(actors * envs).max(1);
         let mut t = Topology::new(self.task, actors, envs, steps, self.rounds);
         t.seed = self.seed;
-        t.perturb = self.perturb.clone();
+        t.perturb = self.perturb.parse()?;
         t.checkpoint_every = (self.rounds / 5).max(1);
         if let RewardSource::Ensemble(p) = &self.reward {
             t.reward_ensemble = Some(p.clone());

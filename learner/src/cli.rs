@@ -4,13 +4,14 @@ use crate::worker::{WorkerConfig, run};
 use crate::{PolicyFile, PpoConfig, Provenance};
 use anyhow::{Context, Result};
 use clap::Parser;
+use darl_protocol::Argv;
 use darl_sim::Task;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of the learner process.
-#[derive(Parser)]
+#[derive(Debug, Clone, PartialEq, Parser)]
 #[command(name = "darl-learner", about = "DARL-rs learner")]
 pub struct LearnerArgs {
     #[arg(long)]
@@ -25,9 +26,9 @@ pub struct LearnerArgs {
     /// Steps per env per round.
     #[arg(long)]
     pub steps: usize,
-    #[arg(long)]
-    /// PPO rounds.
-    pub iterations: u32,
+    /// PPO rounds (`--iterations` is its old name).
+    #[arg(long, alias = "iterations")]
+    pub rounds: u32,
     #[arg(long, default_value_t = 0)]
     /// Seed.
     pub seed: u64,
@@ -66,6 +67,31 @@ pub struct LearnerArgs {
     /// Resume from the checkpoint of this round in `<out>/checkpoints`.
     #[arg(long)]
     pub resume_round: Option<u32>,
+}
+
+impl LearnerArgs {
+    /// The command line that parses back to these arguments (for launchers).
+    pub fn argv(&self) -> Argv {
+        let mut v = Argv::default();
+        v.flag("task", self.task)
+            .flag("actors", self.actors)
+            .flag("envs-per-actor", self.envs_per_actor)
+            .flag("steps", self.steps)
+            .flag("rounds", self.rounds)
+            .flag("seed", self.seed)
+            .flag("prefix", &self.prefix)
+            .path("root", &self.root)
+            .path("out", &self.out)
+            .flag("checkpoint-every", self.checkpoint_every)
+            .opt("init-log-std", self.init_log_std)
+            .opt("algo", self.algo)
+            .opt_path("demos", self.demos.as_deref())
+            .switch("keep-snapshots", self.keep_snapshots)
+            .extend(self.overrides.argv())
+            .opt("reward-service", self.reward_service.as_ref())
+            .opt("resume-round", self.resume_round);
+        v
+    }
 }
 
 /// Runs the learner from its arguments inside a span; maps the outcome to an exit code.
@@ -119,7 +145,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         n_actors: a.actors,
         envs_per_actor: a.envs_per_actor,
         steps: a.steps,
-        iterations: a.iterations,
+        rounds: a.rounds,
         seed: a.seed,
         prefix: a.prefix,
         root: a.root,
@@ -153,7 +179,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         if let Err(e) = line {
             err.get_or_insert(e);
         }
-        tracing::info!(round = log.iteration, ret = log.train_return, "round done");
+        tracing::info!(round = log.round, ret = log.train_return, "round done");
     })?;
     if let Some(e) = err {
         return Err(e.context("writing metrics.jsonl"));
@@ -168,7 +194,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
             format!("seed: {}", cfg.seed),
             format!(
                 "rounds: {} of {} samples; iterations: {}",
-                cfg.iterations,
+                cfg.rounds,
                 cfg.ppo.samples_per_iter,
                 r.iteration()
             ),
@@ -203,7 +229,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         provenance: Provenance {
             command: std::env::args().collect::<Vec<_>>().join(" "),
             seed: cfg.seed,
-            iterations: cfg.iterations,
+            iterations: cfg.rounds,
             env_steps: 0,
             commit: String::new(),
         },
@@ -227,4 +253,59 @@ fn keep_rounds_up_to(path: &std::path::Path, round: u32) -> Result<String> {
         }
     }
     Ok(kept)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use darl_sim::Robot;
+
+    #[test]
+    fn argv_parses_back_to_the_same_arguments() {
+        // Every field away from its default, so that a flag argv() forgot shows up.
+        let a = LearnerArgs {
+            task: Task::new(Robot::Ant),
+            actors: 3,
+            envs_per_actor: 7,
+            steps: 11,
+            rounds: 13,
+            seed: 5,
+            prefix: "run_1".into(),
+            root: "/tmp/bus root".into(),
+            out: "/tmp/out".into(),
+            checkpoint_every: 4,
+            init_log_std: Some(-0.5),
+            algo: Some(crate::Algo::GailE),
+            demos: Some("/tmp/demos.bin".into()),
+            keep_snapshots: true,
+            overrides: crate::RewardOverrides {
+                eta: Some(0.25),
+                ..Default::default()
+            },
+            reward_service: None,
+            resume_round: Some(8),
+        };
+        assert_eq!(
+            LearnerArgs::try_parse_from(a.argv().with_program("darl-learner")).expect("parses"),
+            a
+        );
+        // A fresh policy on a served reward (which excludes --algo).
+        let served = LearnerArgs {
+            algo: None,
+            demos: None,
+            keep_snapshots: false,
+            overrides: Default::default(),
+            reward_service: Some("darl/other".into()),
+            ..a
+        };
+        let back = LearnerArgs::try_parse_from(served.argv().with_program("darl-learner"));
+        assert_eq!(back.expect("parses"), served);
+        // The old flag name still reads.
+        let old = ["x", "--task", "hopper", "--actors", "1", "--steps", "2"];
+        let old = old
+            .iter()
+            .chain(&["--iterations", "9", "--prefix", "p", "--root", "r"]);
+        let b = LearnerArgs::try_parse_from(old.chain(&["--out", "o"])).expect("parses");
+        assert_eq!(b.rounds, 9);
+    }
 }

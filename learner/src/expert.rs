@@ -16,13 +16,13 @@ use std::time::Instant;
 pub struct ExpertConfig {
     /// Task.
     pub task: Task,
-    /// PPO iterations (each `ppo.samples_per_iter` env steps).
-    pub iterations: u32,
+    /// PPO rounds (each `ppo.samples_per_iter` env steps).
+    pub rounds: u32,
     /// Seed of everything.
     pub seed: u64,
     /// Envs stepped together.
     pub n_envs: usize,
-    /// Evaluate the deterministic policy every this many iterations (and at the end).
+    /// Evaluate the deterministic policy every this many rounds (and at the end).
     pub eval_every: u32,
     /// Episodes per evaluation.
     pub eval_episodes: usize,
@@ -32,10 +32,10 @@ pub struct ExpertConfig {
 
 impl ExpertConfig {
     /// Paper-scale defaults for `task`.
-    pub fn new(task: Task, iterations: u32, seed: u64) -> Self {
+    pub fn new(task: Task, rounds: u32, seed: u64) -> Self {
         Self {
             task,
-            iterations,
+            rounds,
             seed,
             n_envs: 20,
             eval_every: 10,
@@ -84,13 +84,13 @@ pub fn train(
     let mut ro = Rollout::default();
     let mut logs = Vec::new();
     let (mut best, mut best_return) = (ppo.agent.clone(), f64::NEG_INFINITY);
-    for it in 1..=cfg.iterations {
+    for it in 1..=cfg.rounds {
         let t0 = Instant::now();
         let ep = collector.collect(&ppo.agent.policy, &ppo.agent.obs_norm, steps, &mut ro)?;
         let t1 = Instant::now();
         let stats = ppo.update(&ro);
         let t2 = Instant::now();
-        let eval = if it % cfg.eval_every.max(1) == 0 || it == cfg.iterations {
+        let eval = if it % cfg.eval_every.max(1) == 0 || it == cfg.rounds {
             let e = evaluate(
                 &ppo.agent,
                 task,

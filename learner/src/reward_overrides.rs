@@ -70,19 +70,14 @@ impl RewardOverrides {
     }
 
     /// The learner's command-line flags for them.
-    pub fn argv(&self) -> Vec<String> {
-        let mut v = Vec::new();
-        let mut flag = |name: &str, value: Option<String>| {
-            if let Some(x) = value {
-                v.extend([format!("--{name}"), x]);
-            }
-        };
-        flag("eta", self.eta.map(|x| x.to_string()));
-        flag("g-steps", self.g_steps.map(|x| x.to_string()));
-        flag("d-steps", self.d_steps.map(|x| x.to_string()));
-        flag("ensemble-space", self.ensemble_space.map(|x| x.to_string()));
-        flag("d-learner", self.d_learner.map(|x| x.to_string()));
-        flag("disc-data", self.disc_data.map(|x| x.to_string()));
+    pub fn argv(&self) -> darl_protocol::Argv {
+        let mut v = darl_protocol::Argv::default();
+        v.opt("eta", self.eta)
+            .opt("g-steps", self.g_steps)
+            .opt("d-steps", self.d_steps)
+            .opt("ensemble-space", self.ensemble_space)
+            .opt("d-learner", self.d_learner)
+            .opt("disc-data", self.disc_data);
         v
     }
 }
@@ -110,9 +105,12 @@ mod tests {
             d_learner: Some(LearnerData::Buffer),
             disc_data: Some(DiscData::Iteration),
         };
-        let mut args = vec!["x".to_string()];
-        args.extend(o.argv());
-        assert_eq!(Cli::parse_from(args).o, o);
+        assert_eq!(
+            Cli::try_parse_from(o.argv().with_program("x"))
+                .expect("parses")
+                .o,
+            o
+        );
         let mut rc = RewardConfig::paper(Algo::Darl, Task::new(Robot::Hopper)).expect("paper");
         o.apply(&mut rc).expect("valid");
         assert_eq!(

@@ -31,7 +31,7 @@ pub struct WorkerConfig {
     /// Steps per env per round.
     pub steps: usize,
     /// PPO rounds.
-    pub iterations: u32,
+    pub rounds: u32,
     /// Seed.
     pub seed: u64,
     /// Bus prefix of the run.
@@ -54,8 +54,10 @@ pub struct WorkerConfig {
 /// One line of the learner's `metrics.jsonl`.
 #[derive(Debug, Clone, Serialize)]
 pub struct RoundLog {
-    /// Round (= policy version).
-    pub iteration: u32,
+    /// Round (= policy version). Written as `iteration`, the key of every metrics
+    /// file and MCAP metrics schema recorded so far.
+    #[serde(rename = "iteration")]
+    pub round: u32,
     /// Env steps so far.
     pub env_steps: u64,
     /// Mean true return of the episodes that ended in this round (whole episodes:
@@ -178,7 +180,7 @@ pub fn run(
 
     let mut ro = Rollout::default();
     let mut payload = Vec::new();
-    for round in first_round..=cfg.iterations {
+    for round in first_round..=cfg.rounds {
         let version = round as u64;
         let t_pub = Instant::now();
         let mut h = pack_policy(&ppo.agent, version, &mut payload)?;
@@ -321,7 +323,7 @@ pub fn run(
         };
         env_steps += ro.len() as u64;
         let log = RoundLog {
-            iteration: round,
+            round,
             env_steps,
             train_return: (episodes > 0).then(|| return_sum / episodes as f64),
             train_length: (episodes > 0).then(|| length_sum as f64 / episodes as f64),

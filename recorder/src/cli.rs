@@ -3,6 +3,7 @@
 use crate::{RecorderConfig, audit, repair, run};
 use anyhow::{Context, Result};
 use clap::Parser;
+use darl_protocol::Argv;
 use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -10,7 +11,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 /// Arguments of the recorder process.
-#[derive(Parser)]
+#[derive(Debug, Clone, PartialEq, Parser)]
 #[command(
     name = "darl-recorder",
     about = "DARL-rs recorder: every topic into MCAP"
@@ -34,6 +35,22 @@ pub struct RecorderArgs {
     /// Also record the audit topic of this reward service (repeatable).
     #[arg(long)]
     pub reward_service: Vec<String>,
+}
+
+impl RecorderArgs {
+    /// The command line that parses back to these arguments (for launchers).
+    pub fn argv(&self) -> Argv {
+        let mut v = Argv::default();
+        v.opt("prefix", self.prefix.as_ref())
+            .opt_path("root", self.root.as_deref())
+            .path("out", &self.out)
+            .opt_path("config", self.config.as_deref())
+            .opt_path("ready-file", self.ready_file.as_deref());
+        for s in &self.reward_service {
+            v.flag("reward-service", s);
+        }
+        v
+    }
 }
 
 /// Runs the recorder inside a span; maps the outcome to an exit code.
@@ -131,5 +148,27 @@ pub fn audit_main(a: AuditArgs) -> ExitCode {
             eprintln!("darl audit: {e}");
             ExitCode::from(2)
         }
+    }
+}
+
+#[cfg(test)]
+mod argv_tests {
+    use super::*;
+
+    #[test]
+    fn argv_parses_back_to_the_same_arguments() {
+        // Every field away from its default, so that a flag argv() forgot shows up.
+        let a = RecorderArgs {
+            prefix: Some("run_1".into()),
+            root: Some("/tmp/bus root".into()),
+            out: "/tmp/run.mcap".into(),
+            config: Some("/tmp/topology.toml".into()),
+            ready_file: Some("/tmp/ready".into()),
+            reward_service: vec!["darl/reward".into(), "darl/other".into()],
+        };
+        assert_eq!(
+            RecorderArgs::try_parse_from(a.argv().with_program("x")).expect("parses"),
+            a
+        );
     }
 }

@@ -3,13 +3,17 @@
 use crate::server::{ServerBuilder, run};
 use anyhow::{Context, Result};
 use clap::Parser;
+use darl_protocol::Argv;
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
+/// Most pairs per request unless `--max-pairs` says otherwise.
+pub const DEFAULT_MAX_PAIRS: usize = 65_536;
+
 /// Arguments of the reward server.
-#[derive(Parser)]
+#[derive(Debug, Clone, PartialEq, Parser)]
 #[command(name = "darl-reward-server", about = "DARL-rs reward server")]
 pub struct ServeArgs {
     /// The reward ensemble file (from `darl learn`).
@@ -25,7 +29,7 @@ pub struct ServeArgs {
     #[arg(long, requires = "prefix")]
     pub root: Option<PathBuf>,
     /// Most pairs per request.
-    #[arg(long, default_value_t = 65_536)]
+    #[arg(long, default_value_t = DEFAULT_MAX_PAIRS)]
     pub max_pairs: usize,
     /// Evaluation threads (default: the cores).
     #[arg(long)]
@@ -39,6 +43,38 @@ pub struct ServeArgs {
     /// Touch this file once the service is open.
     #[arg(long)]
     pub ready_file: Option<PathBuf>,
+}
+
+impl ServeArgs {
+    /// A server of `ensemble` with every other argument at its default.
+    pub fn new(ensemble: PathBuf) -> Self {
+        Self {
+            ensemble,
+            service: darl_protocol::bus::service::REWARD.into(),
+            prefix: None,
+            root: None,
+            max_pairs: DEFAULT_MAX_PAIRS,
+            threads: None,
+            audit_every: 1,
+            idle_exit_s: None,
+            ready_file: None,
+        }
+    }
+
+    /// The command line that parses back to these arguments (for launchers).
+    pub fn argv(&self) -> Argv {
+        let mut v = Argv::default();
+        v.path("ensemble", &self.ensemble)
+            .flag("service", &self.service)
+            .opt("prefix", self.prefix.as_ref())
+            .opt_path("root", self.root.as_deref())
+            .flag("max-pairs", self.max_pairs)
+            .opt("threads", self.threads)
+            .flag("audit-every", self.audit_every)
+            .opt("idle-exit-s", self.idle_exit_s)
+            .opt_path("ready-file", self.ready_file.as_deref());
+        v
+    }
 }
 
 /// Runs the server inside a span; prints its final stats as JSON; maps errors to an
@@ -85,4 +121,32 @@ fn run_main(a: ServeArgs) -> Result<()> {
     }
     println!("{}", serde_json::to_string(&report)?);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn new_has_the_command_line_defaults_and_argv_parses_back() {
+        let plain =
+            ServeArgs::try_parse_from(["x", "--ensemble", "/tmp/r.ensemble"]).expect("parses");
+        assert_eq!(ServeArgs::new("/tmp/r.ensemble".into()), plain);
+        // Every field away from its default, so that a flag argv() forgot shows up.
+        let a = ServeArgs {
+            ensemble: "/tmp/a b.ensemble".into(),
+            service: "darl/other".into(),
+            prefix: Some("run_1".into()),
+            root: Some("/tmp/bus".into()),
+            max_pairs: 17,
+            threads: Some(3),
+            audit_every: 4,
+            idle_exit_s: Some(1.5),
+            ready_file: Some("/tmp/ready".into()),
+        };
+        assert_eq!(
+            ServeArgs::try_parse_from(a.argv().with_program("x")).expect("parses"),
+            a
+        );
+    }
 }

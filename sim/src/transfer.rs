@@ -7,6 +7,7 @@ use crate::{DampingScale, DynamicsParams, SimError, Task};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::fmt;
 use std::str::FromStr;
 
 /// Number of envs in a transfer task, as in the paper.
@@ -61,6 +62,26 @@ impl FromStr for Perturb {
             }
         }
         Ok(p)
+    }
+}
+
+impl fmt::Display for Perturb {
+    /// The name [`FromStr`] reads back: `none`, or the perturbed parameters joined by `+`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let names = [
+            (self.gravity, "gravity"),
+            (self.dof_damping, "dof_damping"),
+            (self.body_mass, "body_mass"),
+            (self.friction, "friction"),
+        ]
+        .into_iter()
+        .filter_map(|(on, name)| on.then_some(name))
+        .collect::<Vec<_>>();
+        if names.is_empty() {
+            f.write_str("none")
+        } else {
+            f.write_str(&names.join("+"))
+        }
     }
 }
 
@@ -140,5 +161,26 @@ impl TransferTask {
             out.push(p);
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_perturbation_prints_a_name_that_parses_back() {
+        for bits in 0..16u8 {
+            let p = Perturb {
+                gravity: bits & 1 != 0,
+                dof_damping: bits & 2 != 0,
+                body_mass: bits & 4 != 0,
+                friction: bits & 8 != 0,
+            };
+            assert_eq!(p.to_string().parse::<Perturb>().expect("parses"), p);
+        }
+        assert_eq!(Perturb::NONE.to_string(), "none");
+        let both: Perturb = "gravity+dof_damping".parse().expect("parses");
+        assert_eq!(both.to_string(), "gravity+dof_damping");
     }
 }

@@ -4,6 +4,7 @@
 use super::{BusError, HeartbeatHeader, WIRE_VERSION, ipc, open_heartbeat};
 use iceoryx2::prelude::*;
 
+/// Publishes this role's heartbeat at most once per `period` (call [`Heartbeat::beat`]
 /// as often as convenient).
 pub struct Heartbeat {
     publisher: iceoryx2::port::publisher::Publisher<ipc::Service, [f32], HeartbeatHeader>,

@@ -255,7 +255,6 @@ fn event_service(
         .map_err(ipc(format!("opening {name}")))
 }
 
-/// Publishes this role's heartbeat at most once per `period` (call [`Heartbeat::beat`]
 /// An event service (wake-ups for [`service::POLICY_EVENT`] or [`service::TRAJECTORY_EVENT`]).
 pub fn open_event(
     node: &Node<ipc::Service>,

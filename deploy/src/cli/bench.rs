@@ -1,0 +1,117 @@
+//! `darl bench ...`: benchmarks; each prints JSON lines, the last a summary.
+
+use super::print_json;
+use anyhow::Result;
+use clap::Subcommand;
+use darl_sim::Task;
+use std::path::PathBuf;
+
+/// The subcommands.
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// One policy training step (forward, backward, Adam) against a large GEMM, one thread.
+    Nn {
+        /// Rows per training step.
+        #[arg(long, default_value_t = 2000)]
+        batch: usize,
+        /// Timed repetitions.
+        #[arg(long, default_value_t = 50)]
+        reps: usize,
+    },
+    /// Each layer of a DARL member (Hopper) through the GEMM shim plus the bias and
+    /// activation pass, and through the frozen layer kernel, interleaved; one JSON line
+    /// per layer, the last the whole member.
+    Layers {
+        /// Rows per forward pass (a reward query's pairs).
+        #[arg(long, default_value_t = 128)]
+        rows: usize,
+        /// Timed passes per layer and path.
+        #[arg(long, default_value_t = 2000)]
+        reps: usize,
+    },
+    /// PPO rounds at paper scale through the bus (learner, actors, recorder) next to
+    /// the in-process trainer; last line JSON with env_steps_per_sec, bus_time_fraction.
+    Pipeline {
+        /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+        #[arg(long, default_value = "hopper")]
+        task: Task,
+        /// Actor processes.
+        #[arg(long, default_value_t = 2)]
+        actors: usize,
+        /// Rounds per run (the first is a warm-up and not timed).
+        #[arg(long, default_value_t = 6)]
+        rounds: u32,
+        /// Run folder of the bus run.
+        #[arg(long, default_value = "runs/bench-pipeline")]
+        out: PathBuf,
+    },
+    /// A reward server with a synthetic ensemble, driven by concurrent clients; last
+    /// line JSON with p50_ms, p99_ms, pairs_per_sec, gflops and gemm_gflops.
+    Reward {
+        /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+        #[arg(long, default_value = "hopper")]
+        task: Task,
+        /// Ensemble members.
+        #[arg(long, default_value_t = 100)]
+        members: usize,
+        /// Pairs per request.
+        #[arg(long, default_value_t = 128)]
+        pairs: usize,
+        /// Concurrent clients.
+        #[arg(long, default_value_t = 1)]
+        clients: usize,
+        /// Requests per client.
+        #[arg(long, default_value_t = 50)]
+        requests: usize,
+        /// Server evaluation threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+    },
+    /// Single-threaded vector-env steps/s with random actions, resets included.
+    Sim {
+        /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+        #[arg(long, default_value = "hopper")]
+        task: Task,
+        /// Envs in the vector env.
+        #[arg(long, default_value_t = 20)]
+        envs: usize,
+        /// Total env steps (over all envs).
+        #[arg(long, default_value_t = 200_000)]
+        steps: u64,
+        /// Random seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+}
+
+impl BenchCommand {
+    /// Runs the command.
+    pub fn run(self, _command_line: &str) -> Result<()> {
+        match self {
+            BenchCommand::Nn { batch, reps } => print_json(&crate::bench::nn(batch, reps)?),
+            BenchCommand::Layers { rows, reps } => print_json(&crate::bench::layers(rows, reps)?),
+            BenchCommand::Reward {
+                task,
+                members,
+                pairs,
+                clients,
+                requests,
+                threads,
+            } => print_json(&crate::bench::reward(
+                task, members, pairs, clients, requests, threads,
+            )?),
+            BenchCommand::Pipeline {
+                task,
+                actors,
+                rounds,
+                out,
+            } => print_json(&crate::bench::pipeline(task, actors, rounds, &out)?),
+            BenchCommand::Sim {
+                task,
+                envs,
+                steps,
+                seed,
+            } => print_json(&crate::bench::sim(task, envs, steps, seed)?),
+        }
+    }
+}

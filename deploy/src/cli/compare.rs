@@ -1,0 +1,106 @@
+//! `darl compare`.
+
+use super::print_json;
+use anyhow::Result;
+use darl_sim::Task;
+use std::path::PathBuf;
+
+/// Arguments of `darl compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    #[arg(long)]
+    pub task: Task,
+    /// Transfer setting: none, gravity, dof_damping or gravity+dof_damping.
+    #[arg(long, default_value = "gravity")]
+    pub perturb: String,
+    /// Methods, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "darl,gail,gail-e,airl-so"
+    )]
+    pub algos: Vec<darl_learner::Algo>,
+    /// Seeds 0..n.
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// tiny (tests), small (fits a session), paper: samples per round and the
+    /// default B.
+    #[arg(long, value_enum, default_value = "small")]
+    pub scale: crate::compare::CompareScale,
+    /// paper: every method the paper's 100 iterations of Algorithm 2 with its own
+    /// g_steps (DARL 500 PPO rounds, GAIL 100); equal-steps: the same env steps of
+    /// reward learning for every method.
+    #[arg(long, value_enum, default_value = "paper")]
+    pub budget: crate::compare::Budget,
+    /// PPO rounds B of each fresh policy in the transfer task (default by scale:
+    /// tiny 8, small 50, paper 1000).
+    #[arg(long)]
+    pub transfer_rounds: Option<u32>,
+    /// Departures from the default reward-learning settings, for every method
+    /// (η for DARL only).
+    #[command(flatten)]
+    pub overrides: darl_learner::RewardOverrides,
+    /// Demonstrations (default data/experts/<task>/demos.bin).
+    #[arg(long)]
+    pub demos: Option<PathBuf>,
+    /// Result folder (default results/transfer/<task>-<perturb>, or
+    /// results/transfer/equal-steps/<task>-<perturb>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Reward-learning runs, shared by the task's comparisons (default runs/compare/<task>-learn).
+    #[arg(long)]
+    pub learn_dir: Option<PathBuf>,
+    /// Transfer runs (default runs/compare/<task>-<perturb>-<budget>-b<B>).
+    #[arg(long)]
+    pub runs_dir: Option<PathBuf>,
+    /// Hide progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl CompareArgs {
+    /// Runs the command.
+    pub fn run(self, command_line: &str) -> Result<()> {
+        let Self {
+            task,
+            perturb,
+            algos,
+            seeds,
+            scale,
+            budget,
+            transfer_rounds,
+            overrides,
+            demos,
+            out,
+            learn_dir,
+            runs_dir,
+            quiet,
+        } = self;
+        use crate::compare::Budget;
+        let b = transfer_rounds.unwrap_or(scale.transfer_rounds());
+        let results = match budget {
+            Budget::Paper => PathBuf::from("results/transfer"),
+            Budget::EqualSteps => PathBuf::from("results/transfer/equal-steps"),
+        };
+        let cfg = crate::compare::CompareConfig {
+            task,
+            algos,
+            seeds,
+            scale,
+            budget,
+            transfer_rounds: b,
+            overrides,
+            demos: demos.unwrap_or_else(|| crate::demos::shipped(task)),
+            out: out.unwrap_or_else(|| results.join(format!("{task}-{perturb}"))),
+            learn_dir: learn_dir
+                .unwrap_or_else(|| PathBuf::from(format!("runs/compare/{task}-learn"))),
+            runs_dir: runs_dir.unwrap_or_else(|| {
+                PathBuf::from(format!("runs/compare/{task}-{perturb}-{budget}-b{b}"))
+            }),
+            perturb,
+            command: command_line.to_string(),
+        };
+        print_json(&crate::compare::run(&cfg, !quiet)?)
+    }
+}

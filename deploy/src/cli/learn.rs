@@ -1,0 +1,61 @@
+//! `darl learn`.
+
+use super::print_json;
+use anyhow::Result;
+use darl_sim::Task;
+use std::path::PathBuf;
+
+/// Arguments of `darl learn`.
+#[derive(Debug, clap::Args)]
+pub struct LearnArgs {
+    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    #[arg(long)]
+    pub task: Task,
+    /// darl, gail, gail-b, gail-dac, gail-e, vail, airl-sa, airl-so.
+    #[arg(long, default_value = "darl")]
+    pub algo: darl_learner::Algo,
+    /// tiny: 10 iterations of 1,000-sample rounds (about a minute); paper: 100
+    /// iterations of 10,000-sample rounds (each iteration is g_steps rounds).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub scale: crate::expert::Scale,
+    /// Iterations of Algorithm 2 (default by scale).
+    #[arg(long)]
+    pub iterations: Option<u32>,
+    /// Random seed.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Demonstrations (default data/experts/<task>/demos.bin).
+    #[arg(long)]
+    pub demos: Option<PathBuf>,
+    /// Run folder (default runs/learn-<algo>-<task>-s<seed>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Departures from the paper's reward-learning settings.
+    #[command(flatten)]
+    pub overrides: darl_learner::RewardOverrides,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl LearnArgs {
+    /// Runs the command.
+    pub fn run(self, _command_line: &str) -> Result<()> {
+        let Self {
+            task,
+            algo,
+            scale,
+            iterations,
+            seed,
+            demos,
+            out,
+            overrides,
+            quiet,
+        } = self;
+        let demos = demos.unwrap_or_else(|| crate::demos::shipped(task));
+        let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/learn-{algo}-{task}-s{seed}")));
+        let topo = crate::learn::topology(task, algo, scale, iterations, seed, demos, overrides)?;
+        topo.validate()?;
+        print_json(&crate::learn::run(&topo, &out, !quiet)?)
+    }
+}

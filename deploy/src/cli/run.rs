@@ -1,0 +1,43 @@
+//! `darl run`.
+
+use super::print_json;
+use anyhow::Result;
+use std::path::PathBuf;
+
+/// Arguments of `darl run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Topology file, e.g. deploy/topologies/hopper.toml.
+    pub topology: PathBuf,
+    /// Run folder (default runs/run-<topology name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Continue from the newest complete checkpoint in the run folder.
+    #[arg(long)]
+    pub resume: bool,
+}
+
+impl RunArgs {
+    /// Runs the command.
+    pub fn run(self, _command_line: &str) -> Result<()> {
+        let Self {
+            topology,
+            out,
+            quiet,
+            resume,
+        } = self;
+        let topo = crate::launch::Topology::load(&topology)?;
+        let name = topology
+            .file_stem()
+            .map_or("run".into(), |s| s.to_string_lossy().to_string());
+        let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/run-{name}")));
+        let opts = crate::launch::RunOptions {
+            progress: !quiet,
+            resume,
+        };
+        print_json(&crate::launch::run(&topo, &out, opts)?)
+    }
+}

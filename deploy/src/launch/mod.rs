@@ -1,0 +1,127 @@
+//! `darl run <topology.toml>`: starts the recorder, the learner and N actors as
+//! separate OS processes on an isolated bus, supervises them (a crashed or silent
+//! actor is restarted; a crashed learner ends the run and names its last
+//! checkpoint), gathers their logs into the run folder, shows progress, stops every
+//! child on Ctrl-C, and audits the recorded `run.mcap` at the end.
+
+//!
+//! In five files: `topology` (what a run is), `lock` (one run per folder),
+//! `bus_dir` (the run's own bus), `roles` (each role's command line) and
+//! `supervise` (the loop that starts, watches and stops them).
+
+mod bus_dir;
+mod lock;
+mod roles;
+mod supervise;
+mod topology;
+
+pub use lock::RunLock;
+pub use supervise::read_progress;
+pub use topology::Topology;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// How `run` behaves.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOptions {
+    /// Show a progress bar.
+    pub progress: bool,
+    /// Continue from the newest complete checkpoint in the run folder.
+    pub resume: bool,
+}
+
+/// The audit of the recorded file, as `run` reports it.
+#[derive(Debug, Serialize)]
+pub struct AuditBrief {
+    /// The file.
+    pub file: String,
+    /// Every check passed.
+    pub ok: bool,
+    /// Messages recorded.
+    pub messages: u64,
+    /// Messages per topic.
+    pub topics: std::collections::BTreeMap<String, u64>,
+    /// The first violations, if any.
+    pub violations: Vec<String>,
+}
+
+/// What `run` prints last.
+#[derive(Debug, Serialize)]
+pub struct RunSummary {
+    /// Run folder.
+    pub out: String,
+    /// Rounds completed (lines of metrics.jsonl).
+    pub rounds: usize,
+    /// Mean training return of the last round with finished episodes.
+    pub last_return: Option<f64>,
+    /// Crashed or silent actors that were restarted.
+    pub actor_restarts: u32,
+    /// The checkpoint round this run resumed from.
+    pub resumed_from: Option<u32>,
+    /// The audit of the recording (None when not recorded).
+    pub audit: Option<AuditBrief>,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+/// The role processes are this same binary (`darl learner`, `darl actor`, `darl
+/// recorder`), so a run needs nothing but `darl` (the `darl-learner`, `darl-actor`
+/// and `darl-recorder` binaries are the same entry points for operators).
+fn this_binary() -> Result<PathBuf> {
+    std::env::current_exe().context("locating the darl binary")
+}
+
+/// Whether `out` holds an interrupted run of exactly `topo` that `--resume` can
+/// continue (same topology file, a complete checkpoint short of the end).
+pub fn resumable(topo: &Topology, out: &Path) -> bool {
+    let same = match (
+        std::fs::read_to_string(out.join("topology.toml")),
+        toml::to_string(topo),
+    ) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    same && darl_learner::checkpoint::latest_complete(
+        &darl_learner::checkpoint::dir(out),
+        topo.actors,
+    )
+    .is_some_and(|r| r < topo.rounds)
+}
+
+/// Runs the topology into `out`; returns when the learner has finished.
+pub fn run(topo: &Topology, out: &Path, opts: RunOptions) -> Result<RunSummary> {
+    let _lock = RunLock::acquire(out)?;
+    run_locked(topo, out, opts)
+}
+
+/// [`run`] in a run folder whose [`RunLock`] the caller holds.
+pub fn run_locked(topo: &Topology, out: &Path, opts: RunOptions) -> Result<RunSummary> {
+    topo.validate()?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let resume_round = if opts.resume {
+        let dir = darl_learner::checkpoint::dir(out);
+        let r =
+            darl_learner::checkpoint::latest_complete(&dir, topo.actors).with_context(|| {
+                format!(
+                    "--resume: no complete checkpoint (learner and all {} actors) in {}",
+                    topo.actors,
+                    dir.display()
+                )
+            })?;
+        anyhow::ensure!(
+            r < topo.rounds,
+            "the checkpoint is at round {r}, the topology ends at {}: nothing to resume",
+            topo.rounds
+        );
+        Some(r)
+    } else {
+        None
+    };
+    std::fs::write(out.join("topology.toml"), toml::to_string(topo)?)?;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()?;
+    rt.block_on(supervise::supervise(topo, out, opts, resume_round))
+}

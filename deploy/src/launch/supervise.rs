@@ -1,0 +1,436 @@
+//! The launcher's loop: starts the roles in order (recorder, reward server, learner,
+//! actors), restarts crashed or silent actors, ends the run when the learner ends
+//! or a signal arrives, and says why a run failed.
+
+use super::bus_dir::BusDir;
+use super::roles::{Roles, spawn, spawn_niced};
+use super::{AuditBrief, RunOptions, RunSummary, Topology, this_binary};
+use anyhow::{Context, Result, bail};
+use darl_protocol::bus::{self, role};
+use iceoryx2::prelude::*;
+use std::collections::HashMap;
+use std::path::Path;
+use std::time::{Duration, Instant};
+use tokio::process::{Child, Command};
+
+/// The launcher's own bus ports: control (to stop everyone) and heartbeats.
+struct Watch {
+    _node: Node<ipc::Service>,
+    control: bus::ControlPublisher,
+    heartbeats: iceoryx2::port::subscriber::Subscriber<
+        ipc::Service,
+        [f32],
+        darl_protocol::bus::HeartbeatHeader,
+    >,
+    last_beat: HashMap<u32, Instant>,
+}
+
+impl Watch {
+    fn new(bus: &BusDir) -> Result<Self> {
+        let node = bus::node(&bus.prefix, &bus.root)?;
+        let control = bus::open_control(&node)?
+            .publisher_builder()
+            .create()
+            .map_err(bus::ipc("control publisher"))?;
+        let heartbeats = bus::open_heartbeat(&node)?
+            .subscriber_builder()
+            .create()
+            .map_err(bus::ipc("heartbeat subscriber"))?;
+        Ok(Self {
+            _node: node,
+            control,
+            heartbeats,
+            last_beat: HashMap::new(),
+        })
+    }
+
+    fn stop_everyone(&self) {
+        // Best effort: the children are killed after a grace period anyway.
+        let _ = bus::send_stop(&self.control);
+    }
+
+    fn drain(&mut self) {
+        while let Ok(Some(s)) = self.heartbeats.receive() {
+            self.last_beat.insert(s.user_header().role, Instant::now());
+        }
+    }
+}
+
+/// Waits until `child` touches its `ready` file (then removes it); an exit or a
+/// timeout first is an error naming `who` and its `log`.
+async fn wait_ready(
+    child: &mut Child,
+    ready: &Path,
+    who: &str,
+    log: &Path,
+    within: Duration,
+) -> Result<()> {
+    let deadline = Instant::now() + within;
+    while !ready.exists() {
+        if let Some(st) = child.try_wait()? {
+            bail!(
+                "{who} exited ({st}) before it was ready; see {}",
+                log.display()
+            );
+        }
+        if Instant::now() > deadline {
+            let _ = child.kill().await;
+            bail!(
+                "{who} was not ready within {within:?}; see {}",
+                log.display()
+            );
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let _ = std::fs::remove_file(ready);
+    Ok(())
+}
+
+/// Ends a run early: the stop command to everyone, then the actors and the learner
+/// killed; the recorder gets a moment to close its file.
+async fn abort(
+    watch: &Watch,
+    actors: &mut [Child],
+    learner: &mut Child,
+    recorder: Option<&mut Child>,
+) {
+    watch.stop_everyone();
+    for a in actors.iter_mut() {
+        let _ = a.kill().await;
+    }
+    let _ = learner.kill().await;
+    if let Some(r) = recorder {
+        wait_or_kill(r, Duration::from_secs(3)).await;
+    }
+}
+
+async fn wait_or_kill(child: &mut Child, within: Duration) {
+    let deadline = Instant::now() + within;
+    while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let _ = child.kill().await;
+}
+
+pub(super) async fn supervise(
+    topo: &Topology,
+    out: &Path,
+    opts: RunOptions,
+    resume: Option<u32>,
+) -> Result<RunSummary> {
+    let t0 = Instant::now();
+    let bus = BusDir::new();
+    let exe = this_binary()?;
+    let roles = Roles {
+        topo,
+        out,
+        bus: &bus,
+        resume,
+    };
+    let mut watch = Watch::new(&bus)?;
+    bus.restrict();
+
+    // The recorder subscribes before anyone publishes, so it misses nothing.
+    let mcap_path = out.join(match resume {
+        Some(r) => format!("run-from-{r}.mcap"),
+        None => "run.mcap".into(),
+    });
+    let mut recorder = None;
+    if topo.record {
+        let (ready, log) = (out.join(".recorder.ready"), out.join("recorder.log"));
+        let _ = std::fs::remove_file(&ready);
+        let mut child = spawn_niced(&exe, roles.recorder(&mcap_path, &ready), &log)?;
+        wait_ready(
+            &mut child,
+            &ready,
+            "the recorder",
+            &log,
+            Duration::from_secs(20),
+        )
+        .await?;
+        recorder = Some(child);
+    }
+
+    // The reward server (a frozen learned reward), before the learner needs it.
+    let mut reward_server = None;
+    if let Some(ens) = &topo.reward_ensemble {
+        let (ready, log) = (
+            out.join(".reward-server.ready"),
+            out.join("reward-server.log"),
+        );
+        let _ = std::fs::remove_file(&ready);
+        let mut child = spawn(&exe, roles.reward_server(ens, &ready), &log)?;
+        wait_ready(
+            &mut child,
+            &ready,
+            "the reward server",
+            &log,
+            Duration::from_secs(30),
+        )
+        .await?;
+        reward_server = Some(child);
+    }
+    let metrics = out.join("metrics.jsonl");
+    if resume.is_none() {
+        // A fresh run must not show a previous run's rounds.
+        let _ = std::fs::remove_file(&metrics);
+    }
+    let mut learner = spawn(&exe, roles.learner(), &out.join("learner.log"))?;
+    let mut actors = Vec::new();
+    let mut started = Vec::new();
+    for i in 0..topo.actors {
+        actors.push(spawn(
+            &exe,
+            roles.actor(i, false),
+            &out.join(format!("actor-{i}.log")),
+        )?);
+        started.push(Instant::now());
+    }
+    write_pids(
+        out,
+        &bus,
+        &learner,
+        &actors,
+        recorder.as_ref(),
+        reward_server.as_ref(),
+    )?;
+    let bar = opts.progress.then(|| {
+        let b = indicatif::ProgressBar::new(topo.rounds as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} it  {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let first_round = resume.unwrap_or(0) as usize;
+    let silence = Duration::from_secs_f64(topo.heartbeat_timeout_s);
+    let mut restarts = 0u32;
+    let mut tick = tokio::time::interval(Duration::from_millis(200));
+    let ctrl_c = tokio::signal::ctrl_c();
+    tokio::pin!(ctrl_c);
+    // SIGTERM too: a killed launcher must not leave its role processes running.
+    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        .context("installing the SIGTERM handler")?;
+    let status = loop {
+        let signal = tokio::select! {
+            _ = &mut ctrl_c => Some("Ctrl-C"),
+            _ = term.recv() => Some("SIGTERM"),
+            _ = tick.tick() => None,
+        };
+        if let Some(why) = signal {
+            tracing::warn!("{why}: stopping every process");
+            abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
+            bail!(
+                "interrupted ({why}); partial results are in {}",
+                out.display()
+            );
+        }
+        bus.restrict();
+        watch.drain();
+        if let Some(st) = learner.try_wait()? {
+            break st;
+        }
+        let mut restarted = false;
+        for (i, a) in actors.iter_mut().enumerate() {
+            let role = role::ACTOR_BASE + i as u32;
+            let last = watch.last_beat.get(&role).copied().unwrap_or(started[i]);
+            if last.elapsed() > silence && matches!(a.try_wait(), Ok(None)) {
+                tracing::warn!(actor = i, "no heartbeat for {silence:?}: killing it");
+                let _ = a.kill().await;
+            }
+            if let Some(st) = a.try_wait()?
+                && !st.success()
+            {
+                restarts += 1;
+                if restarts > topo.max_restarts {
+                    let _ = learner.kill().await;
+                    bail!(
+                        "actors crashed {restarts} times (see {}/actor-*.log); giving up",
+                        out.display()
+                    );
+                }
+                tracing::warn!(actor = i, %st, "actor crashed; restarting");
+                *a = spawn(
+                    &exe,
+                    roles.actor(i, true),
+                    &out.join(format!("actor-{i}.log")),
+                )?;
+                started[i] = Instant::now();
+                watch.last_beat.remove(&role);
+                restarted = true;
+            }
+        }
+        if let Some(r) = recorder.as_mut()
+            && let Some(st) = r.try_wait()?
+        {
+            // A clean exit is the learner's stop arriving before this tick saw the
+            // learner end; anything else cut the recording short.
+            if st.success() {
+                tracing::debug!("the recorder finished on the learner's stop");
+            } else {
+                tracing::error!(%st, "the recorder died; {} is cut short (darl audit --repair)", mcap_path.display());
+            }
+            recorder = None;
+        }
+        // The learner would wait out its query timeout (minutes) on a dead server.
+        if let Some(r) = reward_server.as_mut()
+            && let Some(st) = r.try_wait()?
+        {
+            abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
+            bail!(
+                "the reward server died ({st}); see {}",
+                out.join("reward-server.log").display()
+            );
+        }
+        if restarted {
+            write_pids(
+                out,
+                &bus,
+                &learner,
+                &actors,
+                recorder.as_ref(),
+                reward_server.as_ref(),
+            )?;
+        }
+        if let Some(b) = &bar {
+            let (n, ret) = read_progress(&metrics);
+            b.set_position(n as u64);
+            let done = n.saturating_sub(first_round);
+            let sps = (done * topo.samples_per_round()) as f64 / t0.elapsed().as_secs_f64();
+            b.set_message(format!(
+                "return {}  {sps:.0} samples/s",
+                ret.map_or("-".into(), |r| format!("{r:.0}"))
+            ));
+        }
+    };
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    // The learner's stop command reaches actors and recorder; make sure, then wait.
+    watch.stop_everyone();
+    for a in actors.iter_mut() {
+        wait_or_kill(a, Duration::from_secs(5)).await;
+    }
+    if let Some(r) = recorder.as_mut() {
+        wait_or_kill(r, Duration::from_secs(15)).await;
+    }
+    if let Some(mut r) = reward_server {
+        // SIGINT: the server finishes and prints its stats into its log.
+        if let Some(pid) = r.id() {
+            let _ = Command::new("kill")
+                .args(["-INT", &pid.to_string()])
+                .status()
+                .await;
+        }
+        wait_or_kill(&mut r, Duration::from_secs(5)).await;
+    }
+    if !status.success() {
+        let dir = darl_learner::checkpoint::dir(out);
+        let hint = match darl_learner::checkpoint::latest_complete(&dir, topo.actors) {
+            Some(r) => format!(
+                "its last checkpoint is round {r} in {}; continue with `darl run <topology> --out {} --resume`",
+                dir.display(),
+                out.display()
+            ),
+            None => "it left no complete checkpoint".into(),
+        };
+        if let Some(full) = disk_full(out) {
+            bail!("the learner failed ({status}): {full}; {hint}");
+        }
+        let log = out.join("learner.log");
+        let said = std::fs::read_to_string(&log)
+            .ok()
+            .and_then(|t| {
+                t.lines()
+                    .rev()
+                    .find(|l| l.contains("error"))
+                    .map(|l| format!(": {}", l.trim()))
+            })
+            .unwrap_or_default();
+        bail!(
+            "the learner failed ({status}){said}; see {}; {hint}",
+            log.display()
+        );
+    }
+    let (n, last) = read_progress(&metrics);
+    drop(watch);
+    drop(bus);
+    let audit = if topo.record {
+        let rep = darl_recorder::audit(&mcap_path)
+            .with_context(|| format!("auditing {}", mcap_path.display()))?;
+        Some(AuditBrief {
+            file: rep.file,
+            ok: rep.ok,
+            messages: rep.messages,
+            topics: rep.topics,
+            violations: rep.violations,
+        })
+    } else {
+        None
+    };
+    Ok(RunSummary {
+        out: out.display().to_string(),
+        rounds: n,
+        last_return: last,
+        actor_restarts: restarts,
+        resumed_from: resume,
+        audit,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// `processes.json` in the run folder: the pids of the live children (for operators and tests).
+fn write_pids(
+    out: &Path,
+    bus: &BusDir,
+    learner: &Child,
+    actors: &[Child],
+    recorder: Option<&Child>,
+    reward_server: Option<&Child>,
+) -> Result<()> {
+    let v = serde_json::json!({
+        "bus_prefix": bus.prefix,
+        "learner": learner.id(),
+        "actors": actors.iter().map(|a| a.id()).collect::<Vec<_>>(),
+        "recorder": recorder.and_then(|r| r.id()),
+        "reward_server": reward_server.and_then(|r| r.id()),
+    });
+    std::fs::write(out.join("processes.json"), v.to_string()).context("writing processes.json")
+}
+
+/// Rounds done and the newest training return, from the learner's metrics file.
+pub fn read_progress(path: &Path) -> (usize, Option<f64>) {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return (0, None);
+    };
+    let mut n = 0;
+    let mut last = None;
+    for line in text.lines() {
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(line) {
+            n += 1;
+            if let Some(r) = v["train_return"].as_f64() {
+                last = Some(r);
+            }
+        }
+    }
+    (n, last)
+}
+
+/// Why a role's failure was probably the disk's, if it was: a probe write into the
+/// run folder runs out of space. Its log may be cut short for the same reason, so the
+/// launcher says it here.
+fn disk_full(out: &Path) -> Option<String> {
+    let probe = out.join(".space-probe");
+    let r = std::fs::write(&probe, vec![0u8; 64 * 1024]);
+    let _ = std::fs::remove_file(&probe);
+    match r {
+        Err(e) if e.kind() == std::io::ErrorKind::StorageFull => Some(format!(
+            "the disk under {} is full (its logs may be cut short too); free space there \
+             or give the run another folder",
+            out.display()
+        )),
+        _ => None,
+    }
+}

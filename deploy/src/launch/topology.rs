@@ -1,0 +1,275 @@
+//! A run's processes as a topology file (`deploy/topologies/*.toml`) describes
+//! them, checked before anything starts.
+
+use anyhow::{Context, Result, bail};
+use darl_learner::Algo;
+use darl_protocol::bus;
+use darl_sim::{Perturb, Task};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A run's processes, as written in `deploy/topologies/*.toml`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Topology {
+    /// Task every actor runs.
+    pub task: Task,
+    /// Number of actor processes.
+    pub actors: usize,
+    /// Envs per actor.
+    #[serde(default = "default_envs")]
+    pub envs_per_actor: usize,
+    /// Steps per env per round (samples per round = actors × envs × steps).
+    pub steps: usize,
+    /// PPO rounds (`iterations` is its old name).
+    #[serde(alias = "iterations")]
+    pub rounds: u32,
+    /// Seed.
+    #[serde(default)]
+    pub seed: u64,
+    /// Perturbation of the actors' envs: none, gravity, dof_damping, ...
+    #[serde(default, with = "by_name")]
+    pub perturb: Perturb,
+    /// Most restarts of crashed actors before the run gives up.
+    #[serde(default = "default_restarts")]
+    pub max_restarts: u32,
+    /// Checkpoint every this many rounds (0: never).
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: u32,
+    /// An actor silent for this many seconds is killed and restarted.
+    #[serde(default = "default_heartbeat_timeout")]
+    pub heartbeat_timeout_s: f64,
+    /// Record every topic into `run.mcap` (and audit it at the end).
+    #[serde(default = "default_true")]
+    pub record: bool,
+    /// Initial log-std of the policy (default: PPO's).
+    #[serde(default)]
+    pub init_log_std: Option<f32>,
+    /// Learn a reward with this method (darl, gail, gail-b, gail-e, ...) instead of
+    /// training on the true reward; needs `demos`.
+    #[serde(default, with = "by_name::optional")]
+    pub algo: Option<Algo>,
+    /// Expert demonstrations for reward learning.
+    #[serde(default)]
+    pub demos: Option<PathBuf>,
+    /// Keep every discriminator of a single-discriminator method (snapshots.ensemble).
+    #[serde(default)]
+    pub keep_snapshots: bool,
+    /// Departures from the default reward-learning settings (`[reward_options]`:
+    /// eta, g_steps, d_steps, ensemble_space, d_learner, disc_data).
+    #[serde(default)]
+    pub reward_options: darl_learner::RewardOverrides,
+    /// Train a fresh policy on this frozen reward: the launcher starts a reward server
+    /// with it on the run's bus and the learner queries it each round.
+    #[serde(default)]
+    pub reward_ensemble: Option<PathBuf>,
+}
+
+fn default_envs() -> usize {
+    20
+}
+fn default_restarts() -> u32 {
+    10
+}
+fn default_checkpoint_every() -> u32 {
+    10
+}
+fn default_heartbeat_timeout() -> f64 {
+    60.0
+}
+fn default_true() -> bool {
+    true
+}
+
+impl Topology {
+    /// A topology with the defaults of the optional fields.
+    pub fn new(
+        task: Task,
+        actors: usize,
+        envs_per_actor: usize,
+        steps: usize,
+        rounds: u32,
+    ) -> Self {
+        Self {
+            task,
+            actors,
+            envs_per_actor,
+            steps,
+            rounds,
+            seed: 0,
+            perturb: Perturb::NONE,
+            max_restarts: default_restarts(),
+            checkpoint_every: default_checkpoint_every(),
+            heartbeat_timeout_s: default_heartbeat_timeout(),
+            record: true,
+            init_log_std: None,
+            algo: None,
+            demos: None,
+            keep_snapshots: false,
+            reward_options: Default::default(),
+            reward_ensemble: None,
+        }
+    }
+
+    /// Reads and checks a topology file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let t: Self =
+            toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        t.validate()?;
+        Ok(t)
+    }
+
+    /// Checks the numbers make a run.
+    pub fn validate(&self) -> Result<()> {
+        anyhow::ensure!(
+            self.actors >= 1 && self.actors <= bus::MAX_PORTS,
+            "actors must be 1..={}",
+            bus::MAX_PORTS
+        );
+        anyhow::ensure!(
+            self.envs_per_actor >= 1 && self.steps >= 1 && self.rounds >= 1,
+            "envs_per_actor, steps and rounds must be positive"
+        );
+        anyhow::ensure!(
+            self.heartbeat_timeout_s > 0.0,
+            "heartbeat_timeout_s must be positive"
+        );
+        if let Some(e) = &self.reward_ensemble {
+            anyhow::ensure!(
+                self.algo.is_none(),
+                "a topology either learns a reward (algo) or uses one (reward_ensemble)"
+            );
+            darl_reward::Ensemble::load_for(
+                e,
+                self.task.name(),
+                self.task.obs_dim(),
+                self.task.act_dim(),
+            )
+            .with_context(|| format!("reward_ensemble {}", e.display()))?;
+        }
+        match (self.algo, &self.demos) {
+            (None, None) => anyhow::ensure!(
+                self.reward_options.is_empty() && !self.keep_snapshots,
+                "reward_options and keep_snapshots need an algo to learn a reward with"
+            ),
+            (None, Some(_)) => bail!("demos are given but no algo to learn a reward with"),
+            (Some(algo), None) => bail!("algo {algo} needs demos"),
+            (Some(algo), Some(d)) => {
+                let mut rc = darl_learner::RewardConfig::defaults(algo, self.task)?;
+                self.reward_options.apply(&mut rc)?;
+                let demos = darl_learner::expert::Demos::load(d)
+                    .with_context(|| format!("loading demos {}", d.display()))?;
+                let (od, ad) = (self.task.obs_dim(), self.task.act_dim());
+                anyhow::ensure!(
+                    demos.task == self.task.name() && demos.obs_dim == od && demos.act_dim == ad,
+                    "{} holds demos of {} ({} obs, {} actions), the topology runs {} ({od} obs, {ad} actions)",
+                    d.display(),
+                    demos.task,
+                    demos.obs_dim,
+                    demos.act_dim,
+                    self.task
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// Samples per round.
+    pub fn samples_per_round(&self) -> usize {
+        self.actors * self.envs_per_actor * self.steps
+    }
+}
+
+/// Fields written by name (`perturb = "gravity"`, `algo = "gail-e"`), as their
+/// `Display` prints them and their `FromStr` reads them.
+mod by_name {
+    use serde::{Deserialize, Deserializer, Serializer, de::Error};
+    use std::fmt::Display;
+    use std::str::FromStr;
+
+    pub fn serialize<T: Display, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(v)
+    }
+
+    pub fn deserialize<'de, T, D>(d: D) -> Result<T, D::Error>
+    where
+        T: FromStr<Err: Display>,
+        D: Deserializer<'de>,
+    {
+        String::deserialize(d)?.parse().map_err(D::Error::custom)
+    }
+
+    pub mod optional {
+        use super::*;
+
+        pub fn serialize<T: Display, S: Serializer>(
+            v: &Option<T>,
+            s: S,
+        ) -> Result<S::Ok, S::Error> {
+            match v {
+                Some(v) => s.collect_str(v),
+                None => s.serialize_none(),
+            }
+        }
+
+        pub fn deserialize<'de, T, D>(d: D) -> Result<Option<T>, D::Error>
+        where
+            T: FromStr<Err: Display>,
+            D: Deserializer<'de>,
+        {
+            Option::<String>::deserialize(d)?
+                .map(|t| t.parse().map_err(D::Error::custom))
+                .transpose()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use darl_sim::Robot;
+
+    #[test]
+    fn a_topology_writes_its_names_and_reads_back_the_same() {
+        let mut t = Topology::new(Task::new(Robot::Hopper), 2, 4, 8, 3);
+        t.perturb = "gravity+dof_damping".parse().expect("perturb");
+        t.algo = Some(Algo::GailE);
+        t.demos = Some("demos.bin".into());
+        let text = toml::to_string(&t).expect("toml");
+        assert!(text.contains("perturb = \"gravity+dof_damping\""), "{text}");
+        assert!(text.contains("algo = \"gail-e\""), "{text}");
+        assert!(text.contains("rounds = 3"), "{text}");
+        let back: Topology = toml::from_str(&text).expect("parse");
+        assert_eq!(
+            (back.perturb, back.algo, back.rounds),
+            (t.perturb, t.algo, 3)
+        );
+    }
+
+    #[test]
+    fn old_files_still_read_and_bad_names_are_refused_with_the_choices() {
+        let old = "task = \"hopper\"\nactors = 1\nsteps = 10\niterations = 4\n";
+        let t: Topology = toml::from_str(old).expect("old name");
+        assert_eq!((t.rounds, t.perturb, t.algo), (4, Perturb::NONE, None));
+        let bad = format!("{old}perturb = \"gravty\"\n");
+        let e = toml::from_str::<Topology>(&bad)
+            .expect_err("typo")
+            .to_string();
+        assert!(e.contains("gravty") && e.contains("dof_damping"), "{e}");
+        let bad = format!("{old}algo = \"gial\"\n");
+        let e = toml::from_str::<Topology>(&bad)
+            .expect_err("typo")
+            .to_string();
+        assert!(e.contains("gial"), "{e}");
+    }
+
+    #[test]
+    fn reward_options_without_an_algo_are_refused() {
+        let mut t = Topology::new(Task::new(Robot::Hopper), 1, 1, 10, 1);
+        t.reward_options.eta = Some(0.0);
+        let e = t.validate().expect_err("no algo").to_string();
+        assert!(e.contains("reward_options"), "{e}");
+    }
+}
