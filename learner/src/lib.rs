@@ -16,8 +16,10 @@
 //! - [`checkpoint`]: learner and actor checkpoints of bus runs, for exact resume.
 //! - [`reward_overrides`]: departures from the paper's reward-learning settings.
 
+mod absorbing;
 pub mod agent;
 pub mod algo;
+mod batch;
 pub mod checkpoint;
 pub mod cli;
 pub mod error;

@@ -18,8 +18,10 @@
 //! exceed the bounds, the expert's never do: unclipped, D could tell them apart by
 //! magnitude alone). `q` predicts the normalized next state.
 
+use crate::absorbing;
 use crate::agent::Agent;
 use crate::algo::Algo;
+use crate::batch::Batch;
 use crate::error::LearnerError;
 use crate::expert::Demos;
 use crate::memory::Memory;
@@ -27,8 +29,8 @@ use crate::reward_model::{Model, ModelCache, Rows};
 use crate::rollout::Rollout;
 use darl_nn::RunningNorm;
 use darl_reward::{
-    Anchors, Discriminator, DiscriminatorOptimizer, Ensemble, LearnerData, MeanOutput, Member,
-    NormSpace, RewardForm, TransitionCache, TransitionConfig, TransitionNet, paper,
+    Anchors, DiscriminatorOptimizer, Ensemble, LearnerData, MeanOutput, Member, NormSpace,
+    RewardForm, TransitionCache, TransitionConfig, TransitionNet, paper,
 };
 use darl_sim::Task;
 use rand::SeedableRng;
@@ -249,34 +251,24 @@ pub struct RewardStats {
 struct Scratch {
     model: ModelCache,
     q_cache: TransitionCache,
-    /// This round's terminal flags and `log π` (AIRL), aligned with `l_*`.
-    l_done: Vec<bool>,
-    l_logp: Vec<f32>,
+    /// This round's `B^π` as the discriminator sees it (GAIL-DAC: its absorbing rows
+    /// after the `n_real` real ones).
+    learner: Batch,
+    /// Real (non-absorbing) rows of `learner`.
+    n_real: usize,
     /// `log π` of the expert rows under the current policy (AIRL).
     e_logp: Vec<f32>,
-    done: Vec<bool>,
-    logp: Vec<f32>,
-    mb_done: Vec<bool>,
-    mb_logp: Vec<f32>,
+    /// One discriminator update's rows: learner rows, then as many expert rows.
+    train: Batch,
+    is_expert: Vec<bool>,
+    /// `train`'s rows, shuffled.
+    rows: Vec<u32>,
+    /// One minibatch of `train`.
+    mb: Batch,
+    mb_is_expert: Vec<bool>,
     pi_cache: darl_nn::MlpCache,
     pi_norm: Vec<f32>,
-    /// This round's `B^π` as the discriminator sees it.
-    l_obs: Vec<f32>,
-    l_act: Vec<f32>,
-    l_next: Vec<f32>,
-    /// Minibatch assembly.
-    obs: Vec<f32>,
-    act: Vec<f32>,
-    next: Vec<f32>,
-    is_expert: Vec<bool>,
-    rows: Vec<u32>,
-    mb_obs: Vec<f32>,
-    mb_act: Vec<f32>,
-    mb_next: Vec<f32>,
-    mb_is_expert: Vec<bool>,
     rewards: Vec<f32>,
-    /// Real (non-absorbing) rows of the last prepared batch.
-    n_real: usize,
 }
 
 /// The reward learner of one run: discriminator (with encoders for DARL), optimizer,
@@ -343,74 +335,21 @@ fn log_pi(
     );
 }
 
-/// Rows `(s, a, s')` in the discriminator's space.
-#[derive(Debug, Default)]
-struct Transitions {
-    obs: Vec<f32>,
-    act: Vec<f32>,
-    next: Vec<f32>,
-}
-
-impl Transitions {
-    /// Appends raw rows normalized by `norm`, actions clipped to [-1, 1]; with
-    /// `flag`, each state gets a trailing absorbing indicator 0.
-    fn push_normalized(
-        &mut self,
-        norm: &RunningNorm,
-        obs: &[f32],
-        act: &[f32],
-        next: &[f32],
-        flag: bool,
-    ) {
-        let od = norm.dim();
-        let mut row = vec![0.0; od];
-        for (dst, src) in [(&mut self.obs, obs), (&mut self.next, next)] {
-            for x in src.chunks_exact(od) {
-                norm.normalize(x, &mut row);
-                dst.extend_from_slice(&row);
-                if flag {
-                    dst.push(0.0);
-                }
-            }
-        }
-        self.act.extend(act.iter().map(|x| x.clamp(-1.0, 1.0)));
+/// Appends `n` rows of `src` drawn uniformly with replacement to `out` (the expert
+/// rows of a discriminator update or of a transition step; absorbing rows included).
+fn sample_rows(
+    rng: &mut ChaCha8Rng,
+    src: Rows<'_>,
+    n: usize,
+    out: &mut Batch,
+    d_obs_dim: usize,
+    act_dim: usize,
+) {
+    let n_src = src.done.len();
+    for _ in 0..n {
+        let i = rand::Rng::random_range(rng, 0..n_src);
+        out.push_row(src, i, d_obs_dim, act_dim);
     }
-
-    /// GAIL-DAC: one absorbing row `(s_abs, 0, s_abs)` per terminal transition, where
-    /// `s_abs` is all zeros with the absorbing flag set.
-    fn push_absorbing(&mut self, terminated: &[bool], od: usize, ad: usize) {
-        let mut s_abs = vec![0.0; od + 1];
-        s_abs[od] = 1.0;
-        for _ in terminated.iter().filter(|&&t| t) {
-            self.obs.extend_from_slice(&s_abs);
-            self.next.extend_from_slice(&s_abs);
-            self.act.extend(std::iter::repeat_n(0.0, ad));
-        }
-    }
-}
-
-/// GAIL-DAC's discriminator without its absorbing-flag input: for real states the
-/// flag is 0, so removing its row of the first weight matrix changes no output.
-fn drop_absorbing_input(disc: &Discriminator, od: usize) -> Result<Discriminator, LearnerError> {
-    let head = disc.head();
-    let sizes = head.sizes();
-    let (inp, out0) = (sizes[0], sizes[1]);
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut net = darl_nn::Mlp::new(
-        inp - 1,
-        &sizes[1..sizes.len() - 1],
-        sizes[sizes.len() - 1],
-        head.activations(),
-        1.0,
-        &mut rng,
-    )?;
-    let src = head.params();
-    // W_0 is [in, out] row-major: input row `od` is the flag (inputs are [s | flag | a]).
-    let mut dst = Vec::with_capacity(net.n_params());
-    dst.extend_from_slice(&src[..od * out0]);
-    dst.extend_from_slice(&src[(od + 1) * out0..]);
-    net.params_mut().copy_from_slice(&dst);
-    Ok(Discriminator::from_nets(od, disc.act_dim(), net, None)?)
 }
 
 impl RewardLearner {
@@ -438,14 +377,21 @@ impl RewardLearner {
         norm.update(&demos.obs);
         let absorbing = config.algo == Algo::GailDac;
         let d_obs_dim = od + usize::from(absorbing);
-        let mut expert = Transitions::default();
-        expert.push_normalized(&norm, &demos.obs, &demos.acts, &demos.next_obs, absorbing);
+        let mut expert = Batch::default();
+        let no_log_pi = vec![0.0; demos.len()];
+        expert.push_normalized(
+            &norm,
+            &demos.obs,
+            &demos.acts,
+            &demos.next_obs,
+            &demos.terminated,
+            &no_log_pi,
+            absorbing,
+        );
         let n_expert = demos.len();
         if absorbing {
-            expert.push_absorbing(&demos.terminated, od, ad);
+            absorbing::push_rows(&mut expert, &demos.terminated, od, ad);
         }
-        let mut expert_done = demos.terminated.clone();
-        expert_done.resize(expert.act.len() / ad, true);
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5EED_D15C);
         let model = Model::new(config.algo, d_obs_dim, ad, GAMMA, &mut rng)?;
         let opt = model.optimizer(config.disc_lr);
@@ -475,7 +421,7 @@ impl RewardLearner {
             expert_obs: expert.obs,
             expert_act: expert.act,
             expert_next: expert.next,
-            expert_done,
+            expert_done: expert.done,
             expert_raw_obs: demos.obs.clone(),
             expert_raw_act: demos.acts.clone(),
             model,
@@ -504,56 +450,35 @@ impl RewardLearner {
     /// real ones.
     fn prepare(&mut self, ro: &Rollout) {
         let absorbing = self.config.algo == Algo::GailDac;
-        let mut t = Transitions {
-            obs: std::mem::take(&mut self.s.l_obs),
-            act: std::mem::take(&mut self.s.l_act),
-            next: std::mem::take(&mut self.s.l_next),
-        };
-        t.obs.clear();
-        t.act.clear();
-        t.next.clear();
-        t.push_normalized(&self.norm, &ro.obs, &ro.actions, &ro.next_obs, absorbing);
+        let b = &mut self.s.learner;
+        b.clear();
+        b.push_normalized(
+            &self.norm,
+            &ro.obs,
+            &ro.actions,
+            &ro.next_obs,
+            &ro.terminated,
+            &ro.logp,
+            absorbing,
+        );
         if absorbing {
-            t.push_absorbing(&ro.terminated, self.obs_dim, self.act_dim);
+            absorbing::push_rows(b, &ro.terminated, self.obs_dim, self.act_dim);
         }
-        (self.s.l_obs, self.s.l_act, self.s.l_next) = (t.obs, t.act, t.next);
         self.s.n_real = ro.len();
-        let rows = self.s.l_act.len() / self.act_dim;
-        self.s.l_done.clear();
-        self.s.l_done.extend_from_slice(&ro.terminated);
-        self.s.l_done.resize(rows, true);
-        self.s.l_logp.clear();
-        self.s.l_logp.extend_from_slice(&ro.logp);
-        self.s.l_logp.resize(rows, 0.0);
     }
 
     /// Replaces the rewards of `ro` with `r̂ = −log(1 − D(E(s, a)))`; returns their mean.
     pub fn relabel(&mut self, ro: &mut Rollout) -> Result<f64, LearnerError> {
         self.prepare(ro);
         let n = ro.len();
-        let rows = self.s.l_act.len() / self.act_dim;
+        let rows = self.s.learner.len();
         self.s.rewards.resize(rows, 0.0);
         let s = &mut self.s;
-        let batch = Rows {
-            obs: &s.l_obs,
-            act: &s.l_act,
-            next: &s.l_next,
-            done: &s.l_done,
-            log_pi: &s.l_logp,
-        };
         self.model
-            .training_rewards(&batch, &mut s.rewards, &mut s.model)?;
+            .training_rewards(&s.learner.rows(), &mut s.rewards, &mut s.model)?;
         ro.rewards.copy_from_slice(&self.s.rewards[..n]);
         if self.config.algo == Algo::GailDac && rows > n {
-            // DAC: a terminal step leads into the absorbing state, which loops on itself
-            // forever: add its discounted reward instead of cutting the return to 0.
-            let r_abs = self.s.rewards[n];
-            let bonus = GAMMA * r_abs / (1.0 - GAMMA);
-            for (r, &t) in ro.rewards.iter_mut().zip(&ro.terminated) {
-                if t {
-                    *r += bonus;
-                }
-            }
+            absorbing::add_value(&mut ro.rewards, &ro.terminated, self.s.rewards[n], GAMMA);
         }
         let rewards = &ro.rewards;
         Ok(rewards.iter().map(|&r| r as f64).sum::<f64>() / n.max(1) as f64)
@@ -567,11 +492,11 @@ impl RewardLearner {
         ro: &Rollout,
         agent: &Agent,
     ) -> Result<Option<RewardStats>, LearnerError> {
-        if self.s.l_act.len() < ro.len() * self.act_dim {
+        if self.s.learner.len() < ro.len() {
             self.prepare(ro);
         }
-        self.memory
-            .push(&self.s.l_obs, &self.s.l_act, &self.s.l_next);
+        let b = &self.s.learner;
+        self.memory.push(&b.obs, &b.act, &b.next);
         self.rounds += 1;
         if !(self.rounds as usize).is_multiple_of(self.config.g_steps) {
             return Ok(None);
@@ -584,7 +509,7 @@ impl RewardLearner {
                 agent,
                 &ro.obs,
                 &ro.actions,
-                &mut s.l_logp,
+                &mut s.learner.log_pi,
                 &mut s.pi_norm,
                 &mut s.pi_cache,
             );
@@ -640,20 +565,12 @@ impl RewardLearner {
         let (dod, ad) = (self.d_obs_dim, self.act_dim);
         let n = self.memory.len().min(BUFFER_SAMPLE);
         let mut rng = ChaCha8Rng::seed_from_u64(0xB0FF_E500 ^ u64::from(self.iteration));
-        let (mut obs, mut act, mut next) = (Vec::new(), Vec::new(), Vec::new());
+        let mut b = Batch::default();
         self.memory
-            .sample_into(n, &mut rng, &mut obs, &mut act, &mut next);
-        let rows = act.len() / ad;
-        let (done, logp) = (vec![false; rows], vec![0.0; rows]);
-        debug_assert_eq!(obs.len(), rows * dod);
-        let batch = Rows {
-            obs: &obs,
-            act: &act,
-            next: &next,
-            done: &done,
-            log_pi: &logp,
-        };
-        self.model.mean_output(&batch, &mut self.s.model)
+            .sample_into(n, &mut rng, &mut b.obs, &mut b.act, &mut b.next);
+        b.pad_flags(ad);
+        debug_assert_eq!(b.obs.len(), b.len() * dod);
+        self.model.mean_output(&b.rows(), &mut self.s.model)
     }
 
     /// Mean output on the real expert rows and on the last batch's real rows.
@@ -676,14 +593,8 @@ impl RewardLearner {
                 logit: 0.0,
             }
         } else {
-            let learner = Rows {
-                obs: &s.l_obs[..n * dod],
-                act: &s.l_act[..n * ad],
-                next: &s.l_next[..n * dod],
-                done: &s.l_done[..n],
-                log_pi: &s.l_logp[..n],
-            };
-            self.model.mean_output(&learner, &mut s.model)?
+            self.model
+                .mean_output(&s.learner.head(n, dod, ad), &mut s.model)?
         };
         Ok((d_e, d_l))
     }
@@ -698,90 +609,59 @@ impl RewardLearner {
     ) -> Result<(), LearnerError> {
         let (od, ad) = (self.d_obs_dim, self.act_dim);
         let s = &mut self.s;
-        s.obs.clear();
-        s.act.clear();
-        s.next.clear();
+        s.train.clear();
         s.is_expert.clear();
-        s.done.clear();
-        s.logp.clear();
         if self.config.algo.uses_replay() {
             // The replay methods are GAIL variants: no done flags or log π needed.
+            let t = &mut s.train;
             self.memory
-                .sample_into(n, &mut self.rng, &mut s.obs, &mut s.act, &mut s.next);
-            s.done.resize(s.act.len() / ad, false);
-            s.logp.resize(s.act.len() / ad, 0.0);
+                .sample_into(n, &mut self.rng, &mut t.obs, &mut t.act, &mut t.next);
+            t.pad_flags(ad);
         } else if self.config.disc_data == DiscData::Iteration && self.config.g_steps > 1 {
             // Every batch of this iteration: the newest g_steps batches of R (their
             // done flags and log π matter to AIRL only, which this mode refuses).
-            self.memory.newest_into(
-                self.config.g_steps * s.l_act.len() / ad,
-                &mut s.obs,
-                &mut s.act,
-                &mut s.next,
-            );
-            s.done.resize(s.act.len() / ad, false);
-            s.logp.resize(s.act.len() / ad, 0.0);
+            let t = &mut s.train;
+            let rows = self.config.g_steps * s.learner.len();
+            self.memory
+                .newest_into(rows, &mut t.obs, &mut t.act, &mut t.next);
+            t.pad_flags(ad);
         } else {
-            s.obs.extend_from_slice(&s.l_obs);
-            s.act.extend_from_slice(&s.l_act);
-            s.next.extend_from_slice(&s.l_next);
-            s.done.extend_from_slice(&s.l_done);
-            s.logp.extend_from_slice(&s.l_logp);
+            s.train.extend(&s.learner);
         }
-        let n_l = s.act.len() / ad;
+        let n_l = s.train.len();
         s.is_expert.resize(n_l, false);
-        let n_e = self.expert_act.len() / ad;
-        s.e_logp.resize(n_e, 0.0);
-        for _ in 0..n_l {
-            let i = rand::Rng::random_range(&mut self.rng, 0..n_e);
-            s.done.push(self.expert_done[i]);
-            s.logp.push(s.e_logp[i]);
-            s.obs
-                .extend_from_slice(&self.expert_obs[i * od..(i + 1) * od]);
-            s.act
-                .extend_from_slice(&self.expert_act[i * ad..(i + 1) * ad]);
-            s.next
-                .extend_from_slice(&self.expert_next[i * od..(i + 1) * od]);
-            s.is_expert.push(true);
-        }
-        let total = s.is_expert.len();
+        s.e_logp.resize(self.expert_done.len(), 0.0);
+        let expert = Rows {
+            obs: &self.expert_obs,
+            act: &self.expert_act,
+            next: &self.expert_next,
+            done: &self.expert_done,
+            log_pi: &s.e_logp,
+        };
+        sample_rows(&mut self.rng, expert, n_l, &mut s.train, od, ad);
+        s.is_expert.resize(s.train.len(), true);
+        let total = s.train.len();
         s.rows.clear();
         s.rows.extend(0..total as u32);
         s.rows.shuffle(&mut self.rng);
         let mb = total.div_ceil(self.config.disc_minibatches);
         let eta = self.config.eta;
         for chunk in s.rows.chunks(mb) {
-            s.mb_obs.clear();
-            s.mb_act.clear();
-            s.mb_next.clear();
+            s.mb.clear();
             s.mb_is_expert.clear();
-            s.mb_done.clear();
-            s.mb_logp.clear();
             for &r in chunk {
-                let r = r as usize;
-                s.mb_obs.extend_from_slice(&s.obs[r * od..(r + 1) * od]);
-                s.mb_act.extend_from_slice(&s.act[r * ad..(r + 1) * ad]);
-                s.mb_next.extend_from_slice(&s.next[r * od..(r + 1) * od]);
-                s.mb_is_expert.push(s.is_expert[r]);
-                s.mb_done.push(s.done[r]);
-                s.mb_logp.push(s.logp[r]);
+                s.mb.push_row(s.train.rows(), r as usize, od, ad);
+                s.mb_is_expert.push(s.is_expert[r as usize]);
             }
             // A minibatch needs both classes for the GAIL loss; with shuffled halves
             // that fails only for absurdly small batches.
             if s.mb_is_expert.iter().all(|&e| e) || s.mb_is_expert.iter().all(|&e| !e) {
                 continue;
             }
-            let batch = Rows {
-                obs: &s.mb_obs,
-                act: &s.mb_act,
-                next: &s.mb_next,
-                done: &s.mb_done,
-                log_pi: &s.mb_logp,
-            };
             let u = self.model.step(
                 &mut self.opt,
                 self.q.as_ref(),
-                &batch,
+                &s.mb.rows(),
                 &s.mb_is_expert,
                 eta,
                 &mut self.rng,
@@ -801,27 +681,26 @@ impl RewardLearner {
         let (od, ad) = (self.d_obs_dim, self.act_dim);
         let half = self.config.transition_batch / 2;
         let s = &mut self.s;
-        s.obs.clear();
-        s.act.clear();
-        s.next.clear();
+        let t = &mut s.train;
+        t.clear();
         self.memory
-            .sample_into(half, &mut self.rng, &mut s.obs, &mut s.act, &mut s.next);
-        let n_e = self.expert_act.len() / ad;
-        for _ in 0..half {
-            let i = rand::Rng::random_range(&mut self.rng, 0..n_e);
-            s.obs
-                .extend_from_slice(&self.expert_obs[i * od..(i + 1) * od]);
-            s.act
-                .extend_from_slice(&self.expert_act[i * ad..(i + 1) * ad]);
-            s.next
-                .extend_from_slice(&self.expert_next[i * od..(i + 1) * od]);
-        }
-        let b = s.act.len() / ad;
+            .sample_into(half, &mut self.rng, &mut t.obs, &mut t.act, &mut t.next);
+        t.pad_flags(ad);
+        s.e_logp.resize(self.expert_done.len(), 0.0);
+        let expert = Rows {
+            obs: &self.expert_obs,
+            act: &self.expert_act,
+            next: &self.expert_next,
+            done: &self.expert_done,
+            log_pi: &s.e_logp,
+        };
+        sample_rows(&mut self.rng, expert, half, t, od, ad);
+        let b = t.len();
         let (Some(q), Some(enc)) = (self.q.as_mut(), self.model.encoders()) else {
             return Ok(f32::NAN);
         };
-        let z = enc.encode(&s.obs, &s.act, b, &mut s.model.disc)?.to_vec();
-        Ok(q.train_step(&z, &s.next, b, &mut s.q_cache)?.mse)
+        let z = enc.encode(&t.obs, &t.act, b, &mut s.model.disc)?.to_vec();
+        Ok(q.train_step(&z, &t.next, b, &mut s.q_cache)?.mse)
     }
 
     /// Every snapshot so far as an ensemble with the mean-probability form (for
@@ -856,7 +735,7 @@ impl RewardLearner {
             let (d_e, d_l) = (e.prob, l.prob);
             let member = match (self.d_obs_dim > self.obs_dim, self.model.discriminator()) {
                 (true, Some(d)) => Member::new(
-                    drop_absorbing_input(d, self.obs_dim)?,
+                    absorbing::drop_flag_input(d, self.obs_dim)?,
                     d_e,
                     d_l,
                     self.iteration,
@@ -999,7 +878,7 @@ mod tests {
                 assert_eq!(done.is_some(), round == 2);
             }
             // η = 0: no transition step overwrote the update's rows.
-            for (r, &e) in rl.s.obs.chunks_exact(11).zip(&rl.s.is_expert) {
+            for (r, &e) in rl.s.train.obs.chunks_exact(11).zip(&rl.s.is_expert) {
                 if !e && !seen.contains(&r[0].to_bits()) {
                     seen.push(r[0].to_bits());
                 }
@@ -1043,6 +922,10 @@ mod tests {
         let plain = rl.s.rewards[1];
         assert!((ro.rewards[1] - (plain + 0.99 * r_abs / 0.01)).abs() < 1e-3);
         assert_eq!(ro.rewards[0], rl.s.rewards[0]);
-        assert_eq!(rl.s.l_act.len(), 5 * 3, "4 real rows + 1 absorbing row");
+        assert_eq!(
+            rl.s.learner.act.len(),
+            5 * 3,
+            "4 real rows + 1 absorbing row"
+        );
     }
 }
