@@ -52,29 +52,37 @@ pub fn matmul(
         Trans::No => (1, n as isize),
         Trans::Yes => (k as isize, 1),
     };
+    // The microkernel prefers a column-major destination: for a row-major `c` with
+    // more than one column, compute `c^T = op(b)^T op(a)^T` instead (what the `gemm`
+    // crate's front end did before dispatching, kept so results stay bit-identical).
+    let (m, n, c_cs, c_rs, lhs, lhs_cs, lhs_rs, rhs, rhs_cs, rhs_rs) = if 1 < n {
+        (n, m, n as isize, 1, b, b_rs, b_cs, a, a_rs, a_cs)
+    } else {
+        (m, n, 1, n as isize, a, a_cs, a_rs, b, b_cs, b_rs)
+    };
     // SAFETY: the asserts above guarantee every index the strides reach is in bounds;
     // `c` does not alias `a` or `b` (distinct borrows).
     unsafe {
-        gemm::gemm(
+        gemm_f32::gemm::f32::get_gemm_fn()(
             m,
             n,
             k,
             c.as_mut_ptr(),
-            1,
-            n as isize,
+            c_cs,
+            c_rs,
             accumulate,
-            a.as_ptr(),
-            a_cs,
-            a_rs,
-            b.as_ptr(),
-            b_cs,
-            b_rs,
+            lhs.as_ptr(),
+            lhs_cs,
+            lhs_rs,
+            rhs.as_ptr(),
+            rhs_cs,
+            rhs_rs,
             1.0,
             1.0,
             false,
             false,
             false,
-            gemm::Parallelism::None,
+            gemm_common::Parallelism::None,
         );
     }
 }

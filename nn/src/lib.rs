@@ -8,7 +8,7 @@
 //! - [`GaussianPolicy`]: diagonal Gaussian with a state-independent log-std.
 //!
 //! Row-major `[batch, features]` buffers everywhere; the hot products go through
-//! [`matmul`] (the `gemm` crate, single-threaded: use the two cores for independent
+//! [`matmul`] (the `gemm-f32` kernels, single-threaded: use the two cores for independent
 //! networks instead).
 
 mod activation;
