@@ -21,7 +21,7 @@ use thiserror::Error;
 pub struct ActorConfig {
     /// This actor's id (0-based).
     pub actor_id: u32,
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: Task,
     /// Envs in this actor's vector env.
     pub n_envs: usize,

@@ -54,3 +54,48 @@ for s in summaries:
         se = f" ± {m['return_se']:.0f}" if m.get("return_se") is not None else ""
         cells.append(f"{m['return_mean']:.0f}{se} [{m['normalized_return']:.2f}]{extra_seeds(m, seeds)}")
     print(f"| {s['task']} | {s['perturb']} | " + " | ".join(cells) + " |")
+
+# The paper's claims, checked per comparison on the numbers above (DARL against the
+# other learned rewards; "within se" when the gap is smaller than the two standard
+# errors combined).
+LEARNED = ["darl", "gail", "gail-e", "airl-so"]
+
+
+def gap_note(a, b, key):
+    se = [m.get(f"{key}_se") for m in (a, b)]
+    if None in se:
+        return ""
+    d = abs(a[f"{key}_mean"] - b[f"{key}_mean"])
+    return " (within se)" if d < (se[0] ** 2 + se[1] ** 2) ** 0.5 else ""
+
+
+print("\nThe paper's claims, per comparison (computed from the tables above):\n")
+for s in summaries:
+    ms = s["methods"]
+    if "darl" not in ms:
+        continue
+    d = ms["darl"]
+    name = f"{s['task']} {s['perturb']}"
+    others = [k for k in LEARNED if k != "darl" and k in ms]
+    best_rc = max(others, key=lambda k: ms[k]["rc_mean"], default=None)
+    ok = d["rc_mean"] >= 0.92 and all(d["rc_mean"] > ms[k]["rc_mean"] for k in others)
+    line = f"- {name}, RC (Table 1: DARL ≥ 0.92 and above every other method): "
+    line += "holds" if ok else "fails"
+    line += f"; DARL {d['rc_mean']:.2f}"
+    if best_rc:
+        line += f", best other {best_rc} {ms[best_rc]['rc_mean']:.2f}{gap_note(d, ms[best_rc], 'rc')}"
+    print(line + ".")
+    best_ret = max(others, key=lambda k: ms[k]["return_mean"], default=None)
+    ok = all(d["return_mean"] > ms[k]["return_mean"] for k in others)
+    line = f"- {name}, final return (Fig. 3: DARL the best learned reward): "
+    line += "holds" if ok else "fails"
+    line += f"; DARL {d['return_mean']:.0f}"
+    if best_ret:
+        line += f", best other {best_ret} {ms[best_ret]['return_mean']:.0f}{gap_note(d, ms[best_ret], 'return')}"
+    print(line + ".")
+    if "transferred_policy" in ms:
+        t = ms["transferred_policy"]
+        ok = d["return_mean"] > t["return_mean"]
+        print(f"- {name}, final return (Fig. 3: DARL above the transferred policy): "
+              + ("holds" if ok else "fails")
+              + f"; DARL {d['return_mean']:.0f}, transferred policy {t['return_mean']:.0f}{gap_note(d, t, 'return')}.")

@@ -385,7 +385,7 @@ pub fn reward(
 /// The JSON line `bench pipeline` prints last.
 #[derive(Debug, Clone, Serialize)]
 pub struct PipelineBench {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// Actor processes of the bus run.
     pub actors: usize,

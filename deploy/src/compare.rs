@@ -124,7 +124,7 @@ pub struct MethodBudget {
 /// A comparison.
 #[derive(Debug, Clone)]
 pub struct CompareConfig {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: Task,
     /// Perturbation of the transfer task.
     pub perturb: String,
@@ -176,7 +176,7 @@ pub struct MethodSummary {
 /// `summary.json`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// Perturbation.
     pub perturb: String,

@@ -41,7 +41,7 @@ const EPISODES: usize = 5;
 /// What `demo` prints last.
 #[derive(Debug, Clone, Serialize)]
 pub struct DemoSummary {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// The run folder.
     pub out: String,

@@ -16,7 +16,7 @@ pub fn shipped(task: impl std::fmt::Display) -> std::path::PathBuf {
 /// What `demos` prints last.
 #[derive(Debug, Serialize)]
 pub struct DemosSummary {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// Episodes recorded.
     pub episodes: usize,

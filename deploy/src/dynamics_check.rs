@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 /// A check.
 #[derive(Debug, Clone)]
 pub struct Config {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: Task,
     /// A run folder whose checkpoints hold the policies.
     pub run: PathBuf,
@@ -37,7 +37,7 @@ pub struct Config {
     pub band: f64,
     /// Target true return (default: the median over all episodes).
     pub target: Option<f64>,
-    /// Seed.
+    /// Random seed (envs, networks, samples).
     pub seed: u64,
     /// Result folder.
     pub out: PathBuf,
@@ -50,7 +50,7 @@ pub struct Episode {
     pub gravity: f32,
     /// Checkpoint round of the policy.
     pub round: u32,
-    /// True return.
+    /// Its return under the true reward.
     pub true_return: f64,
     /// Return under the reward with the MI loss.
     pub with_mi: f64,
@@ -76,7 +76,7 @@ pub struct Bin {
 /// `dynamics_check.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// Policies' run folder and rounds.
     pub run: String,

@@ -10,7 +10,7 @@ use serde::Serialize;
 /// What `eval-policy` prints last.
 #[derive(Debug, Serialize)]
 pub struct EvalSummary {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// Policy file.
     pub policy: String,
@@ -18,9 +18,9 @@ pub struct EvalSummary {
     pub perturb: String,
     /// ξ of the transfer task.
     pub xi: Option<f32>,
-    /// Episodes.
+    /// Episodes evaluated.
     pub episodes: usize,
-    /// Mean return.
+    /// Mean true return over those episodes.
     pub mean_return: f64,
     /// Standard deviation of the return.
     pub std_return: f64,

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// What `expert` prints last.
 #[derive(Debug, Serialize)]
 pub struct ExpertSummary {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// PPO rounds trained.
     pub rounds: u32,

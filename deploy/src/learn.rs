@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 /// What `learn` prints last.
 #[derive(Debug, Serialize)]
 pub struct LearnSummary {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// Method.
     pub algo: String,
@@ -21,7 +21,7 @@ pub struct LearnSummary {
     pub iterations: u32,
     /// PPO rounds.
     pub rounds: u32,
-    /// Env steps.
+    /// Env steps taken.
     pub env_steps: u64,
     /// Mean true return of the training episodes of the last round that had any.
     pub last_true_return: Option<f64>,

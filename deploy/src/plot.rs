@@ -8,7 +8,7 @@ use std::path::Path;
 pub struct Series<'a> {
     /// Legend label.
     pub label: &'a str,
-    /// Points.
+    /// `(x, y)` points of the line, in drawing order.
     pub points: Vec<(f64, f64)>,
 }
 

@@ -66,7 +66,7 @@ pub struct Matrices {
 /// The JSON written next to the pictures.
 #[derive(Debug, Serialize)]
 pub struct Report {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// DARL iterations (see [`Config::iterations`]).
     pub iterations: u32,

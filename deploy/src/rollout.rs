@@ -29,7 +29,7 @@ pub struct RolloutSummary {
     pub policy: String,
     /// Episodes run.
     pub episodes: usize,
-    /// Seed.
+    /// Random seed (envs, networks, samples).
     pub seed: u64,
     /// Gravity multiplier used.
     pub gravity_scale: f32,

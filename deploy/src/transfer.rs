@@ -1,5 +1,5 @@
 //! `darl transfer`: a fresh PPO policy trained from scratch in the 20-env transfer
-//! task (REFERENCE §3) on a frozen learned reward, served by a reward server on the
+//! task (the paper's Appendix B.2, ξ = 1.5) on a frozen learned reward, served by a reward server on the
 //! run's bus, or on the true reward (the oracle). Each round logs the returns of the
 //! episodes that ended under both rewards; they give `J^r` and `J^r̂` per window of
 //! at least 10,000 env steps, the reward consistency (Eq. 12), and a final
@@ -48,7 +48,7 @@ impl std::fmt::Display for RewardSource {
 /// A transfer run.
 #[derive(Debug, Clone)]
 pub struct TransferConfig {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: Task,
     /// What the 20 envs perturb: none, gravity, dof_damping, gravity+dof_damping.
     pub perturb: String,
@@ -101,7 +101,7 @@ impl TransferConfig {
 /// What a transfer run leaves in `transfer.json` (and prints last).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TransferReport {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: String,
     /// Perturbation of the 20 envs.
     pub perturb: String,
@@ -109,7 +109,7 @@ pub struct TransferReport {
     pub reward: String,
     /// Members of the ensemble (None for the true reward).
     pub members: Option<usize>,
-    /// Seed.
+    /// Random seed (envs, networks, samples).
     pub seed: u64,
     /// PPO rounds.
     pub rounds: u32,

@@ -59,7 +59,7 @@ pub struct PolicyFile {
     pub obs_dim: usize,
     /// Action width.
     pub act_dim: usize,
-    /// The agent.
+    /// The policy, its value net and its observation normalizer.
     pub agent: Agent,
     /// Free-form provenance (command, seed, iterations, git commit).
     pub provenance: Provenance,
@@ -70,7 +70,7 @@ pub struct PolicyFile {
 pub struct Provenance {
     /// The command line that produced it.
     pub command: String,
-    /// Seed.
+    /// Random seed (envs, networks, samples).
     pub seed: u64,
     /// PPO iterations trained.
     pub iterations: u32,

@@ -61,11 +61,6 @@ impl Algo {
     pub fn uses_replay(self) -> bool {
         matches!(self, Algo::GailB | Algo::GailDac)
     }
-
-    /// Whether this build implements it (all of them do).
-    pub fn implemented(self) -> bool {
-        true
-    }
 }
 
 impl fmt::Display for Algo {

@@ -25,7 +25,7 @@ pub struct LearnerCheckpoint {
     pub env_steps: u64,
     /// Actors of the run.
     pub n_actors: usize,
-    /// Envs per actor.
+    /// Envs each actor steps (its share of the run's envs).
     pub envs_per_actor: usize,
     /// Steps per env per round.
     pub steps: usize,

@@ -15,13 +15,13 @@ use std::process::ExitCode;
 #[command(name = "darl-learner", about = "DARL-rs learner")]
 pub struct LearnerArgs {
     #[arg(long)]
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: Task,
     #[arg(long)]
     /// Actors contributing to each round.
     pub actors: usize,
     #[arg(long, default_value_t = 20)]
-    /// Envs per actor.
+    /// Envs each actor steps (its share of the run's envs).
     pub envs_per_actor: usize,
     /// Steps per env per round.
     #[arg(long)]
@@ -30,7 +30,7 @@ pub struct LearnerArgs {
     #[arg(long, alias = "iterations")]
     pub rounds: u32,
     #[arg(long, default_value_t = 0)]
-    /// Seed.
+    /// Random seed (envs, networks, samples).
     pub seed: u64,
     #[arg(long)]
     /// Bus prefix of the run.

@@ -14,7 +14,7 @@ use std::time::Instant;
 /// How to train an expert.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ExpertConfig {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: Task,
     /// PPO rounds (each `ppo.samples_per_iter` env steps).
     pub rounds: u32,

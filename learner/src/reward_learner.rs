@@ -118,11 +118,6 @@ impl std::fmt::Display for DiscData {
 impl RewardConfig {
     /// The paper's settings of `algo` on `task`.
     pub fn paper(algo: Algo, task: Task) -> Result<Self, LearnerError> {
-        if !algo.implemented() {
-            return Err(LearnerError::Mismatch(format!(
-                "algo {algo} is not implemented in this build (implemented: darl, gail, gail-b, gail-dac, gail-e)"
-            )));
-        }
         let name = task.name();
         let eta = match algo {
             Algo::Darl => paper::eta(name).ok_or_else(|| {
@@ -191,9 +186,6 @@ impl RewardConfig {
     /// Checks the numbers (also done by [`RewardLearner::new`]).
     pub fn validate(&self) -> Result<(), LearnerError> {
         let bad = |w: &str| Err(LearnerError::Mismatch(format!("reward config: {w}")));
-        if !self.algo.implemented() {
-            return bad(&format!("algo {} is not implemented", self.algo));
-        }
         if self.g_steps == 0 || self.d_steps == 0 || self.disc_minibatches == 0 {
             return bad("g_steps, d_steps and disc_minibatches must be positive");
         }

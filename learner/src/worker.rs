@@ -22,17 +22,17 @@ use std::time::{Duration, Instant};
 /// What the learner process needs to know.
 #[derive(Debug, Clone)]
 pub struct WorkerConfig {
-    /// Task.
+    /// Robot task (robot and variant, e.g. `hopper`).
     pub task: Task,
     /// Actors that contribute to every round.
     pub n_actors: usize,
-    /// Envs per actor.
+    /// Envs each actor steps (its share of the run's envs).
     pub envs_per_actor: usize,
     /// Steps per env per round.
     pub steps: usize,
     /// PPO rounds.
     pub rounds: u32,
-    /// Seed.
+    /// Random seed (envs, networks, samples).
     pub seed: u64,
     /// Bus prefix of the run.
     pub prefix: String,

@@ -30,7 +30,7 @@ pub struct AuditReport {
     pub topics: BTreeMap<String, u64>,
     /// Trajectory chunks per actor id.
     pub chunks_per_actor: BTreeMap<u32, u64>,
-    /// Heartbeats per role.
+    /// Heartbeats recorded from each role, by role name.
     pub heartbeats_per_role: BTreeMap<String, u64>,
     /// Policy versions recorded: first and last.
     pub policy_versions: Option<(u64, u64)>,

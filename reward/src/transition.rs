@@ -36,7 +36,7 @@ impl Default for TransitionConfig {
 }
 
 /// `q(s' | z) = N(μ(z), diag(exp(v(z))))` with `μ` an MLP (linear output) and the
-/// log-variance `v = tanh(MLP(z))` (the reference vCLUB estimator's form, REFERENCE §4:
+/// log-variance `v = tanh(MLP(z))` (the form of the vCLUB authors' public estimator:
 /// the tanh keeps the variance in (e⁻¹, e), so q can neither blow up the likelihood of
 /// the true next state nor flatten to ignore it).
 ///

@@ -1,4 +1,4 @@
-//! The Ant on rapier3d (Gymnasium `ant.xml`, REFERENCE §1).
+//! The Ant on rapier3d (Gymnasium's v4 `ant.xml`).
 //!
 //! A torso sphere with four aux capsules on a free joint and four legs of a hip
 //! link (hinge about z) and an ankle link (hinge about a diagonal). qpos/qvel are

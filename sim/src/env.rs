@@ -165,9 +165,9 @@ pub struct Env {
 /// A ChaCha8 generator's position, to resume its stream exactly.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RngState {
-    /// Seed.
+    /// ChaCha8 seed of the stream.
     pub seed: [u8; 32],
-    /// Stream.
+    /// ChaCha8 stream number.
     pub stream: u64,
     /// Position in the stream (32-bit words).
     pub word_pos: u128,

@@ -1,5 +1,5 @@
 //! The planar robots' data, transcribed from Gymnasium's MuJoCo XML files
-//! (`hopper.xml`, `walker2d.xml`, `half_cheetah.xml`; REFERENCE §1).
+//! (`hopper.xml`, `walker2d.xml`, `half_cheetah.xml`, v4).
 
 use crate::planar::{Geom, Hinge, Link, PlanarModel, geom_axisangle};
 

@@ -120,7 +120,7 @@ impl Task {
         }
     }
 
-    /// The transfer-task ξ of REFERENCE §3: 1.5 for default tasks, 0.5 for energy-limited ones.
+    /// The transfer-task ξ of the paper's Appendix B.2: 1.5 for default tasks, 0.5 for energy-limited ones.
     pub const fn default_xi(&self) -> f32 {
         match self.variant {
             Variant::EnergyLimited => 0.5,

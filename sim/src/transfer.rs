@@ -1,7 +1,7 @@
 //! Transfer tasks: 20 envs whose dynamics are drawn around the original robot.
 //!
 //! Each perturbed parameter of each env is `1.5^u × original` with `u ~ U(-ξ, ξ)`,
-//! drawn independently from a generator seeded by the task's seed (REFERENCE §3).
+//! drawn independently from a generator seeded by the task's seed (the paper's Appendix B.2).
 
 use crate::{DampingScale, DynamicsParams, SimError, Task};
 use rand::{Rng, SeedableRng};

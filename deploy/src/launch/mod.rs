@@ -35,7 +35,7 @@ pub struct RunOptions {
 /// The audit of the recorded file, as `run` reports it.
 #[derive(Debug, Serialize)]
 pub struct AuditBrief {
-    /// The file.
+    /// Path of the recorded MCAP file.
     pub file: String,
     /// Every check passed.
     pub ok: bool,

@@ -16,7 +16,7 @@ pub struct Topology {
     pub task: Task,
     /// Number of actor processes.
     pub actors: usize,
-    /// Envs per actor.
+    /// Envs each actor steps (its share of the run's envs).
     #[serde(default = "default_envs")]
     pub envs_per_actor: usize,
     /// Steps per env per round (samples per round = actors × envs × steps).
@@ -24,7 +24,7 @@ pub struct Topology {
     /// PPO rounds (`iterations` is its old name).
     #[serde(alias = "iterations")]
     pub rounds: u32,
-    /// Seed.
+    /// Random seed (envs, networks, samples).
     #[serde(default)]
     pub seed: u64,
     /// Perturbation of the actors' envs: none, gravity, dof_damping, ...

@@ -106,7 +106,7 @@ impl Ensemble {
     /// `r = −log(1 − mean_i D^norm_clip_i)`. Why not logit space: the brief is the
     /// paper's algorithm, and its constants are defined on outputs — `c` = 0.5 is the
     /// "maximum output of the discriminator", and D^min/D^max are "discriminator
-    /// outputs observed during training". The first author's later code (REFERENCE §4)
+    /// outputs observed during training". The first author's later public code
     /// clamps logits to [learner_i, expert_i], maps them to [−R/2, R/2] and applies a
     /// sigmoid before the clip; that is a different function (a mean of sigmoids of
     /// rescaled logits is not an affine map of the probabilities). It is available as
