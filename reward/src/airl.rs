@@ -3,6 +3,7 @@
 use crate::discriminator::{TILE_ROWS, check_mlp};
 use crate::error::check_len;
 use crate::loss::{GailBce, gail_bce};
+use crate::params::ParamVector;
 use crate::{Discriminator, DiscriminatorOptimizer, Member, RewardError, paper};
 use darl_nn::{Activation, Mlp, MlpCache};
 use rand::Rng;
@@ -244,34 +245,6 @@ impl AirlDiscriminator {
     /// Parameter count of `g` and `h`.
     pub fn n_params(&self) -> usize {
         self.g.n_params() + self.h.n_params()
-    }
-
-    /// The parameter vectors in flat-layout order: `g`, then `h`.
-    pub fn param_parts(&self) -> Vec<&[f32]> {
-        vec![self.g.params(), self.h.params()]
-    }
-
-    /// The parameter vectors, mutable, in flat-layout order.
-    pub fn param_parts_mut(&mut self) -> Vec<&mut [f32]> {
-        vec![self.g.params_mut(), self.h.params_mut()]
-    }
-
-    /// All parameters, concatenated in the flat layout.
-    pub fn params_flat(&self) -> Vec<f32> {
-        self.param_parts().concat()
-    }
-
-    /// Overwrites all parameters from the flat layout.
-    pub fn set_params_flat(&mut self, flat: &[f32]) -> Result<(), RewardError> {
-        check_len(
-            "AirlDiscriminator::set_params_flat",
-            flat.len(),
-            self.n_params(),
-        )?;
-        let (g, h) = flat.split_at(self.g.n_params());
-        self.g.params_mut().copy_from_slice(g);
-        self.h.params_mut().copy_from_slice(h);
-        Ok(())
     }
 
     /// RMSProp over `g` and `h` with learning rate `lr` (the paper's discriminator
@@ -520,6 +493,17 @@ impl AirlDiscriminator {
         iteration: u32,
     ) -> Result<Member, RewardError> {
         Member::new(self.export_discriminator()?, d_expert, d_learner, iteration)
+    }
+}
+
+impl crate::params::ParamVector for AirlDiscriminator {
+    /// The parameter vectors in flat-layout order: `g`, then `h`.
+    fn param_parts(&self) -> Vec<&[f32]> {
+        vec![self.g.params(), self.h.params()]
+    }
+    /// The parameter vectors, mutable, in flat-layout order.
+    fn param_parts_mut(&mut self) -> Vec<&mut [f32]> {
+        vec![self.g.params_mut(), self.h.params_mut()]
     }
 }
 

@@ -3,6 +3,7 @@
 use crate::RewardError;
 use crate::error::check_len;
 use crate::loss::{sigmoid, training_reward};
+use crate::params::ParamVector;
 use darl_nn::{Activation, Mlp, MlpCache};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -372,47 +373,6 @@ impl Discriminator {
         self.param_parts().iter().map(|p| p.len()).sum()
     }
 
-    /// The parameter vectors in flat-layout order: head, then the encoders if any.
-    pub fn param_parts(&self) -> Vec<&[f32]> {
-        let mut v = vec![self.head.params()];
-        if let Some(e) = &self.encoders {
-            v.push(e.state.params());
-            v.push(e.action.params());
-        }
-        v
-    }
-
-    /// The parameter vectors, mutable, in flat-layout order (for optimizers).
-    pub fn param_parts_mut(&mut self) -> Vec<&mut [f32]> {
-        let mut v = vec![self.head.params_mut()];
-        if let Some(e) = &mut self.encoders {
-            v.push(e.state.params_mut());
-            v.push(e.action.params_mut());
-        }
-        v
-    }
-
-    /// All parameters, concatenated in the flat layout.
-    pub fn params_flat(&self) -> Vec<f32> {
-        self.param_parts().concat()
-    }
-
-    /// Overwrites all parameters from the flat layout.
-    pub fn set_params_flat(&mut self, flat: &[f32]) -> Result<(), RewardError> {
-        check_len(
-            "Discriminator::set_params_flat",
-            flat.len(),
-            self.n_params(),
-        )?;
-        let mut rest = flat;
-        for part in self.param_parts_mut() {
-            let (now, later) = rest.split_at(part.len());
-            part.copy_from_slice(now);
-            rest = later;
-        }
-        Ok(())
-    }
-
     fn check_inputs(&self, obs: &[f32], act: &[f32], batch: usize) -> Result<(), RewardError> {
         check_len("discriminator obs", obs.len(), batch * self.obs_dim)?;
         check_len("discriminator act", act.len(), batch * self.act_dim)
@@ -622,6 +582,27 @@ impl Discriminator {
         let mut d = vec![0.0; rows];
         self.probabilities(obs, act, rows, &mut d, cache)?;
         Ok((d.iter().map(|&v| v as f64).sum::<f64>() / rows as f64) as f32)
+    }
+}
+
+impl crate::params::ParamVector for Discriminator {
+    /// The parameter vectors in flat-layout order: head, then the encoders if any.
+    fn param_parts(&self) -> Vec<&[f32]> {
+        let mut v = vec![self.head.params()];
+        if let Some(e) = &self.encoders {
+            v.push(e.state.params());
+            v.push(e.action.params());
+        }
+        v
+    }
+    /// The parameter vectors, mutable, in flat-layout order (for optimizers).
+    fn param_parts_mut(&mut self) -> Vec<&mut [f32]> {
+        let mut v = vec![self.head.params_mut()];
+        if let Some(e) = &mut self.encoders {
+            v.push(e.state.params_mut());
+            v.push(e.action.params_mut());
+        }
+        v
     }
 }
 

@@ -1,6 +1,7 @@
 //! RMSProp over a discriminator's nets (the paper's discriminator optimizer).
 
 use crate::error::check_len;
+use crate::params::ParamVector;
 use crate::{Discriminator, RewardError};
 use darl_nn::RmsProp;
 use serde::{Deserialize, Serialize};

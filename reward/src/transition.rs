@@ -147,24 +147,6 @@ impl TransitionNet {
         self.mean.n_params() + self.log_var.n_params()
     }
 
-    /// All parameters in the flat layout `[mean net | log-var net]`.
-    pub fn params_flat(&self) -> Vec<f32> {
-        [self.mean.params(), self.log_var.params()].concat()
-    }
-
-    /// Overwrites all parameters from the flat layout.
-    pub fn set_params_flat(&mut self, flat: &[f32]) -> Result<(), RewardError> {
-        check_len(
-            "TransitionNet::set_params_flat",
-            flat.len(),
-            self.n_params(),
-        )?;
-        let (m, v) = flat.split_at(self.mean.n_params());
-        self.mean.params_mut().copy_from_slice(m);
-        self.log_var.params_mut().copy_from_slice(v);
-        Ok(())
-    }
-
     fn check(&self, z: &[f32], s_next: Option<&[f32]>, batch: usize) -> Result<(), RewardError> {
         check_len("transition z", z.len(), batch * self.z_dim())?;
         match s_next {
@@ -372,9 +354,21 @@ pub(crate) fn row_log_q(s: &[f32], mean: &[f32], lv: &[f32]) -> f32 {
     acc
 }
 
+impl crate::params::ParamVector for TransitionNet {
+    /// `[mean net | log-var net]`.
+    fn param_parts(&self) -> Vec<&[f32]> {
+        vec![self.mean.params(), self.log_var.params()]
+    }
+
+    fn param_parts_mut(&mut self) -> Vec<&mut [f32]> {
+        vec![self.mean.params_mut(), self.log_var.params_mut()]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ParamVector;
     use darl_nn::grad_check::assert_gradient;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;

@@ -166,6 +166,7 @@ impl DiscriminatorUpdate {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ParamVector;
     use crate::{
         DiscriminatorConfig, EncoderConfig, EncodersConfig, Member, TransitionCache,
         TransitionConfig,

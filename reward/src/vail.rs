@@ -4,6 +4,7 @@
 use crate::discriminator::{TILE_ROWS, check_mlp};
 use crate::error::check_len;
 use crate::loss::{gail_bce, training_reward};
+use crate::params::ParamVector;
 use crate::{
     Discriminator, DiscriminatorBatch, DiscriminatorOptimizer, Member, RewardError, paper,
 };
@@ -262,41 +263,6 @@ impl VailDiscriminator {
         self.param_parts().iter().map(|p| p.len()).sum()
     }
 
-    /// The parameter vectors in flat-layout order: `D`, `E^μ`, `E^σ`.
-    pub fn param_parts(&self) -> Vec<&[f32]> {
-        vec![self.head.params(), self.mu.params(), self.log_std.params()]
-    }
-
-    /// The parameter vectors, mutable, in flat-layout order.
-    pub fn param_parts_mut(&mut self) -> Vec<&mut [f32]> {
-        vec![
-            self.head.params_mut(),
-            self.mu.params_mut(),
-            self.log_std.params_mut(),
-        ]
-    }
-
-    /// All parameters, concatenated in the flat layout.
-    pub fn params_flat(&self) -> Vec<f32> {
-        self.param_parts().concat()
-    }
-
-    /// Overwrites all parameters from the flat layout.
-    pub fn set_params_flat(&mut self, flat: &[f32]) -> Result<(), RewardError> {
-        check_len(
-            "VailDiscriminator::set_params_flat",
-            flat.len(),
-            self.n_params(),
-        )?;
-        let mut rest = flat;
-        for part in self.param_parts_mut() {
-            let (now, later) = rest.split_at(part.len());
-            part.copy_from_slice(now);
-            rest = later;
-        }
-        Ok(())
-    }
-
     /// RMSProp over `D`, `E^μ` and `E^σ` with learning rate `lr` (the paper's
     /// discriminator optimizer, [`crate::paper::DISCRIMINATOR_LR`]).
     pub fn optimizer(&self, lr: f32) -> DiscriminatorOptimizer {
@@ -531,6 +497,21 @@ impl VailDiscriminator {
         iteration: u32,
     ) -> Result<Member, RewardError> {
         Member::new(self.export_discriminator()?, d_expert, d_learner, iteration)
+    }
+}
+
+impl crate::params::ParamVector for VailDiscriminator {
+    /// The parameter vectors in flat-layout order: `D`, `E^μ`, `E^σ`.
+    fn param_parts(&self) -> Vec<&[f32]> {
+        vec![self.head.params(), self.mu.params(), self.log_std.params()]
+    }
+    /// The parameter vectors, mutable, in flat-layout order.
+    fn param_parts_mut(&mut self) -> Vec<&mut [f32]> {
+        vec![
+            self.head.params_mut(),
+            self.mu.params_mut(),
+            self.log_std.params_mut(),
+        ]
     }
 }
 

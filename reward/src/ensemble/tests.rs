@@ -1,4 +1,5 @@
 use super::*;
+use crate::ParamVector;
 use crate::discriminator::TILE_ROWS;
 use crate::training_reward;
 use crate::{Anchors, LearnerData, MeanOutput, NormSpace};
