@@ -327,6 +327,23 @@ fn log_pi(
     );
 }
 
+/// Every expert row (absorbing rows included) as the model reads it, with `log_pi`
+/// (AIRL's `log π` of the expert rows, filled by `after_round`) sized to match.
+fn expert_rows<'a>(
+    (obs, act, next): (&'a [f32], &'a [f32], &'a [f32]),
+    done: &'a [bool],
+    log_pi: &'a mut Vec<f32>,
+) -> Rows<'a> {
+    log_pi.resize(done.len(), 0.0);
+    Rows {
+        obs,
+        act,
+        next,
+        done,
+        log_pi,
+    }
+}
+
 /// Appends `n` rows of `src` drawn uniformly with replacement to `out` (the expert
 /// rows of a discriminator update or of a transition step; absorbing rows included).
 fn sample_rows(
@@ -622,14 +639,11 @@ impl RewardLearner {
         }
         let n_l = s.train.len();
         s.is_expert.resize(n_l, false);
-        s.e_logp.resize(self.expert_done.len(), 0.0);
-        let expert = Rows {
-            obs: &self.expert_obs,
-            act: &self.expert_act,
-            next: &self.expert_next,
-            done: &self.expert_done,
-            log_pi: &s.e_logp,
-        };
+        let expert = expert_rows(
+            (&self.expert_obs, &self.expert_act, &self.expert_next),
+            &self.expert_done,
+            &mut s.e_logp,
+        );
         sample_rows(&mut self.rng, expert, n_l, &mut s.train, od, ad);
         s.is_expert.resize(s.train.len(), true);
         let total = s.train.len();
@@ -678,14 +692,11 @@ impl RewardLearner {
         self.memory
             .sample_into(half, &mut self.rng, &mut t.obs, &mut t.act, &mut t.next);
         t.pad_flags(ad);
-        s.e_logp.resize(self.expert_done.len(), 0.0);
-        let expert = Rows {
-            obs: &self.expert_obs,
-            act: &self.expert_act,
-            next: &self.expert_next,
-            done: &self.expert_done,
-            log_pi: &s.e_logp,
-        };
+        let expert = expert_rows(
+            (&self.expert_obs, &self.expert_act, &self.expert_next),
+            &self.expert_done,
+            &mut s.e_logp,
+        );
         sample_rows(&mut self.rng, expert, half, t, od, ad);
         let b = t.len();
         let (Some(q), Some(enc)) = (self.q.as_mut(), self.model.encoders()) else {

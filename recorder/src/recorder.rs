@@ -149,10 +149,11 @@ impl Mcap {
 /// Records until a stop command (plus `linger`) or SIGINT/SIGTERM, then writes the
 /// MCAP summary and returns the message counts.
 pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
-    let node = match &cfg.isolation {
-        Some((prefix, root)) => bus::node(prefix, root)?,
-        None => bus::shared_node()?,
-    };
+    let node = bus::node_for(
+        cfg.isolation
+            .as_ref()
+            .map(|(p, r)| (p.as_str(), r.as_path())),
+    )?;
     let policy = bus::open_policy(&node)?
         .subscriber_builder()
         .create()

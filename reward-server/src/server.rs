@@ -122,10 +122,8 @@ pub fn ensemble_hash(bytes: &[u8]) -> u64 {
 
 /// The node of a server or client: on an isolated bus, or on iceoryx2's shared one.
 pub fn node(isolation: &Option<(String, PathBuf)>) -> Result<Node<ipc::Service>, ServeError> {
-    Ok(match isolation {
-        Some((prefix, root)) => bus::node(prefix, root)?,
-        None => bus::shared_node()?,
-    })
+    let isolation = isolation.as_ref().map(|(p, r)| (p.as_str(), r.as_path()));
+    Ok(bus::node_for(isolation)?)
 }
 
 /// Checks one request; the reason to refuse it, if any.

@@ -150,7 +150,7 @@ impl EnsembleCommand {
                 anyhow::ensure!(
                     matches!(e.form(), darl_reward::RewardForm::Normalized { .. }),
                     "{} has the form {}, which does not normalize its members (only DARL and \
-                 GAIL-E ensembles can be reformed)",
+                     GAIL-E ensembles can be reformed)",
                     file.display(),
                     e.form()
                 );

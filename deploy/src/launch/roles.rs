@@ -53,9 +53,7 @@ impl Roles<'_> {
                 .map(|_| bus::service::REWARD.into()),
             resume_round: self.resume,
         };
-        let mut v = Argv::new(&["learner"]);
-        v.extend(args.argv());
-        v
+        subcommand("learner", args.argv())
     }
 
     /// Actor `i`; `fresh` (a restart after a crash) ignores the resume round.
@@ -75,9 +73,7 @@ impl Roles<'_> {
             checkpoint_dir: darl_learner::checkpoint::dir(self.out),
             resume_round: self.resume.filter(|_| !fresh),
         };
-        let mut v = Argv::new(&["actor"]);
-        v.extend(args.argv());
-        v
+        subcommand("actor", args.argv())
     }
 
     pub fn reward_server(&self, ensemble: &Path, ready: &Path) -> Argv {
@@ -87,9 +83,7 @@ impl Roles<'_> {
             ready_file: Some(ready.to_path_buf()),
             ..ServeArgs::new(ensemble.to_path_buf())
         };
-        let mut v = Argv::new(&["serve"]);
-        v.extend(args.argv());
-        v
+        subcommand("serve", args.argv())
     }
 
     pub fn recorder(&self, mcap: &Path, ready: &Path) -> Argv {
@@ -106,10 +100,15 @@ impl Roles<'_> {
                 .map(|_| bus::service::REWARD.into())
                 .collect(),
         };
-        let mut v = Argv::new(&["recorder"]);
-        v.extend(args.argv());
-        v
+        subcommand("recorder", args.argv())
     }
+}
+
+/// `darl <name> <args>`: every role is a subcommand of this same binary.
+fn subcommand(name: &str, args: Argv) -> Argv {
+    let mut v = Argv::new(&[name]);
+    v.extend(args);
+    v
 }
 
 /// Starts `bin args`, its stdout and stderr appended to `log`.

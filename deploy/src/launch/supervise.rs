@@ -56,6 +56,21 @@ impl Watch {
     }
 }
 
+/// Starts a role that touches `ready` once it listens (removing a stale one first)
+/// and waits for it, as [`wait_ready`] does.
+async fn start_ready(
+    start: impl FnOnce(&Path) -> Result<Child>,
+    ready: &Path,
+    who: &str,
+    log: &Path,
+    within: Duration,
+) -> Result<Child> {
+    let _ = std::fs::remove_file(ready);
+    let mut child = start(ready)?;
+    wait_ready(&mut child, ready, who, log, within).await?;
+    Ok(child)
+}
+
 /// Waits until `child` touches its `ready` file (then removes it); an exit or a
 /// timeout first is an error naming `who` and its `log`.
 async fn wait_ready(
@@ -138,17 +153,9 @@ pub(super) async fn supervise(
     let mut recorder = None;
     if topo.record {
         let (ready, log) = (out.join(".recorder.ready"), out.join("recorder.log"));
-        let _ = std::fs::remove_file(&ready);
-        let mut child = spawn_niced(&exe, roles.recorder(&mcap_path, &ready), &log)?;
-        wait_ready(
-            &mut child,
-            &ready,
-            "the recorder",
-            &log,
-            Duration::from_secs(20),
-        )
-        .await?;
-        recorder = Some(child);
+        let start = |ready: &Path| spawn_niced(&exe, roles.recorder(&mcap_path, ready), &log);
+        let within = Duration::from_secs(20);
+        recorder = Some(start_ready(start, &ready, "the recorder", &log, within).await?);
     }
 
     // The reward server (a frozen learned reward), before the learner needs it.
@@ -158,17 +165,9 @@ pub(super) async fn supervise(
             out.join(".reward-server.ready"),
             out.join("reward-server.log"),
         );
-        let _ = std::fs::remove_file(&ready);
-        let mut child = spawn(&exe, roles.reward_server(ens, &ready), &log)?;
-        wait_ready(
-            &mut child,
-            &ready,
-            "the reward server",
-            &log,
-            Duration::from_secs(30),
-        )
-        .await?;
-        reward_server = Some(child);
+        let start = |ready: &Path| spawn(&exe, roles.reward_server(ens, ready), &log);
+        let within = Duration::from_secs(30);
+        reward_server = Some(start_ready(start, &ready, "the reward server", &log, within).await?);
     }
     let metrics = out.join("metrics.jsonl");
     if resume.is_none() {

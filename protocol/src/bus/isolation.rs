@@ -64,6 +64,15 @@ pub fn shared_node() -> Result<Node<ipc::Service>, BusError> {
     node_with(Config::global_config())
 }
 
+/// [`node`] with `Some((prefix, root))`, [`shared_node`] with `None`: a role that
+/// runs inside a run or on its own (the recorder, a reward server and its clients).
+pub fn node_for(isolation: Option<(&str, &Path)>) -> Result<Node<ipc::Service>, BusError> {
+    match isolation {
+        Some((prefix, root)) => node(prefix, root),
+        None => shared_node(),
+    }
+}
+
 fn node_with(config: &Config) -> Result<Node<ipc::Service>, BusError> {
     NodeBuilder::new()
         .config(config)

@@ -16,7 +16,7 @@ mod services;
 
 pub use headers::*;
 pub use heartbeat::Heartbeat;
-pub use isolation::{isolated_config, node, shared_node};
+pub use isolation::{isolated_config, node, node_for, shared_node};
 pub use services::*;
 
 use thiserror::Error;
