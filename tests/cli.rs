@@ -457,6 +457,7 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
             learn.to_str().expect("utf8"),
             "--runs-dir",
             runs.to_str().expect("utf8"),
+            "--keep-run-files",
             "--quiet",
         ])
     };
@@ -721,4 +722,142 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     ]);
     assert!(!ok);
     assert!(err.contains("/nonexistent/reward.ensemble"), "{err}");
+}
+
+/// `darl campaign` at tiny scale: one rc-table and one return-grid comparison that
+/// share their learned rewards; the plan lists what is missing, `run` makes it and
+/// rewrites the plan block, a second plan finds nothing, `report` writes the tables
+/// and the bar grid.
+#[test]
+fn campaign_plans_runs_and_reports_two_comparisons_on_one_set_of_rewards() {
+    let tmp = TempDir::new("campaign");
+    let dir = tmp.path().to_path_buf();
+    let file = dir.join("campaign.toml");
+    let d = dir.display();
+    std::fs::write(
+        &file,
+        format!(
+            r#"report_dir = "{d}/res"
+plan_in = "{d}/res/README.md"
+runs = "{d}/runs"
+scale = "tiny"
+[[comparison]]
+name = "table1"
+report = "rc-table"
+tasks = ["hopper"]
+perturbs = ["gravity"]
+methods = ["darl", "gail"]
+seeds = 1
+transfer_rounds = 4
+out = "{d}/res/table1"
+[[comparison]]
+name = "fig3"
+report = "return-grid"
+tasks = ["hopper"]
+perturbs = ["none", "gravity"]
+methods = ["darl"]
+seeds = 1
+transfer_rounds = 3
+out = "{d}/res"
+"#
+        ),
+    )
+    .expect("campaign file");
+    std::fs::create_dir_all(dir.join("res")).expect("res");
+    std::fs::write(dir.join("res/README.md"), "# Results\n").expect("readme");
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let campaign = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_darl"))
+            .arg("campaign")
+            .args(args)
+            .arg(&file)
+            .current_dir(root)
+            .output()
+            .expect("darl campaign runs");
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{args:?}: {err}");
+        (last_json(&String::from_utf8_lossy(&o.stdout)), err)
+    };
+    let (plan, _) = campaign(&["plan"]);
+    // Two rewards learned once for both comparisons (darl, gail); transfer runs:
+    // table1 darl, gail and the oracle, fig3 darl and the oracle per setting.
+    assert_eq!(plan["missing_runs"], 2 + 3 + 2 * 2, "{plan}");
+    let rows = plan["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 3);
+    assert_eq!(
+        (rows[0]["learn"].clone(), rows[0]["transfer"].clone()),
+        (2.into(), 3.into())
+    );
+    assert_eq!(
+        (rows[1]["learn"].clone(), rows[1]["transfer"].clone()),
+        (0.into(), 2.into())
+    );
+    assert_eq!(
+        rows[0]["wanted"], 4,
+        "darl, gail, oracle, transferred policy"
+    );
+    assert_eq!(plan["unestimated"], 9, "nothing done yet to estimate from");
+
+    let (after, err) = campaign(&["run", "--quiet"]);
+    assert_eq!(after["missing_runs"], 0, "{err}");
+    assert_eq!(err.matches("learned darl seed 0").count(), 1, "{err}");
+    let readme = std::fs::read_to_string(dir.join("res/README.md")).expect("readme");
+    assert!(readme.starts_with("# Results\n"), "{readme}");
+    assert!(readme.contains("0 runs missing"), "{readme}");
+    for p in [
+        "res/table1/hopper-gravity/summary.json",
+        "res/hopper-none/summary.json",
+    ] {
+        assert!(dir.join(p).exists(), "{p}");
+    }
+    // The run folders were pruned: no checkpoints, no recording (audit passed).
+    let darl_run = dir.join("runs/hopper-gravity-paper-b4/darl-s0");
+    assert!(darl_run.join("policy.bin").exists());
+    assert!(!darl_run.join("checkpoints").exists() && !darl_run.join("run.mcap").exists());
+    // The finished runs now estimate each other: a fresh plan has times, no gaps.
+    let (again, _) = campaign(&["plan"]);
+    assert_eq!(again["missing_runs"], 0);
+
+    let (files, _) = campaign(&["report"]);
+    let files: Vec<String> = serde_json::from_value(files).expect("file list");
+    assert!(files.iter().any(|f| f.ends_with("fig3.png")), "{files:?}");
+    let t1: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("res/table1.json")).expect("table1.json"),
+    )
+    .expect("JSON");
+    let cells = t1["rows"][0]["cells"].as_array().expect("cells");
+    assert_eq!(cells.len(), 2);
+    let rc = cells[0]["ours"]["mean"].as_f64().expect("darl rc");
+    assert!((0.0..=1.0).contains(&rc), "{t1}");
+    assert_eq!(cells[0]["paper"], serde_json::json!([0.94, 0.01]));
+    assert_eq!(t1["claims"][0]["ours"][1], 1, "one robot with DARL's RC");
+    let md = std::fs::read_to_string(dir.join("res/table1.md")).expect("table1.md");
+    assert!(
+        md.contains("| hopper |") && md.contains("[0.94 ± 0.01]"),
+        "{md}"
+    );
+    let g: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("res/fig3.json")).expect("fig3.json"),
+    )
+    .expect("JSON");
+    let tasks = g["tasks"].as_array().expect("tasks");
+    assert_eq!(tasks.len(), 2);
+    for t in tasks {
+        let norm: Vec<f64> = t["methods"]
+            .as_array()
+            .expect("methods")
+            .iter()
+            .map(|m| m["normalized"].as_f64().expect("normalized"))
+            .collect();
+        assert_eq!(norm.len(), 3, "darl, oracle, transferred policy: {t}");
+        assert!(norm.contains(&1.0) && norm.contains(&0.0), "{norm:?}");
+    }
+    assert_eq!(
+        g["claims"][0]["ours"][1], 0,
+        "DARL alone: no other learned reward"
+    );
+    assert_eq!(
+        g["claims"][3]["ours"][1], 2,
+        "DARL against the transferred policy in both"
+    );
 }

@@ -150,6 +150,10 @@ pub struct CompareConfig {
     pub runs_dir: PathBuf,
     /// The command line, stored in the summary.
     pub command: String,
+    /// Delete a finished run's checkpoints, and its run.mcap once its audit passed:
+    /// a campaign then keeps megabytes per run instead of up to 2 GB. Off, the run
+    /// folders stay whole (`darl dynamics-check` and `darl ensemble members` read them).
+    pub prune: bool,
 }
 
 /// One method's line of the summary.
@@ -194,6 +198,22 @@ pub struct Summary {
     pub command: String,
 }
 
+impl Summary {
+    /// The summary of a comparison with no runs yet.
+    pub fn empty(cfg: &CompareConfig) -> Self {
+        Summary {
+            task: cfg.task.name().into(),
+            perturb: cfg.perturb.clone(),
+            scale: cfg.scale,
+            budget: cfg.budget,
+            transfer_rounds: cfg.transfer_rounds,
+            transfer_env_steps: cfg.transfer_rounds as u64 * cfg.scale.samples_per_round() as u64,
+            methods: BTreeMap::new(),
+            command: cfg.command.clone(),
+        }
+    }
+}
+
 /// The transferred-policy baseline's per-seed JSON.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct TransferredPolicy {
@@ -223,17 +243,20 @@ pub struct CompareRun {
     pub report: TransferReport,
 }
 
-const ORACLE: &str = "oracle";
-const TRANSFERRED: &str = "transferred_policy";
+/// The true-reward baseline's method name.
+pub const ORACLE: &str = "oracle";
+/// The transferred-policy baseline's method name.
+pub const TRANSFERRED: &str = "transferred_policy";
 
 impl CompareConfig {
-    fn run_json(&self, method: &str, seed: u64) -> PathBuf {
+    /// The per-run JSON of `method` and `seed` in the result folder.
+    pub fn run_json(&self, method: &str, seed: u64) -> PathBuf {
         self.out.join("runs").join(format!("{method}-s{seed}.json"))
     }
     /// `<algo>-i<iterations><departures>-s<seed>`: settings that differ from the
     /// paper's are in the name (e.g. `darl-i100-eta0-s0`), so runs of other settings
     /// are never taken for this one.
-    fn learn_run(&self, algo: Algo, seed: u64) -> Result<PathBuf> {
+    pub fn learn_run(&self, algo: Algo, seed: u64) -> Result<PathBuf> {
         Ok(self.learn_dir.join(format!(
             "{algo}-i{}{}-s{seed}",
             self.learn_iterations(algo)?,
@@ -323,6 +346,14 @@ impl CompareConfig {
         );
         Ok(true)
     }
+    /// The methods of the summary: the learned rewards, the oracle, the transferred policy.
+    pub fn methods(&self) -> Vec<String> {
+        self.algos
+            .iter()
+            .map(|a| a.name().to_string())
+            .chain([ORACLE.into(), TRANSFERRED.into()])
+            .collect()
+    }
     /// GAIL always takes part: its policy is the transferred-policy baseline.
     fn learned(&self) -> Vec<Algo> {
         let mut a = self.algos.clone();
@@ -333,7 +364,80 @@ impl CompareConfig {
     }
 }
 
-/// Runs what is missing, then rewrites the summary; returns it.
+/// One run a comparison still lacks, in the order [`run`] makes them.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Missing {
+    /// What the run is.
+    pub kind: RunKind,
+    /// Method name (`darl`, ..., `oracle`, `transferred_policy`).
+    pub method: String,
+    /// Seed.
+    pub seed: u64,
+    /// Its run folder (the reward-learning run for `learn` and `policy`).
+    pub dir: PathBuf,
+}
+
+/// The kinds of run in a comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunKind {
+    /// Reward learning from the demonstrations (`darl learn`).
+    Learn,
+    /// A fresh policy trained on a reward in the transfer task (`darl transfer`).
+    Transfer,
+    /// GAIL's policy evaluated as it is in the transfer task (seconds).
+    Policy,
+}
+
+/// The runs still missing, in the order [`run`] makes them: per seed, each method's
+/// reward learning (where its reward is not there yet) and transfer run, GAIL's
+/// transferred policy, then the oracle.
+pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
+    let mut out = Vec::new();
+    for seed in 0..cfg.seeds {
+        for algo in cfg.learned() {
+            let needs_transfer = cfg.algos.contains(&algo) && !cfg.have_run(algo.name(), seed)?;
+            let needs_policy = algo == Algo::Gail && !cfg.have_run(TRANSFERRED, seed)?;
+            if !(needs_transfer || needs_policy) {
+                continue;
+            }
+            let learn_dir = cfg.learn_run(algo, seed)?;
+            let job = |kind, method: &str, dir: &Path| Missing {
+                kind,
+                method: method.to_string(),
+                seed,
+                dir: dir.to_path_buf(),
+            };
+            if !is_learned(&learn_dir) {
+                out.push(job(RunKind::Learn, algo.name(), &learn_dir));
+            }
+            if needs_transfer {
+                let dir = cfg.runs_dir.join(format!("{algo}-s{seed}"));
+                out.push(job(RunKind::Transfer, algo.name(), &dir));
+            }
+            if needs_policy {
+                out.push(job(RunKind::Policy, TRANSFERRED, &learn_dir));
+            }
+        }
+        if !cfg.have_run(ORACLE, seed)? {
+            out.push(Missing {
+                kind: RunKind::Transfer,
+                method: ORACLE.into(),
+                seed,
+                dir: cfg.runs_dir.join(format!("{ORACLE}-s{seed}")),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Whether a reward-learning run folder holds a finished run.
+pub fn is_learned(dir: &Path) -> bool {
+    dir.join("learn.json").exists() && dir.join("reward.ensemble").exists()
+}
+
+/// Makes what [`missing`] lists, rewriting the summary after each transfer run;
+/// returns the summary.
 pub fn run(cfg: &CompareConfig, progress: bool) -> Result<Summary> {
     anyhow::ensure!(cfg.seeds >= 1, "--seeds must be at least 1");
     anyhow::ensure!(!cfg.algos.is_empty(), "--algos names no method");
@@ -343,27 +447,23 @@ pub fn run(cfg: &CompareConfig, progress: bool) -> Result<Summary> {
     );
     std::fs::create_dir_all(cfg.out.join("runs"))
         .with_context(|| format!("creating {}", cfg.out.display()))?;
-    let methods: Vec<String> = cfg
-        .algos
-        .iter()
-        .map(|a| a.name().to_string())
-        .chain([ORACLE.into(), TRANSFERRED.into()])
-        .collect();
-    let total = cfg.seeds as usize * methods.len();
-    let mut done = 0;
-    for seed in 0..cfg.seeds {
-        for algo in cfg.learned() {
-            let shown = cfg.algos.contains(&algo);
-            if shown {
-                done += 1;
+    let methods = cfg.methods();
+    let todo = missing(cfg)?;
+    for (i, job) in todo.iter().enumerate() {
+        let (seed, step) = (job.seed, (i + 1, todo.len()));
+        match job.kind {
+            RunKind::Learn => {
+                let algo: Algo = job.method.parse().map_err(anyhow::Error::msg)?;
+                ensure_learned(cfg, algo, seed, progress)?;
             }
-            let needs_transfer = shown && !cfg.have_run(algo.name(), seed)?;
-            let needs_policy = algo == Algo::Gail && !cfg.have_run(TRANSFERRED, seed)?;
-            if !(needs_transfer || needs_policy) {
-                continue;
+            RunKind::Transfer if job.method == ORACLE => {
+                let budget = cfg.method_budget(ORACLE, None)?;
+                let report = transfer(cfg, RewardSource::True, ORACLE, seed, budget, progress)?;
+                note(step, ORACLE, seed, &report);
             }
-            let (learn_dir, members) = ensure_learned(cfg, algo, seed, progress)?;
-            if needs_transfer {
+            RunKind::Transfer => {
+                let algo: Algo = job.method.parse().map_err(anyhow::Error::msg)?;
+                let (learn_dir, members) = ensure_learned(cfg, algo, seed, progress)?;
                 let report = transfer(
                     cfg,
                     RewardSource::Ensemble(learn_dir.join("reward.ensemble")),
@@ -372,26 +472,21 @@ pub fn run(cfg: &CompareConfig, progress: bool) -> Result<Summary> {
                     cfg.method_budget(algo.name(), Some(members))?,
                     progress,
                 )?;
-                note(done, total, algo.name(), seed, &report);
+                note(step, algo.name(), seed, &report);
             }
-            if needs_policy {
+            RunKind::Policy => {
+                let (learn_dir, members) = ensure_learned(cfg, Algo::Gail, seed, progress)?;
                 transferred_policy(cfg, &learn_dir, seed, members)?;
             }
+        }
+        if job.kind != RunKind::Learn {
             write_summary(cfg, &methods)?;
         }
-        done += 1;
-        if !cfg.have_run(ORACLE, seed)? {
-            let budget = cfg.method_budget(ORACLE, None)?;
-            let report = transfer(cfg, RewardSource::True, ORACLE, seed, budget, progress)?;
-            note(done, total, ORACLE, seed, &report);
-            write_summary(cfg, &methods)?;
-        }
-        done += 1;
     }
     write_summary(cfg, &methods)
 }
 
-fn note(done: usize, total: usize, method: &str, seed: u64, r: &TransferReport) {
+fn note((done, total): (usize, usize), method: &str, seed: u64, r: &TransferReport) {
     eprintln!(
         "[{done}/{total}] {method} seed {seed}: RC {}, final return {:.1} ({:.0} s)",
         r.rc.map_or("n/a".into(), |v| format!("{v:.3}")),
@@ -444,6 +539,9 @@ fn ensure_learned(
     )?;
     let s = crate::learn::run(&topo, &dir, progress)
         .with_context(|| format!("learning the {algo} reward, seed {seed}"))?;
+    if cfg.prune {
+        prune_run_files(&dir, s.audit_ok)?;
+    }
     eprintln!(
         "learned {algo} seed {seed}: {} members, eval true return {:.1} ({:.0} s)",
         s.members,
@@ -470,6 +568,9 @@ fn transfer(
     let dir = cfg.runs_dir.join(format!("{method}-s{seed}"));
     let report = crate::transfer::run(&tc, &dir, progress)
         .with_context(|| format!("transfer run {method}, seed {seed}"))?;
+    if cfg.prune {
+        prune_run_files(&dir, report.audit_ok)?;
+    }
     let run = CompareRun {
         budget: Some(budget),
         report,
@@ -502,6 +603,20 @@ fn transferred_policy(
     )
 }
 
+/// Deletes a finished run's `checkpoints/` and, when its audit passed, its
+/// `run.mcap`; what the comparison reads (JSON, policy, ensemble, metrics) stays.
+pub fn prune_run_files(dir: &Path, audit_ok: Option<bool>) -> Result<()> {
+    let ckpt = dir.join("checkpoints");
+    if ckpt.exists() {
+        std::fs::remove_dir_all(&ckpt).with_context(|| format!("deleting {}", ckpt.display()))?;
+    }
+    let mcap = dir.join("run.mcap");
+    if audit_ok == Some(true) && mcap.exists() {
+        std::fs::remove_file(&mcap).with_context(|| format!("deleting {}", mcap.display()))?;
+    }
+    Ok(())
+}
+
 fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
@@ -509,7 +624,7 @@ fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
 }
 
 /// Aggregates the per-run JSON there is into `summary.json`, `summary.md` and curves.
-fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
+pub fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary> {
     // (method, RC mean and se, return mean and se, seeds, budget)
     type Row = (
         String,

@@ -35,6 +35,8 @@ pub struct LearnSummary {
     pub audit_ok: Option<bool>,
     /// Wall-clock seconds.
     pub seconds: f64,
+    /// Commit of the binary that made it.
+    pub commit: &'static str,
 }
 
 /// The topology of a reward-learning run: `iterations` of Algorithm 2 at `scale`
@@ -149,6 +151,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         members: ens.len(),
         audit_ok: summary.audit.as_ref().map(|a| a.ok),
         seconds: t0.elapsed().as_secs_f64(),
+        commit: crate::COMMIT,
     };
     crate::write_json(&out.join("learn.json"), &s)?;
     Ok(s)

@@ -2,6 +2,7 @@
 //! point that `main.rs` calls after parsing arguments.
 
 pub mod bench;
+pub mod campaign;
 pub mod cli;
 pub mod compare;
 pub mod consistency;
@@ -22,6 +23,9 @@ pub mod recorded;
 pub mod render;
 pub mod rollout;
 pub mod transfer;
+
+/// The commit this binary was built from (`unknown` outside a git checkout).
+pub const COMMIT: &str = env!("DARL_COMMIT");
 
 /// Writes `value` as pretty JSON to `path` (atomically: a reader never sees half a file).
 pub fn write_json(path: &std::path::Path, value: &impl serde::Serialize) -> anyhow::Result<()> {

@@ -13,7 +13,7 @@ use std::process::ExitCode;
 #[derive(Parser)]
 #[command(
     name = "darl",
-    version,
+    version = concat!(env!("CARGO_PKG_VERSION"), " (", env!("DARL_COMMIT"), ")"),
     about = "Transferable reward learning (DARL) on rapier robots"
 )]
 struct Cli {
@@ -52,6 +52,10 @@ enum Command {
     /// Learn + transfer for every method and seed, plus the oracle and the transferred
     /// policy; summary.json, summary.md, curves and per-run JSON in --out. Resumes.
     Compare(compare::CompareArgs),
+    /// Many comparisons from one TOML file, seed by seed: what is missing (plan),
+    /// making it (run), and the reports of the paper's Table 1 and Fig. 3 (report).
+    #[command(subcommand)]
+    Campaign(campaign::CampaignCommand),
     /// The paper's Fig. 4: derived return vs gravity for episodes of one true return,
     /// DARL with the MI loss against DARL with eta = 0; JSON and PNG in --out.
     DynamicsCheck(dynamics_check::DynamicsCheckArgs),
@@ -105,6 +109,7 @@ fn main() -> ExitCode {
         Command::PolicyDependency(a) => a.run(&command_line),
         Command::Transfer(a) => a.run(&command_line),
         Command::Compare(a) => a.run(&command_line),
+        Command::Campaign(c) => c.run(&command_line),
         Command::DynamicsCheck(a) => a.run(&command_line),
         Command::Ensemble(c) => c.run(&command_line),
         Command::Bench(c) => c.run(&command_line),

@@ -176,3 +176,134 @@ fn viridis(v: f64) -> RGBColor {
     let mix = |x: f64, y: f64| (x + (y - x) * f).round() as u8;
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
+
+/// One panel of a bar grid: a title and one `(value, error)` per bar (None: no bar).
+pub struct BarPanel {
+    /// Panel title.
+    pub title: String,
+    /// Bar heights and their error half-widths, in the order of the legend labels.
+    pub bars: Vec<Option<(f64, f64)>>,
+    /// Bars to mark with a star above them.
+    pub starred: Vec<usize>,
+}
+
+/// Draws `panels` as a grid of bar charts (`cols` panels per row, left to right,
+/// then top to bottom) into a PNG at `path`, with one colour per bar label and a
+/// legend across the top; the y axis runs from `y_range.0` to `y_range.1`.
+pub fn bar_grid(
+    path: &Path,
+    title: &str,
+    labels: &[&str],
+    panels: &[BarPanel],
+    cols: usize,
+    y_range: (f64, f64),
+) -> Result<()> {
+    crate::fonts::register()?;
+    let e = |err: DrawingAreaErrorKind<_>| anyhow!("drawing {}: {err:?}", path.display());
+    if panels.is_empty() || labels.is_empty() || cols == 0 {
+        return Err(anyhow!(
+            "{}: a bar grid needs panels and labels",
+            path.display()
+        ));
+    }
+    if let Some(p) = panels.iter().find(|p| p.bars.len() != labels.len()) {
+        return Err(anyhow!(
+            "{}: panel {:?} has {} bars for {} labels",
+            path.display(),
+            p.title,
+            p.bars.len(),
+            labels.len()
+        ));
+    }
+    let rows = panels.len().div_ceil(cols);
+    let (w, h) = (330 * cols as u32, 250 * rows as u32 + 90);
+    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let (head, body) = root.split_vertically(90);
+    head.draw(&Text::new(title, (12, 8), ("sans-serif", 22)))
+        .map_err(e)?;
+    let colors = bar_colors(labels.len());
+    let step = (w as i32 - 24) / labels.len() as i32;
+    for (i, l) in labels.iter().enumerate() {
+        let x = 12 + step * i as i32;
+        head.draw(&Rectangle::new([(x, 50), (x + 16, 66)], colors[i].filled()))
+            .map_err(e)?;
+        head.draw(&Text::new(*l, (x + 20, 50), ("sans-serif", 15)))
+            .map_err(e)?;
+    }
+    let n = labels.len() as f64;
+    for (area, p) in body.split_evenly((rows, cols)).iter().zip(panels) {
+        let mut chart = ChartBuilder::on(area)
+            .caption(&p.title, ("sans-serif", 16))
+            .margin(8)
+            .y_label_area_size(34)
+            .x_label_area_size(6)
+            .build_cartesian_2d(0f64..n, y_range.0..y_range.1)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .disable_x_axis()
+            .y_labels(5)
+            .draw()
+            .map_err(e)?;
+        for (i, bar) in p.bars.iter().enumerate() {
+            let Some((v, err)) = *bar else { continue };
+            let (x0, x1) = (i as f64 + 0.12, i as f64 + 0.88);
+            let top = v.clamp(y_range.0, y_range.1);
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x0, y_range.0.max(0.0).min(top)), (x1, top)],
+                    colors[i].filled(),
+                )))
+                .map_err(e)?;
+            if err > 0.0 {
+                let xm = i as f64 + 0.5;
+                let (lo, hi) = (
+                    (v - err).clamp(y_range.0, y_range.1),
+                    (v + err).clamp(y_range.0, y_range.1),
+                );
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(xm, lo), (xm, hi)],
+                        BLACK.stroke_width(1),
+                    )))
+                    .map_err(e)?;
+            }
+            if p.starred.contains(&i) {
+                let y = ((v + err).min(y_range.1) + (y_range.1 - y_range.0) * 0.03).min(y_range.1);
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        "*",
+                        (i as f64 + 0.32, y + (y_range.1 - y_range.0) * 0.1),
+                        ("sans-serif", 24),
+                    )))
+                    .map_err(e)?;
+            }
+        }
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Distinct colours for `n` bars: a fixed qualitative palette (Tableau 10).
+fn bar_colors(n: usize) -> Vec<RGBColor> {
+    const PALETTE: [(u8, u8, u8); 10] = [
+        (78, 121, 167),
+        (242, 142, 43),
+        (225, 87, 89),
+        (118, 183, 178),
+        (89, 161, 79),
+        (237, 201, 72),
+        (176, 122, 161),
+        (255, 157, 167),
+        (156, 117, 95),
+        (186, 176, 172),
+    ];
+    (0..n)
+        .map(|i| {
+            let c = PALETTE[i % PALETTE.len()];
+            RGBColor(c.0, c.1, c.2)
+        })
+        .collect()
+}

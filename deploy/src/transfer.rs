@@ -131,6 +131,9 @@ pub struct TransferReport {
     pub audit_ok: Option<bool>,
     /// Wall-clock seconds (of this invocation).
     pub seconds: f64,
+    /// Commit of the binary that made it (None in files written before it was recorded).
+    #[serde(default)]
+    pub commit: Option<String>,
 }
 
 /// Deterministic episodes of `agent` in the transfer task's 20 envs (episode `i` in
@@ -234,6 +237,7 @@ pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferR
         final_returns: eval.returns,
         audit_ok: summary.audit.as_ref().map(|a| a.ok),
         seconds: t0.elapsed().as_secs_f64(),
+        commit: Some(crate::COMMIT.into()),
     };
     plot_run(&report, &out.join("learning_curve.png"))?;
     crate::write_json(&report_path, &report)?;

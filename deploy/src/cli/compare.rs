@@ -54,6 +54,14 @@ pub struct CompareArgs {
     /// Transfer runs (default runs/compare/<task>-<perturb>-<budget>-b<B>).
     #[arg(long)]
     pub runs_dir: Option<PathBuf>,
+    /// Keep each finished run's checkpoints and run.mcap (by default deleted once
+    /// the run is done and its audit passed; `darl dynamics-check` and `darl
+    /// ensemble members --run` need them).
+    #[arg(long)]
+    pub keep_run_files: bool,
+    /// List the runs still missing and their estimated time, run nothing.
+    #[arg(long)]
+    pub plan: bool,
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -75,6 +83,8 @@ impl CompareArgs {
             out,
             learn_dir,
             runs_dir,
+            keep_run_files,
+            plan,
             quiet,
         } = self;
         use crate::compare::Budget;
@@ -100,7 +110,13 @@ impl CompareArgs {
             }),
             perturb,
             command: command_line.to_string(),
+            prune: !keep_run_files,
         };
+        if plan {
+            let p = crate::campaign::plan::Plan::of(&[("compare".into(), cfg)])?;
+            eprint!("{}", p.text());
+            return print_json(&p);
+        }
         print_json(&crate::compare::run(&cfg, !quiet)?)
     }
 }

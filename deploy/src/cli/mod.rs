@@ -7,6 +7,7 @@
 #![allow(rustdoc::invalid_html_tags)]
 
 pub mod bench;
+pub mod campaign;
 pub mod compare;
 pub mod demo;
 pub mod demos;

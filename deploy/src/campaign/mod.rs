@@ -1,0 +1,350 @@
+//! `darl campaign`: many comparisons from one TOML file, run seed by seed so that an
+//! interrupted campaign has covered every comparison evenly, with a plan of what is
+//! still missing and the reports of the paper's Table 1 and Fig. 3.
+//!
+//! A campaign is a list of [`Comparison`]s, each a set of `darl compare` runs
+//! (robots × transfer settings × methods × seeds at one `B`). All comparisons of a
+//! robot share its learned rewards (`<runs>/<task>-learn`): one reward per (robot,
+//! method, seed) serves every setting and every `B`. Everything resumes at the run:
+//! rerunning makes only what is missing ([`plan`] lists it).
+
+pub mod paper;
+pub mod plan;
+pub mod report;
+
+use crate::compare::{Budget, CompareConfig, CompareScale};
+use anyhow::{Context, Result};
+use darl_learner::Algo;
+use darl_sim::Task;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// A campaign file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Campaign {
+    /// Folder of the reports: `<name>.md`, `<name>.json` and, for a return grid,
+    /// `<name>.png`.
+    pub report_dir: PathBuf,
+    /// A Markdown file whose plan block `darl campaign plan --write` (and `run`,
+    /// after every batch) keeps current; the block goes between the two marker lines
+    /// [`plan::BEGIN`] and [`plan::END`], or at the end the first time.
+    #[serde(default)]
+    pub plan_in: Option<PathBuf>,
+    /// Folder of the run folders: learned rewards in `<runs>/<task>-learn`, transfer
+    /// runs in `<runs>/<task>-<perturb>-paper-b<B>`.
+    #[serde(default = "default_runs")]
+    pub runs: PathBuf,
+    /// Size of every run: small (10,000-sample rounds, the paper's) or tiny (tests).
+    #[serde(default = "default_scale")]
+    pub scale: CompareScale,
+    /// The comparisons, in the order each seed runs them.
+    #[serde(rename = "comparison")]
+    pub comparisons: Vec<Comparison>,
+}
+
+fn default_runs() -> PathBuf {
+    PathBuf::from("runs/compare")
+}
+
+fn default_scale() -> CompareScale {
+    CompareScale::Small
+}
+
+/// One comparison: every robot × setting of it at one `B`, paper budget.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Comparison {
+    /// Name, unique in the file; names the report files.
+    pub name: String,
+    /// What its report shows.
+    pub report: ReportKind,
+    /// Robots.
+    pub tasks: Vec<Task>,
+    /// Transfer settings: none, gravity, dof_damping, gravity+dof_damping.
+    pub perturbs: Vec<String>,
+    /// Methods by name (darl, gail, gail-b, gail-dac, gail-e, vail, airl-sa, airl-so);
+    /// the oracle and the transferred policy always join.
+    pub methods: Vec<String>,
+    /// Seeds 0..seeds.
+    pub seeds: u64,
+    /// PPO rounds `B` of every transfer run.
+    pub transfer_rounds: u32,
+    /// Result folders: `<out>/<task>-<perturb>/` (summary and per-run JSON).
+    pub out: PathBuf,
+    /// For `report = "scale"`: the comparison at the smaller `B` to set beside it.
+    #[serde(default)]
+    pub baseline: Option<String>,
+    /// `methods`, parsed (derived in [`Campaign::validate`]).
+    #[serde(skip)]
+    pub algos: Vec<Algo>,
+}
+
+/// The report of a comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReportKind {
+    /// Reward consistency per robot and method, the paper's values beside (Table 1).
+    RcTable,
+    /// Normalized final return per task and method, as bars (Fig. 3), with the
+    /// counts of tasks where DARL is the best learned reward and beats the
+    /// transferred policy.
+    ReturnGrid,
+    /// RC and final return against the `baseline` comparison's, seed by seed.
+    Scale,
+}
+
+impl Campaign {
+    /// Reads and validates `path`.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let mut c: Campaign =
+            toml::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+        c.validate()
+            .with_context(|| format!("checking {}", path.display()))?;
+        Ok(c)
+    }
+
+    /// Checks names, sizes and references, and parses the methods.
+    pub fn validate(&mut self) -> Result<()> {
+        anyhow::ensure!(!self.comparisons.is_empty(), "no [[comparison]]");
+        anyhow::ensure!(
+            self.scale != CompareScale::Paper,
+            "scale = \"paper\" sets B by itself; use \"small\" (10,000-sample rounds) and \
+             each comparison's transfer_rounds"
+        );
+        let names: Vec<String> = self.comparisons.iter().map(|c| c.name.clone()).collect();
+        for (i, c) in self.comparisons.iter_mut().enumerate() {
+            let n = &c.name;
+            anyhow::ensure!(
+                !n.is_empty()
+                    && n.chars()
+                        .all(|ch| ch.is_ascii_alphanumeric() || "-_".contains(ch)),
+                "comparison {i}: name {n:?} must be letters, digits, - or _"
+            );
+            anyhow::ensure!(!names[..i].contains(n), "two comparisons are named {n:?}");
+            anyhow::ensure!(c.seeds >= 1, "{n}: seeds must be at least 1");
+            anyhow::ensure!(
+                c.transfer_rounds >= 2,
+                "{n}: transfer_rounds must be at least 2 (RC compares consecutive rounds)"
+            );
+            anyhow::ensure!(!c.tasks.is_empty(), "{n}: tasks is empty");
+            anyhow::ensure!(!c.perturbs.is_empty(), "{n}: perturbs is empty");
+            for p in &c.perturbs {
+                p.parse::<darl_sim::Perturb>()
+                    .map_err(|e| anyhow::anyhow!("{n}: perturb {p:?}: {e}"))?;
+            }
+            c.algos = c
+                .methods
+                .iter()
+                .map(|m| m.parse::<Algo>().map_err(|e| anyhow::anyhow!("{n}: {e}")))
+                .collect::<Result<_>>()?;
+            anyhow::ensure!(!c.algos.is_empty(), "{n}: methods is empty");
+            match (c.report, &c.baseline) {
+                (ReportKind::Scale, None) => {
+                    anyhow::bail!("{n}: a scale report needs baseline = \"<comparison>\"")
+                }
+                (ReportKind::Scale, Some(b)) => anyhow::ensure!(
+                    names.contains(b) && b != n,
+                    "{n}: baseline {b:?} is not another comparison of the file"
+                ),
+                (_, Some(_)) => anyhow::bail!("{n}: baseline is for report = \"scale\" only"),
+                (_, None) => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// The comparison named `name`.
+    pub fn comparison(&self, name: &str) -> Result<&Comparison> {
+        self.comparisons
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| anyhow::anyhow!("no comparison named {name:?}"))
+    }
+
+    /// The `darl compare` configuration of `c` on one robot and setting, over seeds
+    /// `0..seeds`.
+    pub fn compare_config(
+        &self,
+        c: &Comparison,
+        task: Task,
+        perturb: &str,
+        seeds: u64,
+        command: &str,
+    ) -> CompareConfig {
+        let b = c.transfer_rounds;
+        CompareConfig {
+            task,
+            perturb: perturb.to_string(),
+            algos: c.algos.clone(),
+            seeds,
+            scale: self.scale,
+            budget: Budget::Paper,
+            transfer_rounds: b,
+            overrides: Default::default(),
+            demos: crate::demos::shipped(task),
+            out: c.out.join(format!("{task}-{perturb}")),
+            learn_dir: self.runs.join(format!("{task}-learn")),
+            runs_dir: self
+                .runs
+                .join(format!("{task}-{perturb}-{}-b{b}", Budget::Paper)),
+            command: command.to_string(),
+            prune: true,
+        }
+    }
+
+    /// Every comparison's configurations at its full seeds, labelled by its name.
+    pub fn all_configs(&self, command: &str) -> Vec<(String, CompareConfig)> {
+        let mut v = Vec::new();
+        for c in &self.comparisons {
+            for &task in &c.tasks {
+                for p in &c.perturbs {
+                    v.push((
+                        c.name.clone(),
+                        self.compare_config(c, task, p, c.seeds, command),
+                    ));
+                }
+            }
+        }
+        v
+    }
+}
+
+/// Runs what is missing, seed by seed: seed 0 of every comparison (in file order),
+/// then seed 1, ...; `only` restricts it to the named comparisons. The plan block of
+/// `plan_in` is rewritten after every robot × setting.
+pub fn run(campaign: &Campaign, only: &[String], progress: bool, command: &str) -> Result<()> {
+    for name in only {
+        campaign.comparison(name)?;
+    }
+    let chosen: Vec<&Comparison> = campaign
+        .comparisons
+        .iter()
+        .filter(|c| only.is_empty() || only.contains(&c.name))
+        .collect();
+    let max_seeds = chosen.iter().map(|c| c.seeds).max().unwrap_or(0);
+    let p = plan::Plan::of(&campaign.all_configs(command))?;
+    eprint!("{}", p.text());
+    for n in 1..=max_seeds {
+        for c in chosen.iter().filter(|c| c.seeds >= n) {
+            for &task in &c.tasks {
+                for perturb in &c.perturbs {
+                    let cfg = campaign.compare_config(c, task, perturb, n, command);
+                    let todo = crate::compare::missing(&cfg)?;
+                    if todo.is_empty() {
+                        continue;
+                    }
+                    eprintln!(
+                        "campaign: {} {task} {perturb} seed {}: {} runs",
+                        c.name,
+                        n - 1,
+                        todo.len()
+                    );
+                    crate::compare::run(&cfg, progress)
+                        .with_context(|| format!("{}: {task} {perturb}, seeds 0..{n}", c.name))?;
+                    if let Some(readme) = &campaign.plan_in {
+                        plan::Plan::of(&campaign.all_configs(command))?.write_into(readme)?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const FILE: &str = r#"
+report_dir = "res"
+[[comparison]]
+name = "table1"
+report = "rc-table"
+tasks = ["hopper", "ant"]
+perturbs = ["gravity"]
+methods = ["darl", "gail-b"]
+seeds = 3
+transfer_rounds = 200
+out = "res/table1"
+[[comparison]]
+name = "scale"
+report = "scale"
+baseline = "table1"
+tasks = ["hopper"]
+perturbs = ["gravity"]
+methods = ["darl"]
+seeds = 1
+transfer_rounds = 1000
+out = "res/scale"
+"#;
+
+    fn parse(text: &str) -> Result<Campaign> {
+        let mut c: Campaign = toml::from_str(text)?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    #[test]
+    fn a_campaign_expands_into_compare_configs_that_share_learned_rewards() {
+        let c = parse(FILE).expect("valid");
+        assert_eq!(c.comparisons[0].algos, vec![Algo::Darl, Algo::GailB]);
+        let all = c.all_configs("cmd");
+        assert_eq!(all.len(), 3);
+        let (name, ant) = &all[1];
+        assert_eq!(name, "table1");
+        assert_eq!(ant.out, PathBuf::from("res/table1/ant-gravity"));
+        assert_eq!(
+            ant.runs_dir,
+            PathBuf::from("runs/compare/ant-gravity-paper-b200")
+        );
+        assert_eq!(ant.seeds, 3);
+        // One learned reward per robot, method and seed, whatever the comparison.
+        assert_eq!(all[0].1.learn_dir, all[2].1.learn_dir);
+        assert_eq!(
+            all[0].1.learn_run(Algo::Darl, 0).expect("name"),
+            all[2].1.learn_run(Algo::Darl, 0).expect("name")
+        );
+        assert_ne!(all[0].1.runs_dir, all[2].1.runs_dir);
+    }
+
+    #[test]
+    fn bad_campaign_files_are_refused_with_the_reason() {
+        let cases = [
+            (
+                FILE.replace("\"gail-b\"", "\"gial\""),
+                "unknown algo 'gial'",
+            ),
+            (
+                FILE.replace("baseline = \"table1\"", "baseline = \"nope\""),
+                "baseline \"nope\"",
+            ),
+            (
+                FILE.replace("name = \"scale\"", "name = \"table1\""),
+                "two comparisons",
+            ),
+            (
+                FILE.replace("seeds = 1", "seeds = 0"),
+                "seeds must be at least 1",
+            ),
+            (
+                FILE.replace(
+                    "[\"gravity\"]\nmethods = [\"darl\"]",
+                    "[\"gravity\", \"wind\"]\nmethods = [\"darl\"]",
+                ),
+                "perturb \"wind\"",
+            ),
+            (FILE.replace("report_dir", "reprot_dir"), "unknown field"),
+            (
+                FILE.replace("baseline = \"table1\"\n", ""),
+                "needs baseline",
+            ),
+        ];
+        for (text, want) in cases {
+            let e = format!("{:#}", parse(&text).expect_err(want));
+            assert!(e.contains(want), "{want}: {e}");
+        }
+    }
+}

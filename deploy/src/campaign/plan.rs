@@ -1,0 +1,471 @@
+//! The plan of a campaign: the runs still missing per comparison, robot and
+//! setting, and their time estimated from the runs already done.
+//!
+//! Estimates: a reward-learning run takes the mean time of the finished runs of the
+//! same robot and method; a transfer run the mean time per PPO round of the same
+//! robot and method, times its `B`. Where the robot has no such run yet, the same
+//! method on the other robots stands in (counted as `rough`); where no robot has
+//! one, the run is counted as `unestimated`. Times are those of the machine that
+//! made the runs, at `nice`, beside whatever else ran.
+
+use crate::compare::{CompareConfig, CompareRun, Missing, RunKind};
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::collections::{BTreeMap, HashSet};
+use std::path::{Path, PathBuf};
+
+/// The first line of the plan block in a Markdown file.
+pub const BEGIN: &str = "<!-- campaign plan: begin (darl campaign plan --write) -->";
+/// Its last line.
+pub const END: &str = "<!-- campaign plan: end -->";
+
+/// What is missing, per comparison × robot × setting.
+#[derive(Debug, Clone, Serialize)]
+pub struct Plan {
+    /// One row per comparison, robot and setting.
+    pub rows: Vec<PlanRow>,
+    /// Runs missing in all (each reward-learning run counted once, in the first row
+    /// that needs it).
+    pub missing_runs: usize,
+    /// Their estimated seconds.
+    pub estimate_s: f64,
+    /// Runs estimated from other robots only.
+    pub rough: usize,
+    /// Runs with no estimate.
+    pub unestimated: usize,
+}
+
+/// One comparison on one robot and setting.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanRow {
+    /// Comparison name.
+    pub comparison: String,
+    /// Robot task.
+    pub task: String,
+    /// Transfer setting.
+    pub perturb: String,
+    /// PPO rounds `B` of its transfer runs.
+    pub transfer_rounds: u32,
+    /// Seeds asked for.
+    pub seeds: u64,
+    /// Method × seed results there (transfer runs and transferred-policy evaluations).
+    pub done: usize,
+    /// Method × seed results asked for.
+    pub wanted: usize,
+    /// Reward-learning runs missing (not counted in an earlier row).
+    pub learn: usize,
+    /// Transfer runs missing.
+    pub transfer: usize,
+    /// Estimated seconds of the missing runs.
+    pub estimate_s: f64,
+    /// Missing runs with no estimate (not in `estimate_s`).
+    pub unestimated: usize,
+    /// The first missing runs, as `kind method sN`.
+    pub next: Vec<String>,
+}
+
+/// Run times of the finished runs.
+#[derive(Debug, Default)]
+struct History {
+    /// (task, method) → seconds of each finished reward-learning run.
+    learn: BTreeMap<(String, String), Vec<f64>>,
+    /// (task, method) → seconds per PPO round of each finished transfer run.
+    transfer: BTreeMap<(String, String), Vec<f64>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Estimate {
+    Same(f64),
+    Rough(f64),
+    None,
+}
+
+impl History {
+    fn gather(configs: &[(String, CompareConfig)]) -> Result<Self> {
+        let mut h = History::default();
+        let (mut seen_learn, mut seen_runs) = (HashSet::new(), HashSet::new());
+        for (_, cfg) in configs {
+            let mut learn_files = json_files(&cfg.out.join("learn"))?;
+            if let Ok(rd) = std::fs::read_dir(&cfg.learn_dir) {
+                learn_files.extend(rd.flatten().map(|e| e.path().join("learn.json")));
+            }
+            for f in learn_files.into_iter().filter(|f| f.exists()) {
+                let v: serde_json::Value = read_json(&f)?;
+                let (Some(task), Some(algo), Some(s)) = (
+                    v["task"].as_str(),
+                    v["algo"].as_str(),
+                    v["seconds"].as_f64(),
+                ) else {
+                    continue;
+                };
+                // The same run is in its folder and copied into the result folder.
+                if seen_learn.insert((v["ensemble"].to_string(), s.to_bits())) {
+                    h.learn
+                        .entry((task.into(), algo.into()))
+                        .or_default()
+                        .push(s);
+                }
+            }
+            for f in json_files(&cfg.out.join("runs"))? {
+                if !seen_runs.insert(f.clone()) {
+                    continue;
+                }
+                let Some(method) = method_of(&f) else {
+                    continue;
+                };
+                if method == crate::compare::TRANSFERRED {
+                    continue;
+                }
+                let r: CompareRun = read_json(&f)?;
+                if r.report.rounds > 0 && r.report.seconds > 0.0 {
+                    h.transfer
+                        .entry((r.report.task.clone(), method))
+                        .or_default()
+                        .push(r.report.seconds / r.report.rounds as f64);
+                }
+            }
+        }
+        Ok(h)
+    }
+
+    /// The mean of `(task, method)`; where the robot has none, the mean of the
+    /// method on the other robots times the robot's factor: the geometric mean, over
+    /// the methods both have, of this robot's mean over the others' (1 without one).
+    fn estimate(
+        map: &BTreeMap<(String, String), Vec<f64>>,
+        task: &str,
+        method: &str,
+        scale: f64,
+    ) -> Estimate {
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        if let Some(v) = map.get(&(task.to_string(), method.to_string())) {
+            return Estimate::Same(mean(v) * scale);
+        }
+        let on_others = |m: &str| -> Option<f64> {
+            let v: Vec<f64> = map
+                .iter()
+                .filter(|((t, mm), _)| mm == m && t != task)
+                .flat_map(|(_, v)| v.iter().copied())
+                .collect();
+            (!v.is_empty()).then(|| mean(&v))
+        };
+        let Some(base) = on_others(method) else {
+            return Estimate::None;
+        };
+        let ratios: Vec<f64> = map
+            .iter()
+            .filter(|((t, _), _)| t == task)
+            .filter_map(|((_, m), v)| Some((mean(v) / on_others(m)?).ln()))
+            .filter(|r| r.is_finite())
+            .collect();
+        let factor = if ratios.is_empty() {
+            1.0
+        } else {
+            mean(&ratios).exp()
+        };
+        Estimate::Rough(base * factor * scale)
+    }
+
+    fn of(&self, cfg: &CompareConfig, job: &Missing) -> Estimate {
+        let task = cfg.task.name();
+        match job.kind {
+            RunKind::Learn => Self::estimate(&self.learn, task, &job.method, 1.0),
+            RunKind::Transfer => Self::estimate(
+                &self.transfer,
+                task,
+                &job.method,
+                cfg.transfer_rounds as f64,
+            ),
+            // 20 deterministic episodes: seconds.
+            RunKind::Policy => Estimate::Same(0.0),
+        }
+    }
+}
+
+impl Plan {
+    /// The plan of `configs` (labelled by comparison name), from what their result
+    /// and run folders hold.
+    pub fn of(configs: &[(String, CompareConfig)]) -> Result<Self> {
+        let history = History::gather(configs)?;
+        let mut learned_once: HashSet<PathBuf> = HashSet::new();
+        let mut plan = Plan {
+            rows: Vec::new(),
+            missing_runs: 0,
+            estimate_s: 0.0,
+            rough: 0,
+            unestimated: 0,
+        };
+        for (name, cfg) in configs {
+            let todo = crate::compare::missing(cfg)
+                .with_context(|| format!("{name}: {} {}", cfg.task, cfg.perturb))?;
+            let wanted = cfg.seeds as usize * cfg.methods().len();
+            let results_missing = todo.iter().filter(|j| j.kind != RunKind::Learn).count();
+            let mut row = PlanRow {
+                comparison: name.clone(),
+                task: cfg.task.name().into(),
+                perturb: cfg.perturb.clone(),
+                transfer_rounds: cfg.transfer_rounds,
+                seeds: cfg.seeds,
+                done: wanted.saturating_sub(results_missing),
+                wanted,
+                learn: 0,
+                transfer: 0,
+                estimate_s: 0.0,
+                unestimated: 0,
+                next: Vec::new(),
+            };
+            for job in &todo {
+                match job.kind {
+                    RunKind::Learn if !learned_once.insert(job.dir.clone()) => continue,
+                    RunKind::Learn => row.learn += 1,
+                    RunKind::Transfer => row.transfer += 1,
+                    RunKind::Policy => {}
+                }
+                match history.of(cfg, job) {
+                    Estimate::Same(s) => row.estimate_s += s,
+                    Estimate::Rough(s) => {
+                        row.estimate_s += s;
+                        plan.rough += 1;
+                    }
+                    Estimate::None => {
+                        row.unestimated += 1;
+                        plan.unestimated += 1;
+                    }
+                }
+                if row.next.len() < 4 && job.kind != RunKind::Policy {
+                    let kind = if job.kind == RunKind::Learn {
+                        "learn"
+                    } else {
+                        "transfer"
+                    };
+                    row.next
+                        .push(format!("{kind} {} s{}", job.method, job.seed));
+                }
+            }
+            plan.missing_runs += row.learn + row.transfer;
+            plan.estimate_s += row.estimate_s;
+            plan.rows.push(row);
+        }
+        Ok(plan)
+    }
+
+    /// The plan as a Markdown table with its totals.
+    pub fn markdown(&self) -> String {
+        let mut t = String::from(
+            "| comparison | task | setting | B | seeds | results done | missing: learn / transfer | estimate | next |\n\
+             |---|---|---|---|---|---|---|---|---|\n",
+        );
+        for r in &self.rows {
+            t += &format!(
+                "| {} | {} | {} | {} | {} | {}/{} | {} / {} | {} | {} |\n",
+                r.comparison,
+                r.task,
+                r.perturb,
+                r.transfer_rounds,
+                r.seeds,
+                r.done,
+                r.wanted,
+                r.learn,
+                r.transfer,
+                r.estimate(),
+                r.next.join(", ")
+            );
+        }
+        t += &format!(
+            "\n{} runs missing, about {} of machine time{}{}.\n",
+            self.missing_runs,
+            hours(self.estimate_s),
+            if self.rough > 0 {
+                format!(" ({} estimated from other robots)", self.rough)
+            } else {
+                String::new()
+            },
+            if self.unestimated > 0 {
+                format!(", plus {} runs of a kind not made yet", self.unestimated)
+            } else {
+                String::new()
+            }
+        );
+        t
+    }
+
+    /// The plan for a terminal: the rows with something missing, then the totals.
+    pub fn text(&self) -> String {
+        let mut t = String::new();
+        for r in self.rows.iter().filter(|r| r.learn + r.transfer > 0) {
+            t += &format!(
+                "{:<10} {:<12} {:<20} B {:<5} {:>3}/{:<3} done, missing {} learn + {} transfer, {}: {}\n",
+                r.comparison,
+                r.task,
+                r.perturb,
+                r.transfer_rounds,
+                r.done,
+                r.wanted,
+                r.learn,
+                r.transfer,
+                r.estimate(),
+                r.next.join(", ")
+            );
+        }
+        t += &format!(
+            "plan: {} runs missing, ~{} ({} rough, {} unestimated)\n",
+            self.missing_runs,
+            hours(self.estimate_s),
+            self.rough,
+            self.unestimated
+        );
+        t
+    }
+
+    /// Writes the plan block into the Markdown file `path`: between [`BEGIN`] and
+    /// [`END`] where they are, else appended.
+    pub fn write_into(&self, path: &Path) -> Result<()> {
+        let old = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+            Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+        };
+        let block = format!("{BEGIN}\n{}{END}\n", self.markdown());
+        let new = match (old.find(BEGIN), old.find(END)) {
+            (Some(a), Some(b)) if a < b => {
+                format!(
+                    "{}{block}{}",
+                    &old[..a],
+                    old[b + END.len()..].trim_start_matches('\n')
+                )
+            }
+            (None, None) => format!(
+                "{old}{}{block}",
+                if old.ends_with('\n') || old.is_empty() {
+                    ""
+                } else {
+                    "\n"
+                }
+            ),
+            _ => anyhow::bail!(
+                "{}: its plan markers are broken (want {BEGIN:?} before {END:?})",
+                path.display()
+            ),
+        };
+        let tmp = path.with_extension("md.tmp");
+        std::fs::write(&tmp, new).with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+    }
+}
+
+impl PlanRow {
+    /// `46 min`, `46 min + 3 runs ?`, or `–` with nothing missing.
+    fn estimate(&self) -> String {
+        match (self.learn + self.transfer, self.unestimated) {
+            (0, _) => "–".into(),
+            (_, 0) => hours(self.estimate_s),
+            (n, u) if n == u => format!("{u} runs ?"),
+            (_, u) => format!("{} + {u} runs ?", hours(self.estimate_s)),
+        }
+    }
+}
+
+/// `3.2 h`, `45 min`.
+fn hours(s: f64) -> String {
+    if s >= 5400.0 {
+        format!("{:.1} h", s / 3600.0)
+    } else {
+        format!("{:.0} min", s / 60.0)
+    }
+}
+
+/// `<method>-s<seed>.json` → method.
+fn method_of(path: &Path) -> Option<String> {
+    let stem = path.file_stem()?.to_str()?;
+    let (m, seed) = stem.rsplit_once("-s")?;
+    seed.parse::<u64>().ok()?;
+    Some(m.to_string())
+}
+
+fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let rd = match std::fs::read_dir(dir) {
+        Ok(rd) => rd,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(e).with_context(|| format!("listing {}", dir.display())),
+    };
+    let mut v: Vec<PathBuf> = rd
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+fn read_json<T: for<'de> serde::Deserialize<'de>>(path: &Path) -> Result<T> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_file_names_give_their_method() {
+        assert_eq!(
+            method_of(Path::new("r/gail-e-s2.json")).as_deref(),
+            Some("gail-e")
+        );
+        assert_eq!(
+            method_of(Path::new("r/transferred_policy-s0.json")).as_deref(),
+            Some("transferred_policy")
+        );
+        assert_eq!(method_of(Path::new("r/summary.json")), None);
+    }
+
+    #[test]
+    fn estimates_prefer_the_same_robot_then_fall_back_to_the_others() {
+        let mut m = BTreeMap::new();
+        m.insert(("hopper".to_string(), "darl".to_string()), vec![1.0, 3.0]);
+        m.insert(("ant".to_string(), "darl".to_string()), vec![10.0]);
+        assert_eq!(
+            History::estimate(&m, "hopper", "darl", 100.0),
+            Estimate::Same(200.0)
+        );
+        assert_eq!(
+            History::estimate(&m, "walker2d", "darl", 1.0),
+            Estimate::Rough(14.0 / 3.0)
+        );
+        assert_eq!(History::estimate(&m, "hopper", "vail", 1.0), Estimate::None);
+    }
+
+    #[test]
+    fn the_plan_block_replaces_itself_and_keeps_the_rest() {
+        let dir = std::env::temp_dir().join(format!("darl-plan-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("tmp");
+        let md = dir.join("README.md");
+        std::fs::write(&md, "# Results\n\nintro\n").expect("write");
+        let plan = |n| Plan {
+            rows: Vec::new(),
+            missing_runs: n,
+            estimate_s: 60.0 * n as f64,
+            rough: 0,
+            unestimated: 0,
+        };
+        plan(3).write_into(&md).expect("append");
+        std::fs::write(
+            &md,
+            std::fs::read_to_string(&md).expect("read") + "\n## After\n",
+        )
+        .expect("write");
+        plan(7).write_into(&md).expect("replace");
+        let text = std::fs::read_to_string(&md).expect("read");
+        assert!(text.starts_with("# Results\n\nintro\n"), "{text}");
+        assert!(
+            text.contains("7 runs missing, about 7 min") && !text.contains("3 runs"),
+            "{text}"
+        );
+        assert!(text.ends_with("## After\n"), "{text}");
+        assert_eq!(text.matches(BEGIN).count(), 1);
+        std::fs::write(&md, format!("{END}\n{BEGIN}\n")).expect("write");
+        assert!(plan(1).write_into(&md).is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

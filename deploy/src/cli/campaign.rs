@@ -1,0 +1,76 @@
+//! `darl campaign plan|run|report <file>`.
+
+use super::print_json;
+use crate::campaign::{Campaign, plan::Plan};
+use anyhow::Result;
+use clap::Subcommand;
+use std::path::PathBuf;
+
+/// The subcommands.
+#[derive(Subcommand)]
+pub enum CampaignCommand {
+    /// List the runs still missing per comparison, robot and setting, with their
+    /// time estimated from the runs done; the JSON plan is the last line.
+    Plan {
+        /// The campaign file (e.g. results/transfer/campaign.toml).
+        file: PathBuf,
+        /// Also rewrite the plan block of the file's `plan_in` Markdown.
+        #[arg(long)]
+        write: bool,
+    },
+    /// Make what is missing, seed by seed over the comparisons (resumes; the
+    /// plan block of `plan_in` is rewritten after every robot × setting).
+    Run {
+        /// The campaign file.
+        file: PathBuf,
+        /// Only these comparisons (comma-separated names).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+        /// Hide progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Write each comparison's report (`<report_dir>/<name>.md`, `.json`, and the
+    /// bar grid `.png` of a return grid) from the runs there are; prints the files.
+    Report {
+        /// The campaign file.
+        file: PathBuf,
+    },
+}
+
+impl CampaignCommand {
+    /// Runs the command.
+    pub fn run(self, command_line: &str) -> Result<()> {
+        match self {
+            Self::Plan { file, write } => {
+                let c = Campaign::load(&file)?;
+                let p = Plan::of(&c.all_configs(command_line))?;
+                eprint!("{}", p.text());
+                if write {
+                    let Some(readme) = &c.plan_in else {
+                        anyhow::bail!("{}: --write needs plan_in = \"<file.md>\"", file.display());
+                    };
+                    p.write_into(readme)?;
+                }
+                print_json(&p)
+            }
+            Self::Run { file, only, quiet } => {
+                let c = Campaign::load(&file)?;
+                crate::campaign::run(&c, &only, !quiet, command_line)?;
+                let p = Plan::of(&c.all_configs(command_line))?;
+                if let Some(readme) = &c.plan_in {
+                    p.write_into(readme)?;
+                }
+                print_json(&p)
+            }
+            Self::Report { file } => {
+                let c = Campaign::load(&file)?;
+                let files = crate::campaign::report::write(&c, command_line)?;
+                for f in &files {
+                    eprintln!("wrote {}", f.display());
+                }
+                print_json(&files)
+            }
+        }
+    }
+}
