@@ -534,6 +534,28 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         20
     );
     assert_eq!(darl_run["audit_ok"], true);
+    // Every round's time split: the served reward's query and the PPO update, both
+    // inside the update's time; the oracle's rounds have no reward query.
+    let rounds = |run: &str| -> Vec<serde_json::Value> {
+        std::fs::read_to_string(runs.join(run).join("metrics.jsonl"))
+            .expect("metrics")
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("JSON line"))
+            .collect()
+    };
+    for r in rounds("darl-s0") {
+        let (q, p, u) = (
+            r["reward_seconds"].as_f64().expect("reward_seconds"),
+            r["ppo_seconds"].as_f64().expect("ppo_seconds"),
+            r["update_seconds"].as_f64().expect("update_seconds"),
+        );
+        assert!(q > 0.0 && p > 0.0 && q + p <= u, "{r}");
+    }
+    assert!(
+        rounds("oracle-s0")
+            .iter()
+            .all(|r| r["reward_seconds"].is_null())
+    );
     let oracle: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(res.join("runs/oracle-s0.json")).expect("oracle JSON"),
     )

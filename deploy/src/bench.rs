@@ -475,3 +475,118 @@ pub fn pipeline(
         bus_run_seconds,
     })
 }
+
+/// The JSON line `bench pipeline --reward` prints last: where a transfer round's
+/// time goes, over the timed rounds.
+#[derive(Debug, Clone, Serialize)]
+pub struct TransferRoundBench {
+    /// Robot task.
+    pub task: String,
+    /// Transfer setting.
+    pub perturb: String,
+    /// Members of the served ensemble.
+    pub members: usize,
+    /// Samples per round.
+    pub samples_per_round: usize,
+    /// Rounds timed (after one warm-up round).
+    pub rounds_timed: usize,
+    /// Mean seconds of a round (publish, gather, reward, update).
+    pub round_seconds: f64,
+    /// Share of it the actors spend collecting while the learner waits (the gather
+    /// minus its bus time: policy forward passes and physics).
+    pub sim_fraction: f64,
+    /// Share on the bus (policy publish and transit, packing, chunk transit, unpacking).
+    pub bus_fraction: f64,
+    /// Share waiting for the reward server's answer to the round's query.
+    pub reward_query_fraction: f64,
+    /// Share in `Ppo::update`.
+    pub ppo_update_fraction: f64,
+    /// The rest (bookkeeping, metrics).
+    pub other_fraction: f64,
+    /// Pairs × members per second of the reward queries.
+    pub reward_pair_members_per_sec: f64,
+}
+
+/// Times `rounds` transfer rounds of `task` in `perturb` on the ensemble at
+/// `reward` (the `darl transfer` topology at paper scale: 2 actors × 10 envs,
+/// 10,000 samples per round, a reward server on the run's bus); the first round is
+/// a warm-up. Prints one JSON line per timed round.
+pub fn transfer_round(
+    task: Task,
+    perturb: &str,
+    reward: &std::path::Path,
+    rounds: u32,
+    out: &std::path::Path,
+) -> Result<TransferRoundBench> {
+    anyhow::ensure!(
+        rounds >= 2,
+        "--rounds must be at least 2 (one is a warm-up)"
+    );
+    let members = darl_reward::Ensemble::load(reward)?.len();
+    let tc = crate::transfer::TransferConfig::new(
+        task,
+        perturb,
+        crate::transfer::RewardSource::Ensemble(reward.to_path_buf()),
+        rounds,
+        0,
+    );
+    let mut topo = tc.topology()?;
+    topo.checkpoint_every = 0;
+    // A fresh folder: a finished bench run would otherwise be resumed, or refused.
+    if out.exists() {
+        std::fs::remove_dir_all(out)
+            .map_err(|e| anyhow::anyhow!("clearing {}: {e}", out.display()))?;
+    }
+    crate::launch::run(&topo, out, crate::launch::RunOptions::default())?;
+    let text = std::fs::read_to_string(out.join("metrics.jsonl"))?;
+    let rows: Vec<serde_json::Value> = text
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    anyhow::ensure!(
+        rows.len() == rounds as usize,
+        "the bus run logged {} of {rounds} rounds",
+        rows.len()
+    );
+    let f = |r: &serde_json::Value, k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+    let (mut round, mut gather, mut bus, mut query, mut ppo) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for r in &rows[1..] {
+        println!(
+            "{}",
+            serde_json::json!({
+                "round": r["iteration"], "round_seconds": r["round_seconds"],
+                "gather_seconds": r["gather_seconds"], "bus_seconds": r["bus_seconds"],
+                "reward_seconds": r["reward_seconds"], "ppo_seconds": r["ppo_seconds"],
+            })
+        );
+        round += f(r, "round_seconds");
+        gather += f(r, "gather_seconds");
+        bus += f(r, "bus_seconds");
+        query += f(r, "reward_seconds");
+        ppo += f(r, "ppo_seconds");
+    }
+    anyhow::ensure!(
+        [round, gather, bus, query, ppo]
+            .iter()
+            .all(|v| v.is_finite())
+            && round > 0.0,
+        "{}: the learner's metrics lack the round timings (reward_seconds, ppo_seconds)",
+        out.display()
+    );
+    let n = rows.len() - 1;
+    let samples = tc.samples_per_round;
+    Ok(TransferRoundBench {
+        task: task.name().into(),
+        perturb: perturb.into(),
+        members,
+        samples_per_round: samples,
+        rounds_timed: n,
+        round_seconds: round / n as f64,
+        sim_fraction: (gather - bus) / round,
+        bus_fraction: bus / round,
+        reward_query_fraction: query / round,
+        ppo_update_fraction: ppo / round,
+        other_fraction: (round - gather - query - ppo) / round,
+        reward_pair_members_per_sec: (n * samples * members) as f64 / query,
+    })
+}

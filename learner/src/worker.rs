@@ -73,8 +73,15 @@ pub struct RoundLog {
     pub duplicate_chunks: u64,
     /// Seconds waiting for chunks.
     pub gather_seconds: f64,
-    /// Seconds in the PPO update.
+    /// Seconds after the gather: the reward, the PPO update and the reward learner's
+    /// own update.
     pub update_seconds: f64,
+    /// Of those, seconds getting this round's rewards: the reward server's answer to
+    /// the round's one query, or the reward learner's relabelling (None on the true
+    /// reward).
+    pub reward_seconds: Option<f64>,
+    /// Of those, seconds in `Ppo::update` (GAE, the policy and value epochs).
+    pub ppo_seconds: f64,
     /// Seconds of bus work on the round's critical path (policy publish and transit,
     /// the slowest actor's packing and chunk transit, unpacking).
     pub bus_seconds: f64,
@@ -304,6 +311,7 @@ pub fn run(
         );
         let t1 = Instant::now();
         true_rewards.clone_from(&ro.rewards);
+        let t_reward = Instant::now();
         let learned_reward = match (reward.as_deref_mut(), reward_client.as_mut()) {
             (Some(r), _) => Some(r.relabel(&mut ro)?),
             (None, Some(c)) => {
@@ -315,8 +323,11 @@ pub fn run(
             }
             (None, None) => None,
         };
+        let reward_seconds = learned_reward.map(|_| t_reward.elapsed().as_secs_f64());
         let returns = episode_returns.observe(&ro, &true_rewards, &ro.rewards);
+        let t_ppo = Instant::now();
         let stats = ppo.update(&ro);
+        let ppo_seconds = t_ppo.elapsed().as_secs_f64();
         let reward_stats = match reward.as_deref_mut() {
             Some(r) => r.after_round(&ro, &ppo.agent)?,
             None => None,
@@ -332,6 +343,8 @@ pub fn run(
             duplicate_chunks: dup,
             gather_seconds: gather,
             update_seconds: t1.elapsed().as_secs_f64(),
+            reward_seconds,
+            ppo_seconds,
             bus_seconds: publish_seconds + actor_bus_max + unpack_seconds,
             round_seconds: t_pub.elapsed().as_secs_f64(),
             ppo: stats,

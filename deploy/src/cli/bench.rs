@@ -31,6 +31,9 @@ pub enum BenchCommand {
     },
     /// PPO rounds at paper scale through the bus (learner, actors, recorder) next to
     /// the in-process trainer; last line JSON with env_steps_per_sec, bus_time_fraction.
+    /// With --reward: transfer rounds on that ensemble (served by a reward server) in
+    /// the 20-env transfer task, and where their time goes (sim, bus, reward query,
+    /// PPO update) as fractions.
     Pipeline {
         /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
         #[arg(long, default_value = "hopper")]
@@ -44,6 +47,12 @@ pub enum BenchCommand {
         /// Run folder of the bus run.
         #[arg(long, default_value = "runs/bench-pipeline")]
         out: PathBuf,
+        /// A reward ensemble: time transfer rounds on it instead (2 actors × 10 envs).
+        #[arg(long)]
+        reward: Option<PathBuf>,
+        /// Transfer setting of the --reward rounds.
+        #[arg(long, default_value = "gravity")]
+        perturb: String,
     },
     /// A reward server with a synthetic ensemble, driven by concurrent clients; last
     /// line JSON with p50_ms, p99_ms, pairs_per_sec, gflops and gemm_gflops.
@@ -105,6 +114,24 @@ impl BenchCommand {
                 actors,
                 rounds,
                 out,
+                reward: Some(ensemble),
+                perturb,
+            } => {
+                anyhow::ensure!(
+                    actors == 2,
+                    "--reward times the transfer task's own 2 actors × 10 envs: leave --actors out"
+                );
+                print_json(&crate::bench::transfer_round(
+                    task, &perturb, &ensemble, rounds, &out,
+                )?)
+            }
+            BenchCommand::Pipeline {
+                task,
+                actors,
+                rounds,
+                out,
+                reward: None,
+                ..
             } => print_json(&crate::bench::pipeline(task, actors, rounds, &out)?),
             BenchCommand::Sim {
                 task,
