@@ -21,3 +21,7 @@ for task in hopper halfcheetah walker2d ant; do
     echo "{\"algo\":\"$algo\",\"commit\":\"$($DARL --version | sed 's/.*(\(.*\))/\1/')\",\"command\":\"$cmd\",\"result\":$line}" | tee -a "$OUT"
   done
 done
+# The reference: a synthetic 100-member Hopper DARL ensemble on 10,000-pair queries
+# against a GEMM of the same FLOPs, in the same window (gemm_fraction).
+cmd="$DARL bench reward --task hopper --members 100 --pairs 10000 --requests 4"
+echo "{\"algo\":\"synthetic\",\"commit\":\"$($DARL --version | sed 's/.*(\(.*\))/\1/')\",\"command\":\"$cmd\",\"result\":$($cmd | tail -1)}" | tee -a "$OUT"
