@@ -325,23 +325,17 @@ impl Plan {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
             Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
         };
-        let block = format!("{BEGIN}\n{}{END}\n", self.markdown());
+        let block = format!("{BEGIN}\n{}{END}", self.markdown());
         let new = match (old.find(BEGIN), old.find(END)) {
-            (Some(a), Some(b)) if a < b => {
-                format!(
-                    "{}{block}{}",
-                    &old[..a],
-                    old[b + END.len()..].trim_start_matches('\n')
-                )
-            }
-            (None, None) => format!(
-                "{old}{}{block}",
-                if old.ends_with('\n') || old.is_empty() {
+            (Some(a), Some(b)) if a < b => format!("{}{block}{}", &old[..a], &old[b + END.len()..]),
+            (None, None) => {
+                let sep = if old.ends_with('\n') || old.is_empty() {
                     ""
                 } else {
                     "\n"
-                }
-            ),
+                };
+                format!("{old}{sep}{block}\n")
+            }
             _ => anyhow::bail!(
                 "{}: its plan markers are broken (want {BEGIN:?} before {END:?})",
                 path.display()
