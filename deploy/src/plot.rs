@@ -247,10 +247,25 @@ pub fn bar_grid(
             .y_labels(5)
             .draw()
             .map_err(e)?;
+        if p.bars.iter().all(Option::is_none) {
+            let mid = (y_range.0 + y_range.1) / 2.0;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    "no runs yet",
+                    (n * 0.3, mid),
+                    ("sans-serif", 16)
+                        .into_font()
+                        .color(&RGBColor(128, 128, 128)),
+                )))
+                .map_err(e)?;
+        }
+        // A method at 0 (the worst) still gets a sliver, so that it reads apart from
+        // a method with no runs.
+        let sliver = (y_range.1 - y_range.0) * 0.012;
         for (i, bar) in p.bars.iter().enumerate() {
             let Some((v, err)) = *bar else { continue };
             let (x0, x1) = (i as f64 + 0.12, i as f64 + 0.88);
-            let top = v.clamp(y_range.0, y_range.1);
+            let top = v.max(sliver).clamp(y_range.0, y_range.1);
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(x0, y_range.0.max(0.0).min(top)), (x1, top)],

@@ -107,6 +107,11 @@ impl Cell {
     }
 }
 
+/// ` (1 seed)`, ` (2 seeds)`: a cell with fewer seeds than asked for.
+fn seeds_note(n: usize) -> String {
+    format!(" ({n} seed{})", if n == 1 { "" } else { "s" })
+}
+
 // ---- Table 1 ---------------------------------------------------------------
 
 /// The RC table of a comparison (the paper's Table 1).
@@ -126,10 +131,24 @@ pub struct RcTable {
     pub rows: Vec<RcRow>,
     /// The table's claims, checked on the rows.
     pub claims: Vec<Claim>,
+    /// The reward-learning runs behind the rewards: their own final policy's return.
+    pub learning: Vec<LearnRow>,
     /// Commits of the binaries that made the runs.
     pub commits: Vec<String>,
     /// The command that wrote the report.
     pub command: String,
+}
+
+/// The reward-learning runs of one robot.
+#[derive(Debug, Clone, Serialize)]
+pub struct LearnRow {
+    /// Robot task.
+    pub task: String,
+    /// The shipped expert's deterministic return (`data/experts/<task>/eval.json`).
+    pub expert_return: Option<f64>,
+    /// Per method, in column order: the learning run's final policy, deterministic
+    /// true return in the original robot (5 episodes), over the seeds learned so far.
+    pub eval_return: Vec<Option<Cell>>,
 }
 
 /// One robot and setting of the RC table.
@@ -191,6 +210,12 @@ fn rc_table(campaign: &Campaign, c: &Comparison, command: &str) -> Result<RcTabl
         }
     }
     let claims = rc_claims(&methods, &rows);
+    let mut learning = Vec::new();
+    for &task in &c.tasks {
+        let Some(p) = c.perturbs.first() else { break };
+        let cfg = campaign.compare_config(c, task, p, c.seeds, command);
+        learning.push(learn_row(&cfg, &mut commit_set)?);
+    }
     Ok(RcTable {
         comparison: c.name.clone(),
         perturbs: c.perturbs.clone(),
@@ -199,8 +224,50 @@ fn rc_table(campaign: &Campaign, c: &Comparison, command: &str) -> Result<RcTabl
         methods,
         rows,
         claims,
+        learning,
         commits: commit_set.into_iter().collect(),
         command: command.to_string(),
+    })
+}
+
+/// The learning runs of `cfg`'s methods (their `learn.json`, where the run folder
+/// is still there).
+fn learn_row(cfg: &CompareConfig, commit_set: &mut BTreeSet<String>) -> Result<LearnRow> {
+    let expert = crate::demos::shipped(cfg.task)
+        .with_file_name("eval.json")
+        .to_path_buf();
+    let expert_return = std::fs::read_to_string(&expert)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["mean_return"].as_f64());
+    let mut eval_return = Vec::new();
+    for &algo in &cfg.algos {
+        let mut rets = Vec::new();
+        for seed in 0..cfg.seeds {
+            let f = cfg.learn_run(algo, seed)?.join("learn.json");
+            let Ok(text) = std::fs::read_to_string(&f) else {
+                continue;
+            };
+            let v: serde_json::Value =
+                serde_json::from_str(&text).with_context(|| format!("parsing {}", f.display()))?;
+            if let Some(r) = v["eval_true_return"].as_f64() {
+                rets.push(r);
+            }
+            commit_set.insert(v["commit"].as_str().unwrap_or("unrecorded").to_string());
+        }
+        eval_return.push((!rets.is_empty()).then(|| {
+            let (mean, se) = crate::transfer::mean_se(&rets);
+            Cell {
+                mean,
+                se: Some(se).filter(|s| s.is_finite()),
+                seeds: rets.len(),
+            }
+        }));
+    }
+    Ok(LearnRow {
+        task: cfg.task.name().into(),
+        expert_return,
+        eval_return,
     })
 }
 
@@ -288,7 +355,7 @@ impl RcTable {
                             None => "–".into(),
                         };
                         if let Some(c) = ours.as_ref().filter(|c| c.seeds as u64 != self.seeds) {
-                            s += &format!(" ({} seeds)", c.seeds);
+                            s += &seeds_note(c.seeds);
                         }
                         if let Some((v, se)) = theirs {
                             s += &format!(" [{v:.2} ± {se:.2}]");
@@ -309,6 +376,32 @@ impl RcTable {
             t += &format!(
                 "- {}: the paper {} of {}, ours {} of {} ({}).\n",
                 c.claim, c.paper.0, c.paper.1, c.ours.0, c.ours.1, c.detail
+            );
+        }
+        t += &format!(
+            "\nThe reward-learning runs behind the rewards: their own final policy's \
+             deterministic true return in the original robot (5 episodes), mean ± standard \
+             error over the seeds learned so far.\n\n| robot | expert | {} |\n|---|---|{}\n",
+            self.methods.join(" | "),
+            "---|".repeat(self.methods.len())
+        );
+        for l in &self.learning {
+            let cells: Vec<String> = l
+                .eval_return
+                .iter()
+                .map(|c| match c {
+                    Some(c) if c.seeds as u64 != self.seeds => {
+                        format!("{}{}", c.text(0), seeds_note(c.seeds))
+                    }
+                    Some(c) => c.text(0),
+                    None => "–".into(),
+                })
+                .collect();
+            t += &format!(
+                "| {} | {} | {} |\n",
+                l.task,
+                l.expert_return.map_or("–".into(), |r| format!("{r:.0}")),
+                cells.join(" | ")
             );
         }
         t += &format!(
@@ -587,7 +680,7 @@ impl ReturnGrid {
                     Some(c) => {
                         let mut s = format!("{} [{:.2}]", c.ret.text(0), c.normalized);
                         if c.ret.seeds as u64 != self.seeds {
-                            s += &format!(" ({} seeds)", c.ret.seeds);
+                            s += &seeds_note(c.ret.seeds);
                         }
                         s
                     }
