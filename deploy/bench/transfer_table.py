@@ -1,11 +1,11 @@
 #!/usr/bin/env python3
 """Prints the README's transfer tables from <dir>/*/summary.json (default
 results/transfer; the equal-steps comparisons are in results/transfer/equal-steps):
-reward consistency (the paper's Table 2 layout) and final true return.
+reward consistency (the paper's Table 1 layout) and final true return.
 Usage: python3 deploy/bench/transfer_table.py [dir]"""
 import json, glob, os, sys
 
-PAPER_RC = {  # the paper's Table 2 (gravity transfer, MuJoCo), for reference
+PAPER_RC = {  # the paper's Table 1 (gravity transfer, MuJoCo), for reference
     "hopper": {"darl": "0.94 ± 0.01", "gail": "0.83 ± 0.06", "gail-e": "0.87 ± 0.02", "airl-so": "0.57 ± 0.03"},
     "halfcheetah": {"darl": "0.96 ± 0.01", "gail": "0.50 ± 0.11", "gail-e": "0.76 ± 0.09", "airl-so": "0.35 ± 0.05"},
 }

@@ -184,6 +184,20 @@ pub struct Claim {
     pub detail: String,
 }
 
+impl Claim {
+    /// `- <claim>: the paper 15 of 16, ours 3 of 4 (<detail>).`
+    fn line(&self) -> String {
+        let ours = match self.ours {
+            (_, 0) => "ours not measured yet".into(),
+            (k, n) => format!("ours {k} of {n} ({})", self.detail),
+        };
+        format!(
+            "- {}: the paper {} of {}, {ours}.\n",
+            self.claim, self.paper.0, self.paper.1
+        )
+    }
+}
+
 fn rc_table(campaign: &Campaign, c: &Comparison, command: &str) -> Result<RcTable> {
     let methods: Vec<String> = c.algos.iter().map(|a| a.name().to_string()).collect();
     let mut rows = Vec::new();
@@ -373,10 +387,7 @@ impl RcTable {
         }
         t += "\nThe paper's claims, on our rows:\n\n";
         for c in &self.claims {
-            t += &format!(
-                "- {}: the paper {} of {}, ours {} of {} ({}).\n",
-                c.claim, c.paper.0, c.paper.1, c.ours.0, c.ours.1, c.detail
-            );
+            t += &c.line();
         }
         t += &format!(
             "\nThe reward-learning runs behind the rewards: their own final policy's \
@@ -691,10 +702,7 @@ impl ReturnGrid {
         }
         t += "\nThe paper's counts, on our tasks:\n\n";
         for c in &self.claims {
-            t += &format!(
-                "- {}: the paper {} of {}, ours {} of {} ({}).\n",
-                c.claim, c.paper.0, c.paper.1, c.ours.0, c.ours.1, c.detail
-            );
+            t += &c.line();
         }
         t += &format!(
             "\nCommits of the runs: {}. Report: `{}`.\n",

@@ -1,0 +1,42 @@
+#!/usr/bin/env python3
+"""Copies the campaign's Table 1 (table and claims) and Fig. 3 (claims and picture) from
+results/transfer/table1.md and fig3.md (written by `darl campaign report
+results/transfer/campaign.toml`) into the README block between the campaign markers.
+Usage: python3 deploy/bench/readme_campaign.py"""
+BEGIN = "<!-- campaign-report:begin (python3 deploy/bench/readme_campaign.py) -->"
+END = "<!-- campaign-report:end -->"
+
+
+def part(path, start, stop=None):
+    """The lines of `path` from the first line starting with `start` up to (not
+    including) the first later line starting with `stop`."""
+    lines = open(path).read().splitlines()
+    i = next(k for k, l in enumerate(lines) if l.startswith(start))
+    j = next((k for k in range(i + 1, len(lines)) if stop and lines[k].startswith(stop)), len(lines))
+    return "\n".join(lines[i:j]).strip()
+
+
+table = part("results/transfer/table1.md", "| robot |", "The reward-learning runs")
+learning = part("results/transfer/table1.md", "| robot | expert |", "Commits")
+counts = part("results/transfer/fig3.md", "The paper's counts", "Commits")
+block = f"""{BEGIN}
+Table 1 (`results/transfer/table1.md`): RC in gravity transfer, B = 200, ± standard
+error over seeds, the paper's MuJoCo value in brackets:
+
+{table}
+
+The learning runs' own final policies (true return in the original robot):
+
+{learning}
+
+Fig. 3 (`results/transfer/fig3.md`, B = 100): {counts[0].lower() + counts[1:]}
+
+![Fig. 3 on our robots](results/transfer/fig3.png)
+{END}"""
+p = "README.md"
+s = open(p).read()
+a, b = s.find(BEGIN), s.find(END)
+if a < 0 or b < a:
+    raise SystemExit(f"{p}: no campaign block ({BEGIN!r} ... {END!r})")
+s = s[:a] + block + s[b + len(END):]
+open(p, "w").write(s)
