@@ -62,13 +62,30 @@ pub struct NnBench {
     pub policy_step_ms: f64,
     /// GFLOP/s of that step (forward 2·params·batch, backward twice that).
     pub policy_step_gflops: f64,
-    /// GFLOP/s of one 1024×1024×1024 f32 product through the same GEMM shim.
+    /// GFLOP/s of one 1024×1024×1024 f32 product through the same GEMM shim, on
+    /// each of `threads` threads at once (the sum).
     pub gemm_gflops: f64,
+    /// Threads of the PPO update (1: policy then value; 2: side by side).
+    pub threads: usize,
+    /// Seconds of one full PPO update on Hopper-sized nets: 10,000 samples, 10
+    /// epochs × 5 minibatches of 2,000, policy and value (best of the timed updates).
+    pub ppo_update_seconds: f64,
+    /// Rollout samples per second of that update (10,000 / `ppo_update_seconds`).
+    pub ppo_update_samples_per_sec: f64,
+    /// GFLOP/s of the update's network passes (the V(s), V(s') forwards, and per
+    /// minibatch a forward and backward of each net: 3 × 2 · params FLOPs a row).
+    pub mlp_gflops: f64,
 }
 
 /// Times a Hopper-sized policy step (11 → 256 → 128 → 3) at `batch` rows against a
-/// large square GEMM, both single-threaded through `darl_nn::matmul`.
-pub fn nn(batch: usize, reps: usize) -> Result<NnBench> {
+/// large square GEMM, both single-threaded through `darl_nn::matmul`; then full PPO
+/// updates of Hopper's nets on a synthetic 10,000-sample rollout with `threads`
+/// threads (1 or 2; the policy and value epochs are the two threads' work).
+pub fn nn(batch: usize, reps: usize, threads: usize) -> Result<NnBench> {
+    anyhow::ensure!(
+        threads == 1 || threads == 2,
+        "--threads must be 1 or 2: a PPO update has two independent parts (policy, value)"
+    );
     use darl_nn::{Activation, Adam, Mlp, MlpCache};
     use rand::{Rng, SeedableRng};
     anyhow::ensure!(batch > 0 && reps > 0, "--batch and --reps must be positive");
@@ -101,12 +118,42 @@ pub fn nn(batch: usize, reps: usize) -> Result<NnBench> {
     }
     let step_s = t0.elapsed().as_secs_f64() / reps as f64;
     let flops = 3.0 * net.flops_per_row() as f64 * batch as f64;
+    let (ppo_s, ppo_flops) = ppo_update(threads)?;
     Ok(NnBench {
         batch,
         policy_step_ms: step_s * 1e3,
         policy_step_gflops: flops / step_s / 1e9,
-        gemm_gflops: gemm_rate(1),
+        gemm_gflops: gemm_rate(threads),
+        threads,
+        ppo_update_seconds: ppo_s,
+        ppo_update_samples_per_sec: 10_000.0 / ppo_s,
+        mlp_gflops: ppo_flops / ppo_s / 1e9,
     })
+}
+
+/// The best time of five full PPO updates (after one warm-up) of Hopper-sized nets
+/// on a synthetic 10,000-sample rollout (20 envs × 500 steps), and their FLOPs.
+fn ppo_update(threads: usize) -> Result<(f64, f64)> {
+    let cfg = darl_learner::ppo::PpoConfig {
+        update_threads: threads,
+        ..Default::default()
+    };
+    let (epochs, total) = (cfg.epochs as f64, 10_000.0);
+    let ro = darl_learner::rollout::Rollout::synthetic(500, 20, 11, 3, 0);
+    let mut ppo = darl_learner::ppo::Ppo::new(cfg, 11, 3, 0)?;
+    let (pol, val) = (
+        ppo.agent.policy.net.flops_per_row() as f64,
+        ppo.agent.value.flops_per_row() as f64,
+    );
+    let flops = total * (2.0 * val + epochs * 3.0 * (pol + val));
+    ppo.update(&ro);
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t0 = Instant::now();
+        ppo.update(&ro);
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    Ok((best, flops))
 }
 
 /// The JSON line `bench layers` prints last.

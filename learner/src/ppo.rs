@@ -4,7 +4,7 @@
 //! epoch, a fresh permutation into `minibatches` slices → policy step (clipped
 //! ratio loss, per-minibatch advantage normalization) and value step (MSE to the
 //! GAE returns). Policy and value updates are independent, so they run on two
-//! threads, each network's GEMMs single-threaded.
+//! threads (`update_threads`), each network's GEMMs single-threaded.
 
 use crate::agent::Agent;
 use crate::gae::gae;
@@ -46,6 +46,9 @@ pub struct PpoConfig {
     /// Divide rewards by the running std of the discounted return before GAE, so that
     /// value targets stay O(1) whatever the reward's scale (CleanRL's NormalizeReward).
     pub normalize_reward: bool,
+    /// Threads of an update: 2 runs the policy and the value epochs side by side, 1
+    /// one after the other (the same numbers either way: each has its own seed).
+    pub update_threads: usize,
 }
 
 impl Default for PpoConfig {
@@ -64,6 +67,7 @@ impl Default for PpoConfig {
             hidden: vec![256, 128],
             init_log_std: -0.5,
             normalize_reward: true,
+            update_threads: 2,
         }
     }
 }
@@ -294,29 +298,29 @@ impl Ppo {
         );
         let (val, val_opt) = (&mut self.agent.value, &mut self.value_opt);
         let cfg = c.clone();
-        let (pstats, vloss) = std::thread::scope(|s| {
-            let value = s.spawn(|| {
-                let mut rng = ChaCha8Rng::seed_from_u64(seeds.1);
-                let mut sc = Scratch::default();
-                let mut idx: Vec<usize> = (0..total).collect();
-                let mut loss = 0.0;
-                let mut n = 0;
-                for _ in 0..cfg.epochs {
-                    idx.shuffle(&mut rng);
-                    for chunk in idx.chunks(mb) {
-                        gather(&ro.obs_norm, chunk, val.input_dim(), &mut sc.obs);
-                        sc.target.clear();
-                        sc.target.extend(chunk.iter().map(|&k| ret[k]));
-                        sc.grads.clear();
-                        sc.grads.resize(val.n_params(), 0.0);
-                        loss += value_loss_and_grad(val, &mut sc);
-                        clip_grad_norm(&mut sc.grads, cfg.max_grad_norm);
-                        val_opt.step(val.params_mut(), &sc.grads);
-                        n += 1;
-                    }
+        let mut value_epochs = || {
+            let mut rng = ChaCha8Rng::seed_from_u64(seeds.1);
+            let mut sc = Scratch::default();
+            let mut idx: Vec<usize> = (0..total).collect();
+            let mut loss = 0.0;
+            let mut n = 0;
+            for _ in 0..cfg.epochs {
+                idx.shuffle(&mut rng);
+                for chunk in idx.chunks(mb) {
+                    gather(&ro.obs_norm, chunk, val.input_dim(), &mut sc.obs);
+                    sc.target.clear();
+                    sc.target.extend(chunk.iter().map(|&k| ret[k]));
+                    sc.grads.clear();
+                    sc.grads.resize(val.n_params(), 0.0);
+                    loss += value_loss_and_grad(val, &mut sc);
+                    clip_grad_norm(&mut sc.grads, cfg.max_grad_norm);
+                    val_opt.step(val.params_mut(), &sc.grads);
+                    n += 1;
                 }
-                loss / n.max(1) as f32
-            });
+            }
+            loss / n.max(1) as f32
+        };
+        let mut policy_epochs = || {
             let mut rng = ChaCha8Rng::seed_from_u64(seeds.0);
             let mut sc = Scratch::default();
             let mut idx: Vec<usize> = (0..total).collect();
@@ -354,17 +358,26 @@ impl Ppo {
                 }
             }
             let n = n.max(1) as f32;
-            let p = PolicyStats {
+            PolicyStats {
                 loss: acc.loss / n,
                 approx_kl: acc.approx_kl / n,
                 clip_frac: acc.clip_frac / n,
-            };
-            // A panic in the value thread is a bug: re-raise it here rather than hide it.
-            let vloss = value
-                .join()
-                .unwrap_or_else(|p| std::panic::resume_unwind(p));
-            (p, vloss)
-        });
+            }
+        };
+        let (pstats, vloss) = if cfg.update_threads >= 2 {
+            std::thread::scope(|s| {
+                let value = s.spawn(value_epochs);
+                let p = policy_epochs();
+                // A panic in the value thread is a bug: re-raise it here rather than hide it.
+                let v = value
+                    .join()
+                    .unwrap_or_else(|p| std::panic::resume_unwind(p));
+                (p, v)
+            })
+        } else {
+            let v = value_epochs();
+            (policy_epochs(), v)
+        };
         PpoStats {
             policy_loss: pstats.loss,
             value_loss: vloss,
@@ -551,6 +564,30 @@ mod tests {
             sc.grads = vec![0.0; val.n_params()];
             value_loss_and_grad(&val, &mut sc) as f64
         });
+    }
+
+    #[test]
+    fn one_thread_or_two_give_the_same_update() {
+        let ro = Rollout::synthetic(50, 4, 5, 2, 9);
+        let run = |threads| {
+            let cfg = PpoConfig {
+                hidden: vec![16],
+                epochs: 2,
+                minibatches: 4,
+                update_threads: threads,
+                ..PpoConfig::default()
+            };
+            let mut ppo = Ppo::new(cfg, 5, 2, 3).expect("ppo");
+            let st = ppo.update(&ro);
+            (
+                [st.policy_loss, st.value_loss, st.approx_kl],
+                ppo.agent.policy.net.params().to_vec(),
+                ppo.agent.value.params().to_vec(),
+            )
+        };
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a, b);
+        assert!(a.0.iter().all(|v| v.is_finite() && *v != 0.0), "{:?}", a.0);
     }
 
     #[test]

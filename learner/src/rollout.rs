@@ -36,6 +36,38 @@ pub struct Rollout {
 }
 
 impl Rollout {
+    /// A rollout of made-up transitions (for tests and benchmarks): uniform
+    /// observations and actions in [-1, 1], rewards in [0, 1], log-probs near a
+    /// unit Gaussian's, an episode ending every 100 steps (terminated every 300th).
+    pub fn synthetic(
+        steps: usize,
+        n_envs: usize,
+        obs_dim: usize,
+        act_dim: usize,
+        seed: u64,
+    ) -> Self {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut ro = Rollout::default();
+        ro.resize(steps, n_envs, obs_dim, act_dim);
+        for v in [&mut ro.obs, &mut ro.next_obs, &mut ro.actions] {
+            v.iter_mut().for_each(|x| *x = rng.random_range(-1.0..1.0));
+        }
+        ro.obs_norm.clone_from(&ro.obs);
+        ro.logp
+            .iter_mut()
+            .for_each(|x| *x = rng.random_range(-1.5..-0.5) * act_dim as f32);
+        ro.rewards
+            .iter_mut()
+            .for_each(|x| *x = rng.random_range(0.0..1.0));
+        for (k, (d, t)) in ro.done.iter_mut().zip(&mut ro.terminated).enumerate() {
+            let step = k / n_envs.max(1);
+            *d = step % 100 == 99;
+            *t = step % 300 == 299;
+        }
+        ro
+    }
+
     /// Number of transitions.
     pub fn len(&self) -> usize {
         self.rewards.len()

@@ -9,7 +9,9 @@ use std::path::PathBuf;
 /// The subcommands.
 #[derive(Subcommand)]
 pub enum BenchCommand {
-    /// One policy training step (forward, backward, Adam) against a large GEMM, one thread.
+    /// One policy training step (forward, backward, Adam) against a large GEMM, one
+    /// thread; then a full PPO update of Hopper's nets (ppo_update_samples_per_sec,
+    /// mlp_gflops) on --threads threads, the GEMM reference on as many.
     Nn {
         /// Rows per training step.
         #[arg(long, default_value_t = 2000)]
@@ -17,6 +19,9 @@ pub enum BenchCommand {
         /// Timed repetitions.
         #[arg(long, default_value_t = 50)]
         reps: usize,
+        /// Threads of the PPO update: 1 (policy, then value) or 2 (side by side).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
     },
     /// Each layer of a DARL member (Hopper) through the GEMM shim plus the bias and
     /// activation pass, and through the frozen layer kernel, interleaved; one JSON line
@@ -97,7 +102,11 @@ impl BenchCommand {
     /// Runs the command.
     pub fn run(self, _command_line: &str) -> Result<()> {
         match self {
-            BenchCommand::Nn { batch, reps } => print_json(&crate::bench::nn(batch, reps)?),
+            BenchCommand::Nn {
+                batch,
+                reps,
+                threads,
+            } => print_json(&crate::bench::nn(batch, reps, threads)?),
             BenchCommand::Layers { rows, reps } => print_json(&crate::bench::layers(rows, reps)?),
             BenchCommand::Reward {
                 task,
