@@ -289,7 +289,7 @@ fn every_answered_request_has_its_recorded_response() {
     assert_eq!(rep["reward_responses"], 5);
 }
 
-/// The pairs of the Python client's CLI (`reward-server/python/darl_reward_client.py`):
+/// The pairs of the Python package's command (`darl-reward`, `darl_reward/cli.py`):
 /// the formulas of [`pairs`], but computed in f64 and then rounded to f32, as Python
 /// does, so that both sides send the same bits.
 fn py_pairs(n: usize, obs_dim: usize, act_dim: usize, seed: usize) -> (Vec<f32>, Vec<f32>) {
@@ -303,22 +303,44 @@ fn py_pairs(n: usize, obs_dim: usize, act_dim: usize, seed: usize) -> (Vec<f32>,
     )
 }
 
-/// A venv with `reward-server/python/requirements.txt` installed (made once, reused
-/// while the requirements are unchanged). Panics with the reason when python3, venv
-/// or pip fail.
+/// The Python package's folder.
+const PY_PACKAGE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../reward-server/python");
+
+/// A venv with the Python package installed as a user would, `pip install
+/// "reward-server/python[test]"` (made once, reinstalled when the package's files
+/// change). Panics with the reason when python3, venv or pip fail.
 fn python_venv() -> PathBuf {
+    // The tests of this binary run in parallel: one of them builds the venv.
+    static VENV: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    VENV.get_or_init(build_python_venv).clone()
+}
+
+fn build_python_venv() -> PathBuf {
     let dir = option_env!("CARGO_TARGET_TMPDIR")
         .map(PathBuf::from)
         .unwrap_or_else(std::env::temp_dir)
         .join("darl-py-venv");
-    let reqs = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../reward-server/python/requirements.txt"
-    ));
-    let want = std::fs::read_to_string(&reqs)
-        .unwrap_or_else(|e| panic!("reading {}: {e}", reqs.display()));
+    // The stamp: every file of the package (pyproject.toml, src/), so an edit reinstalls.
+    let mut want = String::new();
+    let mut files = vec![PathBuf::from(PY_PACKAGE).join("pyproject.toml")];
+    let mut stack = vec![PathBuf::from(PY_PACKAGE).join("src")];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap_or_else(|e| panic!("{}: {e}", d.display())) {
+            let p = e.expect("entry").path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "py" || x == "typed") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    for f in &files {
+        want += &format!("{}\n", f.display());
+        want += &std::fs::read_to_string(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+    }
     let python = dir.join("bin").join("python");
-    let stamp = dir.join("darl-requirements.txt");
+    let stamp = dir.join("darl-package.stamp");
     if python.exists() && std::fs::read_to_string(&stamp).is_ok_and(|s| s == want) {
         return python;
     }
@@ -329,7 +351,7 @@ fn python_venv() -> PathBuf {
             .arg(&dir)
             .output()
             .unwrap_or_else(|e| {
-                panic!("the Python client test needs python3 on PATH (with venv): {e}")
+                panic!("the Python package tests need python3 on PATH (with venv): {e}")
             });
         assert!(
             out.status.success(),
@@ -338,21 +360,52 @@ fn python_venv() -> PathBuf {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    let out = Command::new(&python)
-        .args(["-m", "pip", "install", "--disable-pip-version-check", "-q"])
-        .arg("-r")
-        .arg(&reqs)
-        .output()
-        .unwrap_or_else(|e| panic!("running {}: {e}", python.display()));
-    assert!(
-        out.status.success(),
-        "pip install -r {} failed (needs PyPI):\n{}\n{}",
-        reqs.display(),
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let pip = |args: &[&str]| {
+        let out = Command::new(&python)
+            .args(["-m", "pip", "install", "--disable-pip-version-check", "-q"])
+            .args(args)
+            .output()
+            .unwrap_or_else(|e| panic!("running {}: {e}", python.display()));
+        assert!(
+            out.status.success(),
+            "pip install {args:?} failed (needs PyPI):\n{}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    // The package itself afresh (its version does not change with its files), then
+    // its dependencies and the test extra.
+    pip(&["--force-reinstall", "--no-deps", PY_PACKAGE]);
+    pip(&[&format!("{PY_PACKAGE}[test]")]);
     std::fs::write(&stamp, want).expect("venv stamp");
     python
+}
+
+/// The Python package's own tests (pytest: every refusal reason, reconnection after
+/// a server restart, the Gymnasium wrappers), on this build's `darl`.
+#[test]
+fn python_package_installs_and_its_tests_pass() {
+    let python = python_venv();
+    let out = Command::new(&python)
+        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
+        .arg(format!("{PY_PACKAGE}/tests"))
+        .env("DARL_BIN", env!("CARGO_BIN_EXE_darl"))
+        .env("PYTHONDONTWRITEBYTECODE", "1")
+        .output()
+        .expect("pytest runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "pytest failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Not an empty run: the summary counts the tests that passed.
+    let passed: usize = stdout
+        .lines()
+        .last()
+        .and_then(|l| l.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0);
+    assert!(passed >= 7, "{stdout}");
 }
 
 #[test]
@@ -372,10 +425,7 @@ fn python_client_gets_the_same_rewards_as_rust() {
     let iox = bus.root.join("iox");
     let cli = |obs_dim: &str| {
         Command::new(&python)
-            .arg(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../reward-server/python/darl_reward_client.py"
-            ))
+            .args(["-m", "darl_reward"])
             .args([
                 "--prefix",
                 &bus.prefix,
@@ -404,11 +454,11 @@ fn python_client_gets_the_same_rewards_as_rust() {
         .map(|v| v.as_f64().expect("a number"))
         .collect();
     assert_eq!(rewards.len(), n, "{got}");
-    let mut max_diff = 0f64;
+    // Bit for bit: Python prints each f32 as the exact double it is.
     for (i, (p, r)) in rewards.iter().zip(&want).enumerate() {
-        max_diff = max_diff.max((p - *r as f64).abs());
-        assert!(
-            (p - *r as f64).abs() <= 1e-6,
+        assert_eq!(
+            p.to_bits(),
+            (*r as f64).to_bits(),
             "pair {i}: Python {p}, Rust {r}"
         );
     }
@@ -425,7 +475,7 @@ fn python_client_gets_the_same_rewards_as_rust() {
     assert_eq!(stats["answered"], 2, "{stats}");
     assert_eq!(stats["refused"]["dims"], 1, "{stats}");
     eprintln!(
-        "python client test: venv {venv_s:.1} s, total {:.1} s, max |Python - Rust| {max_diff:e}",
+        "python client test: venv {venv_s:.1} s, total {:.1} s",
         t0.elapsed().as_secs_f64()
     );
 }

@@ -1,15 +1,15 @@
-"""Python client of the DARL-rs reward server (`darl serve`).
+"""The client of the DARL-rs reward server (`darl serve`).
 
 The server answers iceoryx2 request-response queries on a service (default
 ``darl/reward``): a request is a ``RewardRequestHeader`` user header plus an f32
 slice ``obs [count, obs_dim] | act [count, act_dim]``; the response is a
 ``RewardResponseHeader`` plus ``rewards [count]`` (and ``per_member [count,
-members]`` when asked). The wire types mirror ``protocol/src/bus.rs``; keep them in
-step with it (``WIRE_VERSION``).
+members]`` when asked). The wire types mirror ``protocol/src/bus/headers.rs``; keep
+them in step with it (``WIRE_VERSION``).
 
-Use as a library::
+::
 
-    from darl_reward_client import RewardClient, RewardRefused
+    from darl_reward import RewardClient, RewardRefused
 
     with RewardClient(prefix="p1", root="/tmp/p1iox") as client:
         rewards, reply = client.rewards(obs, act)   # obs [n, 11], act [n, 3]
@@ -17,33 +17,26 @@ Use as a library::
 
 ``obs``/``act`` may be numpy arrays (2-D, or 1-D with ``obs_dim``/``act_dim``), lists
 of rows, or flat lists with ``obs_dim``/``act_dim``. Rewards come back as a numpy
-float32 array when ``obs`` was a numpy array, else as a list of floats; numpy is
-never required.
+float32 array when ``obs`` was a numpy array, else as a list of floats.
 
-Or as a command line (sends deterministic pairs and prints one JSON line)::
-
-    python darl_reward_client.py --prefix p1 --root /tmp/p1iox --pairs 4 --seed 0
-
-Without ``--prefix``/``--root`` the client uses iceoryx2's default config, like a
-server started without them. Requires ``iceoryx2==0.10.0`` (see requirements.txt),
-the version of the Rust crate the server is built with.
+Without ``prefix``/``root`` the client uses iceoryx2's default config, like a server
+started without them. Needs ``iceoryx2==0.10.0``, the version of the Rust crate the
+server is built with.
 """
 
 from __future__ import annotations
 
-import argparse
 import array
 import ctypes
-import json
-import math
 import os
 import re
-import sys
 import time
 from dataclasses import dataclass
-from typing import Any, List, Optional, Sequence, Tuple
+from typing import Any, Optional, Sequence, Tuple
 
 import iceoryx2 as iox2
+
+from .errors import RewardError, RewardRefused, RewardTimeout
 
 try:  # optional
     import numpy as _np
@@ -69,27 +62,6 @@ PER_MEMBER = 1
 
 STATUS_OK = 0
 STATUS_ERROR = 1
-
-#: ``RewardReason`` codes and their names, as the Rust side spells them.
-REASONS = {
-    0: "none",
-    1: "wire_version",
-    2: "dims",
-    3: "empty",
-    4: "too_many",
-    5: "non_finite",
-    6: "payload_length",
-    7: "internal",
-}
-_REASON_TEXT = {
-    "wire_version": "the header's wire version is not the server's",
-    "dims": "obs_dim or act_dim differ from the ensemble's",
-    "empty": "count is 0",
-    "too_many": "count is above the server's --max-pairs",
-    "non_finite": "a value is NaN or infinite",
-    "payload_length": "the payload length does not match the header",
-    "internal": "the server failed internally (see its log)",
-}
 
 _F32 = ctypes.sizeof(ctypes.c_float)
 
@@ -136,26 +108,6 @@ class RewardResponseHeader(ctypes.Structure):
 
 assert ctypes.sizeof(RewardRequestHeader) == 32
 assert ctypes.sizeof(RewardResponseHeader) == 48
-
-
-class RewardError(Exception):
-    """A query failed (bus setup, iceoryx2 call, or bad input)."""
-
-
-class RewardRefused(RewardError):
-    """The server answered with an error status; ``reason`` is its name (``dims``...)."""
-
-    def __init__(self, code: int):
-        self.code = code
-        self.reason = REASONS.get(code, "internal")
-        super().__init__(
-            f"the reward server refused the request: {self.reason} "
-            f"({_REASON_TEXT.get(self.reason, 'unknown reason code %d' % code)})"
-        )
-
-
-class RewardTimeout(RewardError):
-    """No response within the timeout (no server, or it died or is restarting)."""
 
 
 @dataclass(frozen=True)
@@ -476,54 +428,3 @@ class RewardClient:
             self._drop_ports()
             raise failure
         return h, body
-
-
-# -- command line -----------------------------------------------------------
-def deterministic_pairs(n: int, obs_dim: int, act_dim: int, seed: int):
-    """The CLI's pairs (flat): ``obs[i] = sin((i*13 + seed) * 0.07)``, ``act[i] =
-    cos((i*5 + seed) * 0.11)``, computed in float64 and then rounded to float32
-    (the Rust test reproduces them bit for bit)."""
-    obs = array.array("f", (math.sin((i * 13 + seed) * 0.07) for i in range(n * obs_dim)))
-    act = array.array("f", (math.cos((i * 5 + seed) * 0.11) for i in range(n * act_dim)))
-    return obs.tolist(), act.tolist()
-
-
-def main(argv: Optional[List[str]] = None) -> int:
-    p = argparse.ArgumentParser(
-        description="Query a DARL-rs reward server with deterministic pairs; "
-        'prints {"rewards": [...], "members": m, "ensemble_hash": h}.'
-    )
-    p.add_argument("--service", default=SERVICE)
-    p.add_argument("--prefix", help="bus prefix of the server (with --root)")
-    p.add_argument("--root", help="bus root folder of the server (with --prefix)")
-    p.add_argument("--obs-dim", type=int, default=11)
-    p.add_argument("--act-dim", type=int, default=3)
-    p.add_argument("--pairs", type=int, default=4)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--timeout", type=float, default=5.0, help="seconds")
-    p.add_argument("--per-member", action="store_true", help="also print each member's output")
-    a = p.parse_args(argv)
-    if (a.prefix is None) != (a.root is None):
-        p.error("--prefix and --root go together")
-    obs, act = deterministic_pairs(a.pairs, a.obs_dim, a.act_dim, a.seed)
-    try:
-        with RewardClient(a.service, a.prefix, a.root, a.timeout) as c:
-            rewards, reply = c.rewards(obs, act, a.obs_dim, a.act_dim, per_member=a.per_member)
-    except RewardRefused as e:
-        print(f"darl_reward_client: error: {e}", file=sys.stderr)
-        return 2
-    except RewardTimeout as e:
-        print(f"darl_reward_client: error: {e}", file=sys.stderr)
-        return 3
-    except RewardError as e:
-        print(f"darl_reward_client: error: {e}", file=sys.stderr)
-        return 1
-    out = {"rewards": list(rewards), "members": reply.members, "ensemble_hash": reply.ensemble_hash}
-    if a.per_member:
-        out["per_member"] = list(reply.per_member)
-    print(json.dumps(out))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,97 @@
+"""Gymnasium wrappers that train any agent on a served DARL-rs reward.
+
+The reward of a step is ``r̂(s, a)`` of the state the action was taken in and the
+action as the agent gave it (the ensemble clips actions to [-1, 1] itself, as the
+env does). The env's own reward goes to ``info["true_reward"]``, so that the true
+return can still be logged.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Optional, SupportsFloat, Tuple
+
+import gymnasium as gym
+import numpy as np
+
+from .client import RewardClient
+from .errors import RewardError
+
+
+def _dims(space: gym.Space, what: str) -> int:
+    if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+        raise RewardError(f"the {what} space must be a 1-D Box, not {space}")
+    return int(space.shape[0])
+
+
+class DarlRewardWrapper(gym.Wrapper):
+    """Replaces a ``gymnasium.Env``'s reward by the served ``r̂(s, a)``: one query
+    per step. ``info["true_reward"]`` keeps the env's reward."""
+
+    def __init__(self, env: gym.Env, client: RewardClient):
+        super().__init__(env)
+        self.client = client
+        self.obs_dim = _dims(env.observation_space, "observation")
+        self.act_dim = _dims(env.action_space, "action")
+        self._obs: Optional[np.ndarray] = None
+
+    def reset(self, **kwargs: Any) -> Tuple[Any, Dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._obs = np.asarray(obs, dtype=np.float32)
+        return obs, info
+
+    def step(self, action: Any) -> Tuple[Any, SupportsFloat, bool, bool, Dict[str, Any]]:
+        if self._obs is None:
+            raise RewardError("step() before reset()")
+        a = np.asarray(action, dtype=np.float32).reshape(1, self.act_dim)
+        rewards, _ = self.client.rewards(self._obs.reshape(1, self.obs_dim), a)
+        obs, true_reward, terminated, truncated, info = self.env.step(action)
+        self._obs = np.asarray(obs, dtype=np.float32)
+        info = dict(info)
+        info["true_reward"] = true_reward
+        return obs, float(rewards[0]), terminated, truncated, info
+
+
+class DarlRewardVecWrapper(gym.vector.VectorWrapper):
+    """Replaces a ``gymnasium.vector.VectorEnv``'s rewards by the served ones, with
+    one batched query per step for all its envs (like imitation's
+    ``RewardVecEnvWrapper``). ``infos["true_reward"]`` keeps the envs' rewards.
+
+    Under Gymnasium's default next-step autoreset, an env whose episode ended on the
+    previous step is reset by this step and its action ignored: its reward is 0, as
+    the env's own, and its pair is not sent.
+    """
+
+    def __init__(self, env: gym.vector.VectorEnv, client: RewardClient):
+        super().__init__(env)
+        self.client = client
+        self.obs_dim = _dims(env.single_observation_space, "observation")
+        self.act_dim = _dims(env.single_action_space, "action")
+        mode = env.metadata.get("autoreset_mode", gym.vector.AutoresetMode.NEXT_STEP)
+        if mode != gym.vector.AutoresetMode.NEXT_STEP:
+            raise RewardError(
+                f"autoreset mode {mode} is not supported: use the default NEXT_STEP"
+            )
+        self._obs: Optional[np.ndarray] = None
+        self._resetting = np.zeros(env.num_envs, dtype=bool)
+
+    def reset(self, **kwargs: Any) -> Tuple[Any, Dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._obs = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
+        self._resetting[:] = False
+        return obs, info
+
+    def step(self, actions: Any) -> Tuple[Any, Any, Any, Any, Dict[str, Any]]:
+        if self._obs is None:
+            raise RewardError("step() before reset()")
+        acts = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, self.act_dim)
+        live = ~self._resetting
+        served = np.zeros(self.num_envs, dtype=np.float32)
+        if live.any():
+            r, _ = self.client.rewards(self._obs[live], acts[live])
+            served[live] = r
+        obs, true_rewards, terminations, truncations, infos = self.env.step(actions)
+        self._obs = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
+        self._resetting = np.logical_or(terminations, truncations)
+        infos = dict(infos)
+        infos["true_reward"] = np.asarray(true_rewards)
+        return obs, served.astype(np.float64), terminations, truncations, infos
