@@ -101,6 +101,8 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
             episodes: EPISODES,
             seed,
             dynamics: p.clone(),
+            reset_noise: 1.0,
+            trace: None,
         })?;
         results.push(EnvResult {
             env: i,

@@ -4,6 +4,7 @@ use crate::policy::{Actor, PolicySpec};
 use anyhow::{Context, Result};
 use darl_sim::{DampingScale, DynamicsParams, EnvBuilder, Task, env_seed};
 use serde::Serialize;
+use std::io::Write as _;
 
 /// What to roll out.
 #[derive(Debug, Clone)]
@@ -18,6 +19,11 @@ pub struct RolloutConfig {
     pub seed: u64,
     /// Dynamics of the env.
     pub dynamics: DynamicsParams,
+    /// Multiplier on the task's reset noise (1: Gymnasium's; 0: the exact initial state).
+    pub reset_noise: f32,
+    /// A CSV file to write every step into: `episode,t,obs_0..,act_0..,reward,terminated,truncated`
+    /// (`obs` is the observation the action was taken in, `act` the action as given).
+    pub trace: Option<std::path::PathBuf>,
 }
 
 /// The summary `rollout` prints as its last line.
@@ -56,8 +62,28 @@ pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
     anyhow::ensure!(cfg.episodes > 0, "--episodes must be at least 1");
     let mut env = EnvBuilder::new(cfg.task)
         .dynamics(cfg.dynamics.clone())
+        .reset_noise(cfg.reset_noise)
         .build()
         .context("building the env")?;
+    let (od, ad) = (cfg.task.obs_dim(), cfg.task.act_dim());
+    let mut trace = match &cfg.trace {
+        Some(p) => {
+            let f =
+                std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?;
+            let mut w = std::io::BufWriter::new(f);
+            let cols: Vec<String> = (0..od)
+                .map(|i| format!("obs_{i}"))
+                .chain((0..ad).map(|i| format!("act_{i}")))
+                .collect();
+            writeln!(
+                w,
+                "episode,t,{},reward,terminated,truncated",
+                cols.join(",")
+            )?;
+            Some(w)
+        }
+        None => None,
+    };
     let mut actor = Actor::new(&cfg.policy, cfg.task, cfg.seed)?;
     let mut obs = vec![0.0; cfg.task.obs_dim()];
     let mut act = vec![0.0; cfg.task.act_dim()];
@@ -68,7 +94,19 @@ pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
         let (mut ret, mut len) = (0.0f64, 0u32);
         loop {
             actor.act(&obs, &mut act);
+            let before = trace.is_some().then(|| obs.clone());
             let out = env.step(&act, &mut obs)?;
+            if let (Some(w), Some(o)) = (trace.as_mut(), before) {
+                let row: Vec<String> = o.iter().chain(&act).map(|v| v.to_string()).collect();
+                writeln!(
+                    w,
+                    "{ep},{len},{},{},{},{}",
+                    row.join(","),
+                    out.reward,
+                    out.terminated as u8,
+                    out.truncated as u8
+                )?;
+            }
             ret += out.reward as f64;
             len += 1;
             if out.terminated || out.truncated {
@@ -80,6 +118,9 @@ pub fn run(cfg: &RolloutConfig) -> Result<RolloutSummary> {
         tracing::debug!(episode = ep, ret, len, "episode done");
         stats.returns.push(ret);
         stats.lengths.push(len);
+    }
+    if let Some(mut w) = trace {
+        w.flush()?;
     }
     Ok(RolloutSummary {
         task: cfg.task.name().into(),

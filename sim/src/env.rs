@@ -66,6 +66,7 @@ pub struct EnvBuilder {
     task: Task,
     dynamics: DynamicsParams,
     max_episode_steps: u32,
+    reset_noise: f32,
 }
 
 impl EnvBuilder {
@@ -75,7 +76,16 @@ impl EnvBuilder {
             task,
             dynamics: DynamicsParams::default(),
             max_episode_steps: MAX_EPISODE_STEPS,
+            reset_noise: 1.0,
         }
+    }
+
+    /// Multiplies the task's reset noise (1: Gymnasium's; 0: every episode starts
+    /// at the model's exact initial state). The noise is drawn either way, so the
+    /// env's random stream does not depend on it.
+    pub fn reset_noise(mut self, scale: f32) -> Self {
+        self.reset_noise = scale;
+        self
     }
 
     /// Sets the dynamics multipliers.
@@ -98,6 +108,12 @@ impl EnvBuilder {
                 "max_episode_steps must be > 0".into(),
             ));
         }
+        if !(self.reset_noise.is_finite() && self.reset_noise >= 0.0) {
+            return Err(SimError::InvalidParam(format!(
+                "reset noise scale {} must be finite and >= 0",
+                self.reset_noise
+            )));
+        }
         let planar = match self.task.robot {
             Robot::Hopper => Some(models::hopper()),
             Robot::Walker2d => Some(models::walker2d()),
@@ -108,6 +124,7 @@ impl EnvBuilder {
             task: self.task,
             dynamics: self.dynamics,
             max_episode_steps: self.max_episode_steps,
+            reset_noise: self.reset_noise,
             planar,
             body: None,
             rng: ChaCha8Rng::seed_from_u64(0),
@@ -149,6 +166,8 @@ pub struct Env {
     task: Task,
     dynamics: DynamicsParams,
     max_episode_steps: u32,
+    /// Multiplier on the task's reset noise.
+    reset_noise: f32,
     planar: Option<PlanarModel>,
     body: Option<Body>,
     rng: ChaCha8Rng,
@@ -276,12 +295,13 @@ impl Env {
             (Some(m), _) => (3 + m.n_hinges(), 3 + m.n_hinges()),
             (None, _) => (15, 14),
         };
+        let k = self.reset_noise;
         let dq: Vec<f32> = (0..nq)
-            .map(|_| self.rng.random_range(-pos_noise..=pos_noise))
+            .map(|_| k * self.rng.random_range(-pos_noise..=pos_noise))
             .collect();
         let v: Vec<f32> = (0..nv)
             .map(|_| {
-                if uniform_vel {
+                k * if uniform_vel {
                     self.rng.random_range(-vel_noise..=vel_noise)
                 } else {
                     vel_noise * self.rng.sample::<f32, _>(StandardNormal)

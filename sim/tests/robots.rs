@@ -383,3 +383,33 @@ fn energylim_tasks_use_the_smaller_xi() {
         assert_eq!(task(name).default_xi(), 0.5);
     }
 }
+
+/// `reset_noise(0)` starts every episode at the model's exact initial state (Hopper:
+/// torso at 1.25 m, everything else 0), `reset_noise(1)` is the default bit for bit,
+/// and a negative or non-finite scale is refused.
+#[test]
+fn reset_noise_scales_the_start_and_zero_gives_the_exact_initial_state() {
+    let task: Task = "hopper".parse().expect("task");
+    let mut obs = vec![0.0; task.obs_dim()];
+    let mut quiet = EnvBuilder::new(task).reset_noise(0.0).build().expect("env");
+    quiet.reset(7, &mut obs).expect("reset");
+    assert_eq!(obs[0], 1.25);
+    assert!(obs[1..].iter().all(|v| *v == 0.0), "{obs:?}");
+    let (mut a, mut b) = (obs.clone(), obs.clone());
+    EnvBuilder::new(task)
+        .build()
+        .expect("env")
+        .reset(7, &mut a)
+        .expect("reset");
+    EnvBuilder::new(task)
+        .reset_noise(1.0)
+        .build()
+        .expect("env")
+        .reset(7, &mut b)
+        .expect("reset");
+    assert_eq!(a, b);
+    assert_ne!(a, obs, "the default start is noisy");
+    for bad in [-1.0, f32::NAN] {
+        assert!(EnvBuilder::new(task).reset_noise(bad).build().is_err());
+    }
+}

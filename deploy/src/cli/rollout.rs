@@ -26,6 +26,13 @@ pub struct RolloutArgs {
     /// Multiplier on every hinge's damping.
     #[arg(long, default_value_t = 1.0)]
     pub damping_scale: f32,
+    /// Multiplier on the task's reset noise (1: Gymnasium's; 0: every episode starts
+    /// at the model's exact initial state).
+    #[arg(long, default_value_t = 1.0)]
+    pub reset_noise: f32,
+    /// Write every step (observation, action, reward, flags) to this CSV file.
+    #[arg(long)]
+    pub trace: Option<std::path::PathBuf>,
 }
 
 impl RolloutArgs {
@@ -38,6 +45,8 @@ impl RolloutArgs {
             seed,
             gravity_scale,
             damping_scale,
+            reset_noise,
+            trace,
         } = self;
         let dynamics = DynamicsParams {
             gravity_scale,
@@ -50,6 +59,8 @@ impl RolloutArgs {
             episodes,
             seed,
             dynamics,
+            reset_noise,
+            trace,
         })?)
     }
 }
