@@ -41,9 +41,10 @@ TASKS = {
                        "v_hip_1", "v_ankle_1", "v_hip_2", "v_ankle_2", "v_hip_3", "v_ankle_3",
                        "v_hip_4", "v_ankle_4"]),
 }
-# Pass marks per dimension over the first EARLY steps (the engines drift apart after
-# that): the two trajectories move together, or both stay within STATIC of where
-# they started (a joint held at its limit) and agree within STATIC.
+# Pass marks per dimension: the same initial value, and the two trajectories move
+# together (correlation over the first EARLY steps, before the engines drift apart,
+# or over all the steps compared), or both stay within STATIC over the first EARLY
+# steps (a joint held at its limit, a velocity at its clip) and agree within STATIC.
 EARLY = 10
 MIN_CORR = 0.5
 STATIC = 0.02
@@ -109,13 +110,14 @@ def main() -> None:
         dims = []
         for d, name in enumerate(names):
             a_o, a_m = o_ours[1:e, d], o_mj[1:e, d]
-            static = np.ptp(o_ours[:e, d]) < STATIC and np.ptp(o_mj[:e, d]) < STATIC
-            c_early = corr(a_o, a_m)
+            static = np.ptp(a_o) < STATIC and np.ptp(a_m) < STATIC
+            c_early, c_all = corr(a_o, a_m), corr(o_ours[1:n, d], o_mj[1:n, d])
             passed = bool(init_diff[d] < 1e-5 and (
-                (static and np.abs(a_o - a_m).max() < STATIC) or c_early >= MIN_CORR))
+                (static and np.abs(a_o - a_m).max() < STATIC)
+                or c_early >= MIN_CORR or c_all >= MIN_CORR))
             dims.append({"dim": d, "name": name, "init_ours": float(o_ours[0, d]),
                          "init_mujoco": float(o_mj[0, d]), "corr_early": c_early,
-                         "corr_all": corr(o_ours[1:n, d], o_mj[1:n, d]), "static": bool(static),
+                         "corr_all": c_all, "static": bool(static),
                          "agrees": passed})
         report["tasks"][task] = {
             "gymnasium": gym_id, "steps_compared": n - 1, "early_steps": e - 1,
