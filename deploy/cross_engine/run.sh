@@ -1,13 +1,44 @@
 #!/usr/bin/env bash
-# The rapier-to-MuJoCo checks, in a throwaway venv outside the project ($VENV, made
-# here from PyPI: gymnasium[mujoco] 1.x, matplotlib). Today: the observation-layout
-# check (layout_check.py) into results/cross-engine/.
-# Usage: deploy/cross_engine/run.sh [path/to/darl]
+# The rapier-to-MuJoCo test, in a throwaway venv outside the project ($VENV, made here
+# from PyPI: gymnasium[mujoco] 1.x, matplotlib, stable-baselines3 with PyTorch, and
+# this checkout's darl-reward package), into results/cross-engine/:
+#   layout  the observation-layout check (layout_check.py);
+#   train   SB3 PPO on Hopper-v4 and HalfCheetah-v4 for $STEPS env steps (default 1M)
+#           on the DARL, GAIL-E and GAIL rewards of our paper-protocol comparisons
+#           (the reward each results/transfer/<task>-gravity seed used) and on the true
+#           reward, seeds 0..$SEEDS-1; a run whose JSON exists is skipped (resumes);
+#   report  summary.md/json and learning_curves.png from the runs there are.
+# Usage: deploy/cross_engine/run.sh [path/to/darl] [layout|train|report|all]
 set -euo pipefail
 DARL=${1:-target/release/darl}
+WHAT=${2:-layout}
 VENV=${VENV:-/tmp/darl-mujoco-venv}
-if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import gymnasium, mujoco, matplotlib" 2>/dev/null; then
+STEPS=${STEPS:-1000000}
+SEEDS=${SEEDS:-3}
+OUT=results/cross-engine
+py="$VENV/bin/python"
+if [ ! -x "$py" ] || ! "$py" -c "import gymnasium, mujoco, matplotlib, stable_baselines3" 2>/dev/null; then
   python3 -m venv "$VENV"
-  "$VENV/bin/pip" install -q --disable-pip-version-check "gymnasium[mujoco]==1.*" matplotlib
+  "$VENV/bin/pip" install -q --disable-pip-version-check "gymnasium[mujoco]==1.*" matplotlib stable-baselines3
 fi
-"$VENV/bin/python" deploy/cross_engine/layout_check.py --darl "$DARL" --out results/cross-engine
+# This checkout's package, always afresh (its version does not change with its files).
+"$VENV/bin/pip" install -q --disable-pip-version-check --force-reinstall --no-deps reward-server/python
+case $WHAT in layout|all) "$py" deploy/cross_engine/layout_check.py --darl "$DARL" --out $OUT ;; esac
+case $WHAT in train|all)
+  mkdir -p $OUT/runs
+  for seed in $(seq 0 $((SEEDS - 1))); do
+    for task in hopper halfcheetah; do
+      for reward in true darl gail-e gail; do
+        run=$OUT/runs/$task-$reward-s$seed
+        [ -f "$run.json" ] && continue
+        if [ "$reward" = true ]; then ens=true; else
+          ens=$("$py" -c 'import json,sys; print(json.load(open(sys.argv[1]))["reward"])' \
+            results/transfer/$task-gravity/runs/$reward-s$seed.json)
+        fi
+        nice -n 10 "$py" deploy/cross_engine/train.py --task $task --reward "$ens" --seed $seed \
+          --steps $STEPS --darl "$DARL" --out "$run"
+      done
+    done
+  done ;;
+esac
+case $WHAT in report|train|all) "$py" deploy/cross_engine/report.py $OUT ;; esac

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from darl_reward import DarlRewardVecWrapper, DarlRewardWrapper, RewardClient, RewardError
+from darl_reward.wrappers import MUJOCO_TO_RAPIER
 
 
 class Toy(gym.Env):
@@ -72,3 +73,23 @@ def test_the_vector_wrapper_sends_one_query_per_step_and_skips_resets(server):
     stats = server.stop()
     # The wrapper's own queries: one per step (7), next to this test's 7.
     assert stats["answered"] == 14, stats
+
+
+def test_halfcheetahs_z_is_shifted_into_our_convention():
+    f = MUJOCO_TO_RAPIER["halfcheetah"]
+    o = np.zeros((2, 17), np.float32)
+    assert f(o)[:, 0].tolist() == [np.float32(0.7)] * 2 and (f(o)[:, 1:] == 0).all()
+    assert (o == 0).all(), "the env's own array is left alone"
+    assert MUJOCO_TO_RAPIER["hopper"] is None
+
+
+def test_obs_fn_maps_the_states_the_reward_sees(server):
+    shift = MUJOCO_TO_RAPIER["halfcheetah"]
+    with RewardClient(prefix=server.prefix, root=server.root) as c:
+        env = DarlRewardWrapper(Toy(), c, obs_fn=lambda o: o + 0.5)
+        obs, _ = env.reset(seed=3)
+        a = np.full(3, 0.2, np.float32)
+        want, _ = c.rewards(np.asarray(obs, np.float32)[None] + 0.5, a[None])
+        _, r, _, _, _ = env.step(a)
+        assert r == float(want[0])
+    assert shift is not None

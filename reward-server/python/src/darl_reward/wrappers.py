@@ -3,18 +3,40 @@
 The reward of a step is ``r̂(s, a)`` of the state the action was taken in and the
 action as the agent gave it (the ensemble clips actions to [-1, 1] itself, as the
 env does). The env's own reward goes to ``info["true_reward"]``, so that the true
-return can still be logged.
+return can still be logged. ``obs_fn`` maps the env's observations ``[n, obs_dim]``
+into the reward's state space where the two differ (MuJoCo's HalfCheetah: add 0.7
+to ``z``, see :data:`MUJOCO_TO_RAPIER`).
 """
 
 from __future__ import annotations
 
-from typing import Any, Dict, Optional, SupportsFloat, Tuple
+from typing import Any, Callable, Dict, Optional, SupportsFloat, Tuple
 
 import gymnasium as gym
 import numpy as np
 
 from .client import RewardClient
 from .errors import RewardError
+
+
+ObsFn = Callable[[np.ndarray], np.ndarray]
+
+
+def _halfcheetah_z(obs: np.ndarray) -> np.ndarray:
+    out = np.array(obs, dtype=np.float32, copy=True)
+    out[..., 0] += 0.7
+    return out
+
+
+#: ``obs_fn`` for Gymnasium's MuJoCo robots, by task: only HalfCheetah's layout
+#: differs (its ``z`` is the rootz displacement from 0.7 there, the torso height in
+#: ours; results/cross-engine/).
+MUJOCO_TO_RAPIER: Dict[str, Optional[ObsFn]] = {
+    "hopper": None,
+    "walker2d": None,
+    "halfcheetah": _halfcheetah_z,
+    "ant": None,
+}
 
 
 def _dims(space: gym.Space, what: str) -> int:
@@ -27,25 +49,30 @@ class DarlRewardWrapper(gym.Wrapper):
     """Replaces a ``gymnasium.Env``'s reward by the served ``r̂(s, a)``: one query
     per step. ``info["true_reward"]`` keeps the env's reward."""
 
-    def __init__(self, env: gym.Env, client: RewardClient):
+    def __init__(self, env: gym.Env, client: RewardClient, obs_fn: Optional[ObsFn] = None):
         super().__init__(env)
         self.client = client
+        self.obs_fn = obs_fn
         self.obs_dim = _dims(env.observation_space, "observation")
         self.act_dim = _dims(env.action_space, "action")
         self._obs: Optional[np.ndarray] = None
 
+    def _state(self, obs: Any) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float32).reshape(1, self.obs_dim)
+        return o if self.obs_fn is None else np.asarray(self.obs_fn(o), dtype=np.float32)
+
     def reset(self, **kwargs: Any) -> Tuple[Any, Dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
-        self._obs = np.asarray(obs, dtype=np.float32)
+        self._obs = self._state(obs)
         return obs, info
 
     def step(self, action: Any) -> Tuple[Any, SupportsFloat, bool, bool, Dict[str, Any]]:
         if self._obs is None:
             raise RewardError("step() before reset()")
         a = np.asarray(action, dtype=np.float32).reshape(1, self.act_dim)
-        rewards, _ = self.client.rewards(self._obs.reshape(1, self.obs_dim), a)
+        rewards, _ = self.client.rewards(self._obs, a)
         obs, true_reward, terminated, truncated, info = self.env.step(action)
-        self._obs = np.asarray(obs, dtype=np.float32)
+        self._obs = self._state(obs)
         info = dict(info)
         info["true_reward"] = true_reward
         return obs, float(rewards[0]), terminated, truncated, info
@@ -61,9 +88,12 @@ class DarlRewardVecWrapper(gym.vector.VectorWrapper):
     the env's own, and its pair is not sent.
     """
 
-    def __init__(self, env: gym.vector.VectorEnv, client: RewardClient):
+    def __init__(
+        self, env: gym.vector.VectorEnv, client: RewardClient, obs_fn: Optional[ObsFn] = None
+    ):
         super().__init__(env)
         self.client = client
+        self.obs_fn = obs_fn
         self.obs_dim = _dims(env.single_observation_space, "observation")
         self.act_dim = _dims(env.single_action_space, "action")
         mode = env.metadata.get("autoreset_mode", gym.vector.AutoresetMode.NEXT_STEP)
@@ -74,9 +104,13 @@ class DarlRewardVecWrapper(gym.vector.VectorWrapper):
         self._obs: Optional[np.ndarray] = None
         self._resetting = np.zeros(env.num_envs, dtype=bool)
 
+    def _states(self, obs: Any) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
+        return o if self.obs_fn is None else np.asarray(self.obs_fn(o), dtype=np.float32)
+
     def reset(self, **kwargs: Any) -> Tuple[Any, Dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
-        self._obs = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
+        self._obs = self._states(obs)
         self._resetting[:] = False
         return obs, info
 
@@ -90,7 +124,7 @@ class DarlRewardVecWrapper(gym.vector.VectorWrapper):
             r, _ = self.client.rewards(self._obs[live], acts[live])
             served[live] = r
         obs, true_rewards, terminations, truncations, infos = self.env.step(actions)
-        self._obs = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
+        self._obs = self._states(obs)
         self._resetting = np.logical_or(terminations, truncations)
         infos = dict(infos)
         infos["true_reward"] = np.asarray(true_rewards)

@@ -1,0 +1,129 @@
+#!/usr/bin/env python3
+"""Cross-engine transfer (issue 20): Stable-Baselines3 PPO trains on Gymnasium's MuJoCo
+robot with a reward learned on our rapier robot, served by `darl serve` through
+darl_reward.sb3.DarlRewardSb3VecWrapper, or on MuJoCo's true reward (the oracle).
+
+One run = (task, reward, seed): `--reward true` or an ensemble file. PPO: SB3's
+defaults (n_steps 2048 over --envs envs, 10 epochs, batch 64, lr 3e-4), observations
+normalized by VecNormalize; rewards through darl_reward.sb3.DarlRewardRollout (one
+batched query per rollout, scaled by the running std of the discounted return),
+the oracle's true rewards through the same path. Logged: every finished episode's true
+MuJoCo return and its return under the served reward; RC computed as ours
+(deploy/src/consistency.rs): windows of at least 10,000 finished-episode steps,
+the fraction of consecutive windows where both returns move the same way; the
+final deterministic true return over 10 episodes. Writes <out>.json.
+
+Usage: python train.py --task hopper --reward runs/compare/hopper-learn/darl-i100-s0/reward.ensemble
+         --seed 0 --steps 1000000 --darl target/release/darl --out results/cross-engine/runs/hopper-darl-s0
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import tempfile
+import time
+import uuid
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+from darl_reward import RewardClient
+from darl_reward.sb3 import DarlRewardRollout
+from darl_reward.wrappers import MUJOCO_TO_RAPIER
+
+GYM = {"hopper": "Hopper-v4", "halfcheetah": "HalfCheetah-v4", "walker2d": "Walker2d-v4", "ant": "Ant-v4"}
+WINDOW_STEPS = 10_000
+
+
+def windows(rows):
+    """(J^r, J^r_hat) per window of >= WINDOW_STEPS finished-episode steps."""
+    out, acc = [], []
+    for r in rows:
+        acc.append(r)
+        if sum(x[1] for x in acc) >= WINDOW_STEPS:
+            out.append((np.mean([x[2] for x in acc]), np.mean([x[3] for x in acc])))
+            acc = []
+    return out
+
+
+def rc(ws):
+    pairs = [(b[0] - a[0]) * (b[1] - a[1]) for a, b in zip(ws, ws[1:])]
+    return float(np.mean([p > 0 for p in pairs])) if pairs else None
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--task", required=True, choices=sorted(GYM))
+    p.add_argument("--reward", required=True, help="true, or a reward.ensemble")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--steps", type=int, default=1_000_000)
+    p.add_argument("--envs", type=int, default=8)
+    p.add_argument("--darl", default="target/release/darl")
+    p.add_argument("--out", required=True, help="<out>.json")
+    a = p.parse_args()
+    learned = a.reward != "true"
+    server = client = None
+    tmp = tempfile.mkdtemp(prefix="darl-xe-")
+    try:
+        venv = DummyVecEnv([lambda: gym.make(GYM[a.task])] * a.envs)
+        if learned:
+            prefix, root, ready = "xe" + uuid.uuid4().hex[:10], os.path.join(tmp, "iox"), os.path.join(tmp, "ready")
+            server = subprocess.Popen([a.darl, "serve", "--ensemble", a.reward, "--prefix", prefix,
+                                       "--root", root, "--ready-file", ready],
+                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+            t0 = time.monotonic()
+            while not os.path.exists(ready):
+                if server.poll() is not None or time.monotonic() - t0 > 60:
+                    raise SystemExit("darl serve did not start")
+                time.sleep(0.05)
+            client = RewardClient(prefix=prefix, root=root, timeout=60)
+        served = DarlRewardRollout(venv, client, obs_fn=MUJOCO_TO_RAPIER[a.task])
+        venv = VecNormalize(served, norm_obs=True, norm_reward=False)
+        model = PPO("MlpPolicy", venv, seed=a.seed, n_steps=2048 // a.envs, verbose=0, device="cpu")
+        t0 = time.monotonic()
+        model.learn(total_timesteps=a.steps, callback=served.callback())
+        seconds = time.monotonic() - t0
+        # The final policy, deterministic, on MuJoCo's true reward.
+        venv.training = False
+        env = gym.make(GYM[a.task])
+        finals = []
+        for ep in range(10):
+            o, _ = env.reset(seed=10_000 + ep)
+            done, ret = False, 0.0
+            while not done:
+                act, _ = model.predict(venv.normalize_obs(o[None]), deterministic=True)
+                o, r, term, trunc, _ = env.step(act[0])
+                ret, done = ret + r, term or trunc
+            finals.append(ret)
+        rows = [(e["t"], e["length"], e["true_return"], e["learned_return"]) for e in served.episodes]
+        ws = windows(rows)
+        report = {
+            "task": a.task, "gymnasium": GYM[a.task], "reward": a.reward, "seed": a.seed,
+            "env_steps": a.steps, "envs": a.envs, "seconds": seconds,
+            "rc": rc(ws) if learned else 1.0, "windows": [{"true_return": t, "learned_return": h} for t, h in ws],
+            "episodes": served.episodes, "queries": served.queries,
+            "final_return": float(np.mean(finals)), "final_return_se": float(np.std(finals) / np.sqrt(len(finals))),
+            "final_returns": finals,
+        }
+        os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
+        with open(a.out + ".json", "w") as f:
+            json.dump(report, f)
+        print(json.dumps({k: report[k] for k in ("task", "reward", "seed", "rc", "final_return", "seconds")}))
+    finally:
+        if client is not None:
+            client.close()
+        if server is not None:
+            server.send_signal(signal.SIGINT)
+            try:
+                server.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                server.kill()
+
+
+if __name__ == "__main__":
+    main()

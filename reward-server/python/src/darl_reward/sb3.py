@@ -1,0 +1,200 @@
+"""The served reward for Stable-Baselines3, over SB3's own vector envs (``DummyVecEnv``,
+``SubprocVecEnv``): :class:`DarlRewardSb3VecWrapper`, one batched query per step for
+all envs (any algorithm), and :class:`DarlRewardRollout`, one query per rollout (PPO,
+A2C: much faster with a large ensemble). Needs stable-baselines3 (``pip install
+"darl-reward[sb3]"``; it brings PyTorch).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, List, Optional
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+
+from .client import RewardClient
+from .errors import RewardError
+from .wrappers import ObsFn
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+
+class DarlRewardSb3VecWrapper(VecEnvWrapper):
+    """Replaces an SB3 ``VecEnv``'s rewards by the served ``r̂(s, a)`` of each env's
+    state before the step and its action; ``info["true_reward"]`` keeps the env's
+    reward and ``info["learned_reward"]`` the served one (the agent may see it
+    normalized further up). SB3 resets a finished env within the same step, so every step has a
+    pair: the state before it is known, even when the episode ends there."""
+
+    def __init__(self, venv: VecEnv, client: RewardClient, obs_fn: Optional[ObsFn] = None):
+        super().__init__(venv)
+        self.client = client
+        self.obs_fn = obs_fn
+        shape = venv.observation_space.shape
+        if shape is None or len(shape) != 1:
+            raise RewardError(f"the observation space must be a 1-D Box, not {venv.observation_space}")
+        self.obs_dim = int(shape[0])
+        self._obs: Optional[np.ndarray] = None
+        self._actions: Optional[np.ndarray] = None
+
+    def _states(self, obs: Any) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
+        return o if self.obs_fn is None else np.asarray(self.obs_fn(o), dtype=np.float32)
+
+    def reset(self) -> Any:
+        obs = self.venv.reset()
+        self._obs = self._states(obs)
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> Any:
+        if self._obs is None or self._actions is None:
+            raise RewardError("step() before reset()")
+        served, _ = self.client.rewards(self._obs, self._actions)
+        obs, true_rewards, dones, infos = self.venv.step_wait()
+        self._obs = self._states(obs)
+        out: List[dict] = []
+        for info, r, rhat in zip(infos, true_rewards, served):
+            info = dict(info)
+            info["true_reward"] = float(r)
+            info["learned_reward"] = float(rhat)
+            out.append(info)
+        return obs, served.astype(np.float32), dones, out
+
+
+class DarlRewardRollout(VecEnvWrapper):
+    """The served reward for SB3's on-policy algorithms (PPO, A2C), **one batched query
+    per rollout** instead of one per step: a 100-member ensemble costs about the same
+    for 8 pairs as for 2,000 (its weights are read once per query), so this is the way
+    to train on it at speed.
+
+    The wrapper records each step's state and action and hands SB3 a reward of 0; its
+    :meth:`callback`, passed to ``learn()``, queries the whole rollout when SB3 ends
+    it, divides the rewards by the running standard deviation of their discounted
+    return (as DARL-rs's PPO, and VecNormalize, do), adds them to the rollout buffer
+    (which already holds SB3's bootstrap of truncated episodes) and recomputes the
+    returns and advantages. Put it below any ``VecNormalize``, with
+    ``norm_reward=False``. ``episodes`` collects each finished episode's length, true
+    return and return under the served (unscaled) reward. With ``client=None`` the
+    env's own reward goes through the same path (the oracle of a comparison, scaled
+    exactly as the served rewards are).
+    """
+
+    def __init__(
+        self, venv: VecEnv, client: Optional[RewardClient], obs_fn: Optional[ObsFn] = None
+    ):
+        super().__init__(venv)
+        self.client = client
+        self.obs_fn = obs_fn
+        shape = venv.observation_space.shape
+        if shape is None or len(shape) != 1:
+            raise RewardError(f"the observation space must be a 1-D Box, not {venv.observation_space}")
+        self.obs_dim = int(shape[0])
+        n = self.num_envs
+        self._obs: Optional[np.ndarray] = None
+        self._actions: Optional[np.ndarray] = None
+        self._pairs: List[tuple] = []  # per step: (states [n, od], actions [n, ad], true [n], dones [n])
+        self.queries = 0
+        self.episodes: List[dict] = []
+        self._true_sum, self._hat_sum, self._len = np.zeros(n), np.zeros(n), np.zeros(n, dtype=int)
+        self._ret, self._ret_count, self._ret_mean, self._ret_m2 = np.zeros(n), 0, 0.0, 0.0
+        self.steps = 0
+
+    def _states(self, obs: Any) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
+        return o if self.obs_fn is None else np.asarray(self.obs_fn(o), dtype=np.float32)
+
+    def reset(self) -> Any:
+        obs = self.venv.reset()
+        self._obs = self._states(obs)
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> Any:
+        if self._obs is None or self._actions is None:
+            raise RewardError("step() before reset()")
+        obs, true_rewards, dones, infos = self.venv.step_wait()
+        self._pairs.append((self._obs, self._actions, np.asarray(true_rewards, dtype=np.float64),
+                            np.asarray(dones, dtype=bool)))
+        self._obs = self._states(obs)
+        self.steps += self.num_envs
+        out = []
+        for info, r in zip(infos, true_rewards):
+            info = dict(info)
+            info["true_reward"] = float(r)
+            out.append(info)
+        return obs, np.zeros(self.num_envs, dtype=np.float32), dones, out
+
+    def _scale(self, rewards: np.ndarray, dones: np.ndarray, gamma: float) -> np.ndarray:
+        """``rewards [T, n]`` divided by the running std of the discounted return."""
+        out = np.empty_like(rewards)
+        for t in range(rewards.shape[0]):
+            self._ret = self._ret * gamma + rewards[t]
+            for x in self._ret:  # Welford over every env's return
+                self._ret_count += 1
+                d = x - self._ret_mean
+                self._ret_mean += d / self._ret_count
+                self._ret_m2 += d * (x - self._ret_mean)
+            var = self._ret_m2 / self._ret_count if self._ret_count > 1 else 1.0
+            out[t] = rewards[t] / np.sqrt(var + 1e-8)
+            self._ret[dones[t]] = 0.0
+        return out
+
+    def relabel(self, rollout_buffer: Any, last_values: Any, last_dones: Any, gamma: float) -> np.ndarray:
+        """Serves the rollout recorded since the last call in one query and writes it
+        into ``rollout_buffer`` (see the class); returns the served rewards ``[T, n]``."""
+        if not self._pairs:
+            raise RewardError("no steps recorded: is the wrapper below the algorithm's env?")
+        states = np.concatenate([p[0] for p in self._pairs])
+        actions = np.concatenate([p[1] for p in self._pairs])
+        true = np.stack([p[2] for p in self._pairs])
+        dones = np.stack([p[3] for p in self._pairs])
+        self._pairs = []
+        t, n = dones.shape
+        if self.client is None:
+            served = true.copy()
+        else:
+            r, _ = self.client.rewards(states, actions)
+            self.queries += 1
+            served = np.asarray(r, dtype=np.float64).reshape(t, n)
+        if rollout_buffer.rewards.shape != (t, n):
+            raise RewardError(
+                f"the rollout buffer holds {rollout_buffer.rewards.shape} rewards, "
+                f"the wrapper recorded {(t, n)} steps"
+            )
+        rollout_buffer.rewards += self._scale(served, dones, gamma).astype(rollout_buffer.rewards.dtype)
+        rollout_buffer.compute_returns_and_advantage(last_values=last_values, dones=last_dones)
+        for k in range(t):
+            self._true_sum += true[k]
+            self._hat_sum += served[k]
+            self._len += 1
+            for i in np.flatnonzero(dones[k]):
+                self.episodes.append({"t": self.steps - (t - 1 - k) * n, "length": int(self._len[i]),
+                                      "true_return": float(self._true_sum[i]),
+                                      "learned_return": float(self._hat_sum[i])})
+                self._true_sum[i] = self._hat_sum[i] = 0.0
+                self._len[i] = 0
+        return served
+
+    def callback(self) -> "BaseCallback":
+        """The callback that relabels each rollout; pass it to ``learn()``."""
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        wrapper = self
+
+        class _Relabel(BaseCallback):
+            def _on_step(self) -> bool:
+                return True
+
+            def _on_rollout_end(self) -> None:
+                wrapper.relabel(self.model.rollout_buffer, self.locals["values"],
+                                self.locals["dones"], self.model.gamma)
+
+        return _Relabel()
