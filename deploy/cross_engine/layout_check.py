@@ -13,7 +13,9 @@ A swapped, offset or mis-signed dimension fails. Writes layout_check.json and on
 PNG per task (both trajectories of every dimension) into --out.
 
 Usage: python layout_check.py --darl target/release/darl --out results/cross-engine
-(in a venv with gymnasium[mujoco] and matplotlib: deploy/cross_engine/run.sh makes one)
+(in a venv with gymnasium[mujoco], matplotlib and this checkout's darl-reward package,
+whose MUJOCO_TO_RAPIER mapping the comparison applies to MuJoCo's observations:
+deploy/cross_engine/run.sh makes one)
 """
 from __future__ import annotations
 
@@ -26,6 +28,7 @@ import tempfile
 
 import gymnasium as gym
 import numpy as np
+from darl_reward.wrappers import MUJOCO_TO_RAPIER
 
 TASKS = {
     "hopper": ("Hopper-v4", ["z", "pitch", "thigh", "leg", "foot",
@@ -104,6 +107,11 @@ def main() -> None:
     for task, (gym_id, names) in TASKS.items():
         o_ours, act, r_ours = ours(a.darl, task, a.steps)
         o_mj, r_mj = mujoco(gym_id, act[: a.steps])
+        # The mapping the cross-engine runs serve MuJoCo's states through: the check
+        # is of what the reward will see (the raw difference stays in the report).
+        raw_init = o_mj[0].copy()
+        if MUJOCO_TO_RAPIER[task] is not None:
+            o_mj = MUJOCO_TO_RAPIER[task](o_mj)
         n = min(len(o_ours), len(o_mj))
         init_diff = np.abs(o_ours[0] - o_mj[0])
         e = min(EARLY + 1, n)
@@ -116,11 +124,11 @@ def main() -> None:
                 (static and np.abs(a_o - a_m).max() < STATIC)
                 or c_early >= MIN_CORR or c_all >= MIN_CORR))
             dims.append({"dim": d, "name": name, "init_ours": float(o_ours[0, d]),
-                         "init_mujoco": float(o_mj[0, d]), "corr_early": c_early,
+                         "init_mujoco": float(o_mj[0, d]), "init_mujoco_raw": float(raw_init[d]), "corr_early": c_early,
                          "corr_all": c_all, "static": bool(static),
                          "agrees": passed})
         report["tasks"][task] = {
-            "gymnasium": gym_id, "steps_compared": n - 1, "early_steps": e - 1,
+            "gymnasium": gym_id, "mapping": "z + 0.7" if MUJOCO_TO_RAPIER[task] is not None else None, "steps_compared": n - 1, "early_steps": e - 1,
             "reward_corr_early": corr(r_ours[: e - 1], r_mj[: e - 1]), "dims": dims,
             "layouts_agree": all(x["agrees"] for x in dims),
             "failing_dims": [x["name"] for x in dims if not x["agrees"]],

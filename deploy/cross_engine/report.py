@@ -36,14 +36,15 @@ for (task, method), rs in sorted(groups.items()):
     rc, rc_se = mse([r["rc"] for r in rs])
     summary.setdefault(task, {})[method] = {
         "seeds": sorted(r["seed"] for r in rs), "final_return": fr, "final_return_se": fr_se,
-        "rc": rc, "rc_se": rc_se, "env_steps": rs[0]["env_steps"]}
+        "rc": rc, "rc_se": rc_se, "rc_seeds": sum(r["rc"] is not None for r in rs),
+        "env_steps": rs[0]["env_steps"]}
 json.dump(summary, open(f"{root}/summary.json", "w"), indent=1)
 pm = lambda v, se, d: "–" if v is None else (f"{v:.{d}f}" + (f" ± {se:.{d}f}" if se is not None else ""))
-lines = ["| task | reward | seeds | final true MuJoCo return | RC |", "|---|---|---|---|---|"]
+lines = ["| task | reward | seeds | final true MuJoCo return | RC (seeds with one) |", "|---|---|---|---|---|"]
 for task, ms in summary.items():
     for m, v in ms.items():
         lines.append(f"| {task} | {m} | {len(v['seeds'])} | {pm(v['final_return'], v['final_return_se'], 0)} | "
-                     f"{pm(v['rc'], v['rc_se'], 2)} |")
+                     f"{pm(v['rc'], v['rc_se'], 2)} ({v['rc_seeds']}) |")
 open(f"{root}/summary.md", "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 

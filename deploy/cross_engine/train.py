@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Cross-engine transfer (issue 20): Stable-Baselines3 PPO trains on Gymnasium's MuJoCo
 robot with a reward learned on our rapier robot, served by `darl serve` through
-darl_reward.sb3.DarlRewardSb3VecWrapper, or on MuJoCo's true reward (the oracle).
+darl_reward.sb3.DarlRewardRollout, or on MuJoCo's true reward (the oracle).
 
 One run = (task, reward, seed): `--reward true` or an ensemble file. PPO: SB3's
 defaults (n_steps 2048 over --envs envs, 10 epochs, batch 64, lr 3e-4), observations
@@ -9,8 +9,9 @@ normalized by VecNormalize; rewards through darl_reward.sb3.DarlRewardRollout (o
 batched query per rollout, scaled by the running std of the discounted return),
 the oracle's true rewards through the same path. Logged: every finished episode's true
 MuJoCo return and its return under the served reward; RC computed as ours
-(deploy/src/consistency.rs): windows of at least 10,000 finished-episode steps,
-the fraction of consecutive windows where both returns move the same way; the
+(deploy/src/consistency.rs): rollouts merged into windows of at least 10,000
+finished-episode steps (a window closes only at the end of a rollout), the fraction
+of consecutive windows where both returns move the same way; the
 final deterministic true return over 10 episodes. Writes <out>.json.
 
 Usage: python train.py --task hopper --reward runs/compare/hopper-learn/darl-i100-s0/reward.ensemble
@@ -40,20 +41,25 @@ GYM = {"hopper": "Hopper-v4", "halfcheetah": "HalfCheetah-v4", "walker2d": "Walk
 WINDOW_STEPS = 10_000
 
 
-def windows(rows):
-    """(J^r, J^r_hat) per window of >= WINDOW_STEPS finished-episode steps."""
-    out, acc = [], []
-    for r in rows:
-        acc.append(r)
-        if sum(x[1] for x in acc) >= WINDOW_STEPS:
-            out.append((np.mean([x[2] for x in acc]), np.mean([x[3] for x in acc])))
-            acc = []
+def windows(rounds):
+    """(J^r, J^r_hat) per window: consecutive rollouts merged until their finished
+    episodes hold >= WINDOW_STEPS steps (consistency.rs's `windows`)."""
+    out, acc = [], {"episodes": 0, "length_sum": 0, "true_return_sum": 0.0, "learned_return_sum": 0.0}
+    for r in rounds:
+        for k in acc:
+            acc[k] += r[k]
+        if acc["episodes"] > 0 and acc["length_sum"] >= WINDOW_STEPS:
+            n = acc["episodes"]
+            out.append((acc["true_return_sum"] / n, acc["learned_return_sum"] / n))
+            acc = {k: 0 * v for k, v in acc.items()}
     return out
 
 
 def rc(ws):
-    pairs = [(b[0] - a[0]) * (b[1] - a[1]) for a, b in zip(ws, ws[1:])]
-    return float(np.mean([p > 0 for p in pairs])) if pairs else None
+    """Eq. 12 over consecutive windows (None with fewer than two), as reward_consistency."""
+    if len(ws) < 2:
+        return None
+    return float(np.mean([(b[0] - a[0]) * (b[1] - a[1]) > 0 for a, b in zip(ws, ws[1:])]))
 
 
 def main() -> None:
@@ -68,18 +74,20 @@ def main() -> None:
     a = p.parse_args()
     learned = a.reward != "true"
     server = client = None
+    os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="darl-xe-")
     try:
         venv = DummyVecEnv([lambda: gym.make(GYM[a.task])] * a.envs)
         if learned:
             prefix, root, ready = "xe" + uuid.uuid4().hex[:10], os.path.join(tmp, "iox"), os.path.join(tmp, "ready")
+            log = open(a.out + ".serve.log", "w")
             server = subprocess.Popen([a.darl, "serve", "--ensemble", a.reward, "--prefix", prefix,
                                        "--root", root, "--ready-file", ready],
-                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+                                      stdout=subprocess.DEVNULL, stderr=log, text=True)
             t0 = time.monotonic()
             while not os.path.exists(ready):
                 if server.poll() is not None or time.monotonic() - t0 > 60:
-                    raise SystemExit("darl serve did not start")
+                    raise SystemExit(f"darl serve did not start: see {a.out}.serve.log")
                 time.sleep(0.05)
             client = RewardClient(prefix=prefix, root=root, timeout=60)
         served = DarlRewardRollout(venv, client, obs_fn=MUJOCO_TO_RAPIER[a.task])
@@ -100,17 +108,15 @@ def main() -> None:
                 o, r, term, trunc, _ = env.step(act[0])
                 ret, done = ret + r, term or trunc
             finals.append(ret)
-        rows = [(e["t"], e["length"], e["true_return"], e["learned_return"]) for e in served.episodes]
-        ws = windows(rows)
+        ws = windows(served.rounds)
         report = {
             "task": a.task, "gymnasium": GYM[a.task], "reward": a.reward, "seed": a.seed,
             "env_steps": a.steps, "envs": a.envs, "seconds": seconds,
-            "rc": rc(ws) if learned else 1.0, "windows": [{"true_return": t, "learned_return": h} for t, h in ws],
+            "rc": rc(ws), "windows": [{"true_return": t, "learned_return": h} for t, h in ws],
             "episodes": served.episodes, "queries": served.queries,
             "final_return": float(np.mean(finals)), "final_return_se": float(np.std(finals) / np.sqrt(len(finals))),
             "final_returns": finals,
         }
-        os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
         with open(a.out + ".json", "w") as f:
             json.dump(report, f)
         print(json.dumps({k: report[k] for k in ("task", "reward", "seed", "rc", "final_return", "seconds")}))

@@ -131,9 +131,14 @@ impl Campaign {
             );
             anyhow::ensure!(!c.tasks.is_empty(), "{n}: tasks is empty");
             anyhow::ensure!(!c.perturbs.is_empty(), "{n}: perturbs is empty");
-            for p in &c.perturbs {
-                p.parse::<darl_sim::Perturb>()
+            // Each setting by its canonical name (`dof_damping+gravity` is
+            // `gravity+dof_damping`), so that one setting has one folder.
+            for p in c.perturbs.iter_mut() {
+                let parsed = p
+                    .trim()
+                    .parse::<darl_sim::Perturb>()
                     .map_err(|e| anyhow::anyhow!("{n}: perturb {p:?}: {e}"))?;
+                *p = parsed.to_string();
             }
             c.algos = c
                 .methods
@@ -141,6 +146,23 @@ impl Campaign {
                 .map(|m| m.parse::<Algo>().map_err(|e| anyhow::anyhow!("{n}: {e}")))
                 .collect::<Result<_>>()?;
             anyhow::ensure!(!c.algos.is_empty(), "{n}: methods is empty");
+            let dup = |v: &[String]| {
+                v.iter()
+                    .enumerate()
+                    .find(|(i, x)| v[..*i].contains(x))
+                    .map(|(_, x)| x.clone())
+            };
+            let methods: Vec<String> = c.algos.iter().map(|a| a.name().to_string()).collect();
+            let tasks: Vec<String> = c.tasks.iter().map(|t| t.name().to_string()).collect();
+            for (what, v) in [
+                ("method", &methods),
+                ("setting", &c.perturbs),
+                ("task", &tasks),
+            ] {
+                if let Some(x) = dup(v) {
+                    anyhow::bail!("{n}: {what} {x:?} is listed twice");
+                }
+            }
             match (c.report, &c.baseline) {
                 (ReportKind::Scale, None) => {
                     anyhow::bail!("{n}: a scale report needs baseline = \"<comparison>\"")
@@ -151,6 +173,29 @@ impl Campaign {
                 ),
                 (_, Some(_)) => anyhow::bail!("{n}: baseline is for report = \"scale\" only"),
                 (_, None) => {}
+            }
+        }
+        // Two comparisons with the same robot, setting and B would share one folder of
+        // transfer runs: one would retrain the other's runs, or count them twice.
+        let mut seen: Vec<(String, String, u32, &str)> = Vec::new();
+        for c in &self.comparisons {
+            for t in &c.tasks {
+                for p in &c.perturbs {
+                    let key = (t.name().to_string(), p.clone(), c.transfer_rounds);
+                    if let Some(other) = seen.iter().find(|k| {
+                        (k.0.as_str(), k.1.as_str(), k.2) == (key.0.as_str(), key.1.as_str(), key.2)
+                    }) {
+                        anyhow::bail!(
+                            "{} and {} both run {} {} at B = {}: give it to one of them",
+                            other.3,
+                            c.name,
+                            key.0,
+                            key.1,
+                            key.2
+                        );
+                    }
+                    seen.push((key.0, key.1, key.2, &c.name));
+                }
             }
         }
         Ok(())
@@ -308,6 +353,16 @@ out = "res/scale"
             all[2].1.learn_run(Algo::Darl, 0).expect("name")
         );
         assert_ne!(all[0].1.runs_dir, all[2].1.runs_dir);
+    }
+
+    #[test]
+    fn settings_get_their_canonical_names() {
+        let c = parse(&FILE.replace(
+            "perturbs = [\"gravity\"]\nmethods = [\"darl\"]",
+            "perturbs = [\" dof_damping+gravity\"]\nmethods = [\"darl\"]",
+        ))
+        .expect("valid");
+        assert_eq!(c.comparisons[1].perturbs, vec!["gravity+dof_damping"]);
     }
 
     #[test]

@@ -67,7 +67,8 @@ pub struct PlanRow {
 /// Run times of the finished runs.
 #[derive(Debug, Default)]
 struct History {
-    /// (task, method) → seconds of each finished reward-learning run.
+    /// (task, run name without its seed, e.g. `darl-i100`) → seconds of each finished
+    /// reward-learning run: runs of other settings (iterations, η) are apart.
     learn: BTreeMap<(String, String), Vec<f64>>,
     /// (task, method) → seconds per PPO round of each finished transfer run.
     transfer: BTreeMap<(String, String), Vec<f64>>,
@@ -169,7 +170,14 @@ impl History {
     fn of(&self, cfg: &CompareConfig, job: &Missing) -> Estimate {
         let task = cfg.task.name();
         match job.kind {
-            RunKind::Learn => Self::estimate(&self.learn, task, &job.method, 1.0),
+            RunKind::Learn => {
+                let run = job
+                    .dir
+                    .file_name()
+                    .and_then(|n| n.to_str())
+                    .map_or_else(|| job.method.clone(), learn_key);
+                Self::estimate(&self.learn, task, &run, 1.0)
+            }
             RunKind::Transfer => Self::estimate(
                 &self.transfer,
                 task,
@@ -368,6 +376,17 @@ fn hours(s: f64) -> String {
     }
 }
 
+/// A reward-learning run's folder name without its seed: `darl-i100-eta0-s2` →
+/// `darl-i100-eta0`.
+fn learn_key(name: &str) -> String {
+    match name.rsplit_once("-s") {
+        Some((head, seed)) if !seed.is_empty() && seed.bytes().all(|b| b.is_ascii_digit()) => {
+            head.to_string()
+        }
+        _ => name.to_string(),
+    }
+}
+
 /// `<method>-s<seed>.json` → method.
 fn method_of(path: &Path) -> Option<String> {
     let stem = path.file_stem()?.to_str()?;
@@ -400,6 +419,13 @@ fn read_json<T: for<'de> serde::Deserialize<'de>>(path: &Path) -> Result<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn learning_runs_are_keyed_by_their_settings_not_their_seed() {
+        assert_eq!(learn_key("darl-i100-eta0.1464-s2"), "darl-i100-eta0.1464");
+        assert_eq!(learn_key("gail-i20-s0"), "gail-i20");
+        assert_eq!(learn_key("odd-name"), "odd-name");
+    }
 
     #[test]
     fn run_file_names_give_their_method() {

@@ -176,25 +176,36 @@ pub struct RcCell {
 pub struct Claim {
     /// The claim.
     pub claim: String,
-    /// The paper's count, as `(holds, of)`.
-    pub paper: (usize, usize),
-    /// Ours, over the rows with the numbers it needs.
+    /// The paper's count, as `(holds, of)` (None where the paper gives none for it).
+    pub paper: Option<(usize, usize)>,
+    /// What the paper's count stands on, where it differs from ours.
+    pub paper_note: String,
+    /// Ours, over the complete rows: every method there with every seed.
     pub ours: (usize, usize),
     /// The rows and their figures.
     pub detail: String,
+    /// Rows not counted yet (a method or seed missing).
+    pub incomplete: Vec<String>,
 }
 
 impl Claim {
-    /// `- <claim>: the paper 15 of 16, ours 3 of 4 (<detail>).`
+    /// `- <claim>: the paper 15 of 16 (<note>), ours 3 of 4 (<detail>); not counted yet: ...`
     fn line(&self) -> String {
+        let paper = match (self.paper, self.paper_note.is_empty()) {
+            (Some((k, n)), true) => format!("the paper {k} of {n}"),
+            (Some((k, n)), false) => format!("the paper {k} of {n} ({})", self.paper_note),
+            (None, _) => format!("the paper gives no count ({})", self.paper_note),
+        };
         let ours = match self.ours {
-            (_, 0) => "ours not measured yet".into(),
+            (_, 0) => "ours: no complete row yet".into(),
             (k, n) => format!("ours {k} of {n} ({})", self.detail),
         };
-        format!(
-            "- {}: the paper {} of {}, {ours}.\n",
-            self.claim, self.paper.0, self.paper.1
-        )
+        let rest = if self.incomplete.is_empty() {
+            String::new()
+        } else {
+            format!("; not counted yet: {}", self.incomplete.join(", "))
+        };
+        format!("- {}: {paper}, {ours}{rest}.\n", self.claim)
     }
 }
 
@@ -223,7 +234,7 @@ fn rc_table(campaign: &Campaign, c: &Comparison, command: &str) -> Result<RcTabl
             });
         }
     }
-    let claims = rc_claims(&methods, &rows);
+    let claims = rc_claims(&methods, &rows, c.seeds);
     let mut learning = Vec::new();
     for &task in &c.tasks {
         let Some(p) = c.perturbs.first() else { break };
@@ -285,50 +296,83 @@ fn learn_row(cfg: &CompareConfig, commit_set: &mut BTreeSet<String>) -> Result<L
     })
 }
 
-fn rc_claims(methods: &[String], rows: &[RcRow]) -> Vec<Claim> {
+/// `(mean of the others' best, its name)` among `cells` but for index `skip`.
+fn best_other<'a>(
+    names: &'a [String],
+    values: &[Option<f64>],
+    skip: usize,
+) -> Option<(&'a str, f64)> {
+    names
+        .iter()
+        .zip(values)
+        .enumerate()
+        .filter(|(i, _)| *i != skip)
+        .filter_map(|(_, (m, v))| Some((m.as_str(), (*v)?)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+fn rc_claims(methods: &[String], rows: &[RcRow], seeds: u64) -> Vec<Claim> {
     let Some(d) = methods.iter().position(|m| m == "darl") else {
         return Vec::new();
     };
     let (mut at_least, mut best) = ((0, 0, Vec::new()), (0, 0, Vec::new()));
+    let (mut paper_at_least, mut paper_best, mut paper_rows) = (0, 0, 0);
+    let mut incomplete = Vec::new();
     for r in rows {
-        let Some(darl) = &r.cells[d].ours else {
+        let complete = r
+            .cells
+            .iter()
+            .all(|c| c.ours.as_ref().is_some_and(|o| o.seeds as u64 >= seeds));
+        if !complete {
+            incomplete.push(r.task.clone());
             continue;
-        };
+        }
+        let ours: Vec<Option<f64>> = r
+            .cells
+            .iter()
+            .map(|c| c.ours.as_ref().map(|o| o.mean))
+            .collect();
+        let darl = ours[d].unwrap_or(f64::NAN);
         at_least.1 += 1;
-        if darl.mean >= paper::TABLE1_DARL_MIN_RC {
+        if darl >= paper::TABLE1_DARL_MIN_RC {
             at_least.0 += 1;
         }
-        at_least.2.push(format!("{} {:.2}", r.task, darl.mean));
-        let others: Vec<(&String, f64)> = methods
-            .iter()
-            .zip(&r.cells)
-            .filter_map(|(m, c)| Some((m, c.ours.as_ref()?.mean)))
-            .filter(|(m, _)| *m != "darl")
-            .collect();
-        if let Some((m, top)) = others.iter().copied().max_by(|a, b| a.1.total_cmp(&b.1)) {
+        at_least.2.push(format!("{} {darl:.2}", r.task));
+        if let Some((m, top)) = best_other(methods, &ours, d) {
             best.1 += 1;
-            if darl.mean > top {
+            if darl > top {
                 best.0 += 1;
                 best.2.push(format!("{} yes (next {m} {top:.2})", r.task));
             } else {
                 best.2
-                    .push(format!("{} no ({m} {top:.2} ≥ {:.2})", r.task, darl.mean));
+                    .push(format!("{} no ({m} {top:.2} ≥ {darl:.2})", r.task));
             }
         }
+        // The paper's count over the same robots.
+        let theirs: Vec<Option<f64>> = r.cells.iter().map(|c| c.paper.map(|p| p.0)).collect();
+        if let Some(pd) = theirs[d] {
+            paper_rows += 1;
+            paper_at_least += (pd >= paper::TABLE1_DARL_MIN_RC) as usize;
+            paper_best += best_other(methods, &theirs, d).is_none_or(|(_, t)| pd > t) as usize;
+        }
     }
+    let note = "on the same robots".to_string();
     vec![
         Claim {
             claim: format!("DARL's RC is at least {:.2}", paper::TABLE1_DARL_MIN_RC),
-            paper: (5, 5),
+            paper: Some((paper_at_least, paper_rows)),
+            paper_note: note.clone(),
             ours: (at_least.0, at_least.1),
             detail: at_least.2.join(", "),
+            incomplete: incomplete.clone(),
         },
         Claim {
             claim: "DARL's RC is above every other method's".into(),
-            // Hopper: VAIL ties DARL at 0.94.
-            paper: (4, 5),
+            paper: Some((paper_best, paper_rows)),
+            paper_note: note,
             ours: (best.0, best.1),
             detail: best.2.join("; "),
+            incomplete,
         },
     ]
 }
@@ -337,7 +381,7 @@ impl RcTable {
     fn markdown(&self) -> String {
         let mut t = format!(
             "# Reward consistency in {} transfer (the paper's Table 1)\n\n\
-             Comparison `{}`: reward learning under the paper's protocol (100 iterations of \
+             Comparison `{}`: reward learning under the paper's protocol (its iterations of \
              Algorithm 2, each method its own g_steps), then a fresh PPO policy for B = {} rounds \
              of 10,000 samples in the 20 perturbed envs. RC (Eq. 12) ± standard error over seeds, \
              the paper's MuJoCo value in brackets; the best of a row in bold; a cell with fewer \
@@ -506,13 +550,13 @@ fn return_grid(campaign: &Campaign, c: &Comparison, command: &str) -> Result<Ret
                         } else {
                             1.0
                         },
-                        normalized_se: v.return_se.map(|se| se / span),
+                        normalized_se: v.return_se.map(|se| se / span).filter(|_| hi > lo),
                     })
                     .collect(),
             });
         }
     }
-    let claims = grid_claims(&tasks);
+    let claims = grid_claims(&tasks, &methods, c.seeds);
     Ok(ReturnGrid {
         comparison: c.name.clone(),
         transfer_rounds: c.transfer_rounds,
@@ -526,7 +570,7 @@ fn return_grid(campaign: &Campaign, c: &Comparison, command: &str) -> Result<Ret
     })
 }
 
-fn grid_claims(tasks: &[GridTask]) -> Vec<Claim> {
+fn grid_claims(tasks: &[GridTask], methods: &[String], seeds: u64) -> Vec<Claim> {
     let get = |t: &GridTask, m: &str| t.methods.iter().find(|c| c.method == m).cloned();
     // (holds, of, detail) per claim.
     let mut best_learned = (0, 0, Vec::new());
@@ -534,9 +578,16 @@ fn grid_claims(tasks: &[GridTask]) -> Vec<Claim> {
     let mut best_transfer = (0, 0, Vec::new());
     let mut above_tp = (0, 0, Vec::new());
     let mut above_tp_2se = (0, 0, Vec::new());
+    let mut incomplete = Vec::new();
     for t in tasks {
-        let Some(d) = get(t, "darl") else { continue };
         let name = format!("{} {}", t.task, t.perturb);
+        let complete = methods
+            .iter()
+            .all(|m| get(t, m).is_some_and(|c| c.ret.seeds as u64 >= seeds));
+        let Some(d) = get(t, "darl").filter(|_| complete) else {
+            incomplete.push(name);
+            continue;
+        };
         let rivals = |with_tp: bool| -> Option<GridCell> {
             t.methods
                 .iter()
@@ -582,45 +633,54 @@ fn grid_claims(tasks: &[GridTask]) -> Vec<Claim> {
             }
         }
     }
-    let claim = |claim: &str, paper: (usize, usize), acc: (usize, usize, Vec<String>)| Claim {
+    let rivals_note = "against more rivals than ours: f-IRL, MCE-IRL and IQ-Learn too";
+    let claim = |claim: &str,
+                 paper: Option<(usize, usize)>,
+                 note: &str,
+                 acc: (usize, usize, Vec<String>)| Claim {
         claim: claim.into(),
         paper,
+        paper_note: note.into(),
         ours: (acc.0, acc.1),
         detail: if acc.2.is_empty() {
             "everywhere".into()
         } else {
             format!("not in {}", acc.2.join("; "))
         },
+        incomplete: incomplete.clone(),
     };
     vec![
         claim(
             "DARL is the best learned reward (final true return)",
-            paper::FIG3_DARL_BEST,
+            Some(paper::FIG3_DARL_BEST),
+            "stated for the next line's claim, against more rivals than ours: f-IRL, MCE-IRL \
+             and IQ-Learn too",
             best_learned,
         ),
         claim(
             "DARL has the highest return but for the oracle's (the transferred policy included)",
-            paper::FIG3_DARL_BEST,
+            Some(paper::FIG3_DARL_BEST),
+            rivals_note,
             best_all,
         ),
         claim(
             "the same, in the tasks with a dynamics change",
-            paper::FIG3_DARL_BEST_UNDER_TRANSFER,
+            Some(paper::FIG3_DARL_BEST_UNDER_TRANSFER),
+            rivals_note,
             best_transfer,
         ),
         claim(
             "DARL is above the transferred policy",
-            paper::FIG3_DARL_ABOVE_TRANSFERRED,
+            None,
+            "it counts the significant cases only: next line",
             above_tp,
         ),
-        Claim {
-            detail: "our stand-in for the paper's significance test".into(),
-            ..claim(
-                "DARL is above the transferred policy by more than two combined standard errors",
-                paper::FIG3_DARL_ABOVE_TRANSFERRED,
-                above_tp_2se,
-            )
-        },
+        claim(
+            "DARL is above the transferred policy by more than two combined standard errors",
+            Some(paper::FIG3_DARL_ABOVE_TRANSFERRED),
+            "by its significance test; two standard errors are our stand-in",
+            above_tp_2se,
+        ),
     ]
 }
 
@@ -676,10 +736,14 @@ impl ReturnGrid {
              Comparison `{}`: the fresh policy's final deterministic true return in the 20 \
              perturbed envs after B = {} PPO rounds of 10,000 samples, mean ± standard error over \
              seeds; in brackets, normalized over the methods shown (best 1, worst 0, as the \
-             paper). ![grid]({}.png)\n\n| task | {} |\n|---|{}\n",
+             paper).{}\n\n| task | {} |\n|---|{}\n",
             self.comparison,
             self.transfer_rounds,
-            self.comparison,
+            if self.tasks.iter().any(|t| !t.methods.is_empty()) {
+                format!(" ![grid]({}.png)", self.comparison)
+            } else {
+                String::new()
+            },
             self.methods.join(" | "),
             "---|".repeat(self.methods.len())
         );
@@ -852,12 +916,25 @@ mod tests {
                 cell(TRANSFERRED, tp, 10.0),
             ],
         };
+        let mut partial = task("gravity+dof_damping", 5000.0, 0.0, 0.0);
+        partial.methods.retain(|c| c.method != "gail");
         let tasks = [
             task("none", 1000.0, 900.0, 1100.0),
             task("gravity", 1000.0, 1200.0, 100.0),
             task("dof_damping", 1000.0, 900.0, 990.0),
+            partial,
         ];
-        let c = grid_claims(&tasks);
+        let methods: Vec<String> = ["darl", "gail", ORACLE, TRANSFERRED]
+            .map(String::from)
+            .to_vec();
+        let c = grid_claims(&tasks, &methods, 3);
+        // The task without gail is not counted, and says so.
+        assert!(
+            c.iter()
+                .all(|c| c.incomplete == ["hopper gravity+dof_damping"]),
+            "{c:?}"
+        );
+        assert_eq!(c[3].paper, None);
         assert_eq!(c[0].ours, (2, 3), "best learned: {:?}", c[0]);
         assert_eq!(c[1].ours, (1, 3), "best but the oracle: {:?}", c[1]);
         assert_eq!(c[2].ours, (1, 2), "under transfer: {:?}", c[2]);
@@ -896,9 +973,23 @@ mod tests {
                 },
             ],
         };
-        let c = rc_claims(&methods, &[row("hopper", 0.95, 0.96), row("ant", 0.5, 0.4)]);
-        assert_eq!(c[0].ours, (1, 2));
-        assert_eq!(c[1].ours, (1, 2));
+        let mut with_paper = row("walker2d", 0.95, 0.9);
+        with_paper.cells[0].paper = Some((0.94, 0.01));
+        with_paper.cells[1].paper = Some((0.86, 0.02));
+        let mut partial = row("halfcheetah", 0.99, 0.1);
+        partial.cells[1].ours = None;
+        let rows = [
+            row("hopper", 0.95, 0.96),
+            row("ant", 0.5, 0.4),
+            with_paper,
+            partial,
+        ];
+        let c = rc_claims(&methods, &rows, 1);
+        assert_eq!(c[0].ours, (2, 3));
+        assert_eq!(c[1].ours, (2, 3));
+        assert_eq!(c[0].incomplete, ["halfcheetah"]);
+        // The paper's count stands on the complete rows it has values for: walker2d.
+        assert_eq!((c[0].paper, c[1].paper), (Some((1, 1)), Some((1, 1))));
         assert!(
             c[1].detail.contains("hopper no (vail 0.96"),
             "{}",

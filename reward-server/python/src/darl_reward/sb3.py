@@ -75,11 +75,12 @@ class DarlRewardRollout(VecEnvWrapper):
     The wrapper records each step's state and action and hands SB3 a reward of 0; its
     :meth:`callback`, passed to ``learn()``, queries the whole rollout when SB3 ends
     it, divides the rewards by the running standard deviation of their discounted
-    return (as DARL-rs's PPO, and VecNormalize, do), adds them to the rollout buffer
+    return (as DARL-rs's PPO does, updated once per rollout), adds them to the rollout buffer
     (which already holds SB3's bootstrap of truncated episodes) and recomputes the
     returns and advantages. Put it below any ``VecNormalize``, with
     ``norm_reward=False``. ``episodes`` collects each finished episode's length, true
-    return and return under the served (unscaled) reward. With ``client=None`` the
+    return and return under the served (unscaled) reward; ``rounds`` their sums per
+    rollout, for reward consistency as DARL-rs computes it. With ``client=None`` the
     env's own reward goes through the same path (the oracle of a comparison, scaled
     exactly as the served rewards are).
     """
@@ -99,10 +100,21 @@ class DarlRewardRollout(VecEnvWrapper):
         self._actions: Optional[np.ndarray] = None
         self._pairs: List[tuple] = []  # per step: (states [n, od], actions [n, ad], true [n], dones [n])
         self.queries = 0
+        #: Every finished episode: env steps when it ended, length, true and served return.
         self.episodes: List[dict] = []
-        self._true_sum, self._hat_sum, self._len = np.zeros(n), np.zeros(n), np.zeros(n, dtype=int)
-        self._ret, self._ret_count, self._ret_mean, self._ret_m2 = np.zeros(n), 0, 0.0, 0.0
+        #: Per rollout, its finished episodes' sums (``consistency.rs``'s round returns):
+        #: env_steps, episodes, length_sum, true_return_sum, learned_return_sum.
+        self.rounds: List[dict] = []
+        # The discounted return's running statistics: DARL-rs's RunningNorm (mean 0,
+        # variance 1, a prior count of 1e-4), updated once per rollout.
+        self._ret = np.zeros(n)
+        self._ret_count, self._ret_mean, self._ret_var = 1e-4, 0.0, 1.0
         self.steps = 0
+        self._clear_episodes()
+
+    def _clear_episodes(self) -> None:
+        n = self.num_envs
+        self._true_sum, self._hat_sum, self._len = np.zeros(n), np.zeros(n), np.zeros(n, dtype=int)
 
     def _states(self, obs: Any) -> np.ndarray:
         o = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
@@ -111,6 +123,9 @@ class DarlRewardRollout(VecEnvWrapper):
     def reset(self) -> Any:
         obs = self.venv.reset()
         self._obs = self._states(obs)
+        # A reset ends every episode in progress: none is carried over into the next.
+        self._clear_episodes()
+        self._ret[:] = 0.0
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -133,19 +148,22 @@ class DarlRewardRollout(VecEnvWrapper):
         return obs, np.zeros(self.num_envs, dtype=np.float32), dones, out
 
     def _scale(self, rewards: np.ndarray, dones: np.ndarray, gamma: float) -> np.ndarray:
-        """``rewards [T, n]`` divided by the running std of the discounted return."""
-        out = np.empty_like(rewards)
+        """``rewards [T, n]`` over the std of the discounted return, as DARL-rs's PPO
+        (``learner/src/ppo.rs``, ``RewardScaler``): the rollout's discounted returns
+        first update the running statistics, then the whole rollout is divided by one
+        std."""
+        rets = np.empty_like(rewards)
         for t in range(rewards.shape[0]):
             self._ret = self._ret * gamma + rewards[t]
-            for x in self._ret:  # Welford over every env's return
-                self._ret_count += 1
-                d = x - self._ret_mean
-                self._ret_mean += d / self._ret_count
-                self._ret_m2 += d * (x - self._ret_mean)
-            var = self._ret_m2 / self._ret_count if self._ret_count > 1 else 1.0
-            out[t] = rewards[t] / np.sqrt(var + 1e-8)
+            rets[t] = self._ret
             self._ret[dones[t]] = 0.0
-        return out
+        n = rets.size
+        bm, bv = float(rets.mean()), float(rets.var())
+        delta, tot = bm - self._ret_mean, self._ret_count + n
+        self._ret_mean += delta * n / tot
+        m2 = self._ret_var * self._ret_count + bv * n + delta * delta * self._ret_count * n / tot
+        self._ret_var, self._ret_count = m2 / tot, tot
+        return rewards / np.sqrt(self._ret_var + 1e-8)
 
     def relabel(self, rollout_buffer: Any, last_values: Any, last_dones: Any, gamma: float) -> np.ndarray:
         """Serves the rollout recorded since the last call in one query and writes it
@@ -171,6 +189,7 @@ class DarlRewardRollout(VecEnvWrapper):
             )
         rollout_buffer.rewards += self._scale(served, dones, gamma).astype(rollout_buffer.rewards.dtype)
         rollout_buffer.compute_returns_and_advantage(last_values=last_values, dones=last_dones)
+        first = len(self.episodes)
         for k in range(t):
             self._true_sum += true[k]
             self._hat_sum += served[k]
@@ -181,6 +200,14 @@ class DarlRewardRollout(VecEnvWrapper):
                                       "learned_return": float(self._hat_sum[i])})
                 self._true_sum[i] = self._hat_sum[i] = 0.0
                 self._len[i] = 0
+        done_now = self.episodes[first:]
+        self.rounds.append({
+            "env_steps": self.steps,
+            "episodes": len(done_now),
+            "length_sum": sum(e["length"] for e in done_now),
+            "true_return_sum": sum(e["true_return"] for e in done_now),
+            "learned_return_sum": sum(e["learned_return"] for e in done_now),
+        })
         return served
 
     def callback(self) -> "BaseCallback":

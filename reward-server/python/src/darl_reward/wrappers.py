@@ -109,9 +109,18 @@ class DarlRewardVecWrapper(gym.vector.VectorWrapper):
         return o if self.obs_fn is None else np.asarray(self.obs_fn(o), dtype=np.float32)
 
     def reset(self, **kwargs: Any) -> Tuple[Any, Dict[str, Any]]:
+        # Read before resetting: Gymnasium's vector envs pop it from the options.
+        mask = (kwargs.get("options") or {}).get("reset_mask")
         obs, info = self.env.reset(**kwargs)
-        self._obs = self._states(obs)
-        self._resetting[:] = False
+        states = self._states(obs)
+        if mask is None or self._obs is None:
+            self._obs = states
+            self._resetting[:] = False
+        else:
+            # A partial reset: only the masked envs start afresh.
+            m = np.asarray(mask, dtype=bool)
+            self._obs[m] = states[m]
+            self._resetting[m] = False
         return obs, info
 
     def step(self, actions: Any) -> Tuple[Any, Any, Any, Any, Dict[str, Any]]:
