@@ -319,6 +319,13 @@ fn rc_claims(methods: &[String], rows: &[RcRow], seeds: u64) -> Vec<Claim> {
     let (mut paper_at_least, mut paper_best, mut paper_rows) = (0, 0, 0);
     let mut incomplete = Vec::new();
     for r in rows {
+        // The paper's count over the robots of the table.
+        let theirs: Vec<Option<f64>> = r.cells.iter().map(|c| c.paper.map(|p| p.0)).collect();
+        if let Some(pd) = theirs[d] {
+            paper_rows += 1;
+            paper_at_least += (pd >= paper::TABLE1_DARL_MIN_RC) as usize;
+            paper_best += best_other(methods, &theirs, d).is_none_or(|(_, t)| pd > t) as usize;
+        }
         let complete = r
             .cells
             .iter()
@@ -348,15 +355,8 @@ fn rc_claims(methods: &[String], rows: &[RcRow], seeds: u64) -> Vec<Claim> {
                     .push(format!("{} no ({m} {top:.2} ≥ {darl:.2})", r.task));
             }
         }
-        // The paper's count over the same robots.
-        let theirs: Vec<Option<f64>> = r.cells.iter().map(|c| c.paper.map(|p| p.0)).collect();
-        if let Some(pd) = theirs[d] {
-            paper_rows += 1;
-            paper_at_least += (pd >= paper::TABLE1_DARL_MIN_RC) as usize;
-            paper_best += best_other(methods, &theirs, d).is_none_or(|(_, t)| pd > t) as usize;
-        }
     }
-    let note = "on the same robots".to_string();
+    let note = "on the robots of this table".to_string();
     vec![
         Claim {
             claim: format!("DARL's RC is at least {:.2}", paper::TABLE1_DARL_MIN_RC),
@@ -988,7 +988,7 @@ mod tests {
         assert_eq!(c[0].ours, (2, 3));
         assert_eq!(c[1].ours, (2, 3));
         assert_eq!(c[0].incomplete, ["halfcheetah"]);
-        // The paper's count stands on the complete rows it has values for: walker2d.
+        // The paper's count stands on the rows it has values for: walker2d.
         assert_eq!((c[0].paper, c[1].paper), (Some((1, 1)), Some((1, 1))));
         assert!(
             c[1].detail.contains("hopper no (vail 0.96"),
