@@ -490,16 +490,7 @@ pub fn pipeline(
     let t0 = Instant::now();
     crate::launch::run(&topo, out, crate::launch::RunOptions::default())?;
     let bus_run_seconds = t0.elapsed().as_secs_f64();
-    let text = std::fs::read_to_string(out.join("metrics.jsonl"))?;
-    let rows: Vec<serde_json::Value> = text
-        .lines()
-        .filter_map(|l| serde_json::from_str(l).ok())
-        .collect();
-    anyhow::ensure!(
-        rows.len() == rounds as usize,
-        "the bus run logged {} of {rounds} rounds",
-        rows.len()
-    );
+    let rows = round_metrics(out, rounds)?;
     let (mut secs, mut bus) = (0.0, 0.0);
     for r in &rows[1..] {
         println!(
@@ -521,6 +512,24 @@ pub fn pipeline(
         ratio_to_in_process: sps / in_sps,
         bus_run_seconds,
     })
+}
+
+/// The learner's metrics lines of the bus run in `out`, one per round; an error
+/// unless there are `rounds` of them.
+fn round_metrics(out: &std::path::Path, rounds: u32) -> Result<Vec<serde_json::Value>> {
+    let path = out.join("metrics.jsonl");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+    let rows: Vec<serde_json::Value> = text
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    anyhow::ensure!(
+        rows.len() == rounds as usize,
+        "the bus run logged {} of {rounds} rounds",
+        rows.len()
+    );
+    Ok(rows)
 }
 
 /// The JSON line `bench pipeline --reward` prints last: where a transfer round's
@@ -585,16 +594,7 @@ pub fn transfer_round(
             .map_err(|e| anyhow::anyhow!("clearing {}: {e}", out.display()))?;
     }
     crate::launch::run(&topo, out, crate::launch::RunOptions::default())?;
-    let text = std::fs::read_to_string(out.join("metrics.jsonl"))?;
-    let rows: Vec<serde_json::Value> = text
-        .lines()
-        .filter_map(|l| serde_json::from_str(l).ok())
-        .collect();
-    anyhow::ensure!(
-        rows.len() == rounds as usize,
-        "the bus run logged {} of {rounds} rounds",
-        rows.len()
-    );
+    let rows = round_metrics(out, rounds)?;
     let f = |r: &serde_json::Value, k: &str| r[k].as_f64().unwrap_or(f64::NAN);
     let (mut round, mut gather, mut bus, mut query, mut ppo) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for r in &rows[1..] {

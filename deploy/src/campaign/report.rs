@@ -107,6 +107,14 @@ impl Cell {
     }
 }
 
+/// The last line of a report: the commits behind its runs and the command.
+fn footer(commits: &[String], command: &str) -> String {
+    format!(
+        "\nCommits of the runs: {}. Report: `{command}`.\n",
+        commits.join(", ")
+    )
+}
+
 /// ` (1 seed)`, ` (2 seeds)`: a cell with fewer seeds than asked for.
 fn seeds_note(n: usize) -> String {
     format!(" ({n} seed{})", if n == 1 { "" } else { "s" })
@@ -459,12 +467,7 @@ impl RcTable {
                 cells.join(" | ")
             );
         }
-        t += &format!(
-            "\nCommits of the runs: {}. Report: `{}`.\n",
-            self.commits.join(", "),
-            self.command
-        );
-        t
+        t + &footer(&self.commits, &self.command)
     }
 }
 
@@ -768,12 +771,7 @@ impl ReturnGrid {
         for c in &self.claims {
             t += &c.line();
         }
-        t += &format!(
-            "\nCommits of the runs: {}. Report: `{}`.\n",
-            self.commits.join(", "),
-            self.command
-        );
-        t
+        t + &footer(&self.commits, &self.command)
     }
 }
 

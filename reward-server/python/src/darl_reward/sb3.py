@@ -20,14 +20,11 @@ if TYPE_CHECKING:
     from stable_baselines3.common.callbacks import BaseCallback
 
 
-class DarlRewardSb3VecWrapper(VecEnvWrapper):
-    """Replaces an SB3 ``VecEnv``'s rewards by the served ``r̂(s, a)`` of each env's
-    state before the step and its action; ``info["true_reward"]`` keeps the env's
-    reward and ``info["learned_reward"]`` the served one (the agent may see it
-    normalized further up). SB3 resets a finished env within the same step, so every step has a
-    pair: the state before it is known, even when the episode ends there."""
+class _Pairs(VecEnvWrapper):
+    """What both wrappers share: each env's state (through ``obs_fn``) before the
+    step, and the actions given to it."""
 
-    def __init__(self, venv: VecEnv, client: RewardClient, obs_fn: Optional[ObsFn] = None):
+    def __init__(self, venv: VecEnv, client: Optional[RewardClient], obs_fn: Optional[ObsFn]):
         super().__init__(venv)
         self.client = client
         self.obs_fn = obs_fn
@@ -51,6 +48,18 @@ class DarlRewardSb3VecWrapper(VecEnvWrapper):
         self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
         self.venv.step_async(actions)
 
+
+class DarlRewardSb3VecWrapper(_Pairs):
+    """Replaces an SB3 ``VecEnv``'s rewards by the served ``r̂(s, a)`` of each env's
+    state before the step and its action; ``info["true_reward"]`` keeps the env's
+    reward and ``info["learned_reward"]`` the served one (the agent may see it
+    normalized further up). SB3 resets a finished env within the same step, so every step has a
+    pair: the state before it is known, even when the episode ends there."""
+
+    def __init__(self, venv: VecEnv, client: RewardClient, obs_fn: Optional[ObsFn] = None):
+        super().__init__(venv, client, obs_fn)
+        self.client: RewardClient = client
+
     def step_wait(self) -> Any:
         if self._obs is None or self._actions is None:
             raise RewardError("step() before reset()")
@@ -66,7 +75,7 @@ class DarlRewardSb3VecWrapper(VecEnvWrapper):
         return obs, served.astype(np.float32), dones, out
 
 
-class DarlRewardRollout(VecEnvWrapper):
+class DarlRewardRollout(_Pairs):
     """The served reward for SB3's on-policy algorithms (PPO, A2C), **one batched query
     per rollout** instead of one per step: a 100-member ensemble costs about the same
     for 8 pairs as for 2,000 (its weights are read once per query), so this is the way
@@ -88,16 +97,8 @@ class DarlRewardRollout(VecEnvWrapper):
     def __init__(
         self, venv: VecEnv, client: Optional[RewardClient], obs_fn: Optional[ObsFn] = None
     ):
-        super().__init__(venv)
-        self.client = client
-        self.obs_fn = obs_fn
-        shape = venv.observation_space.shape
-        if shape is None or len(shape) != 1:
-            raise RewardError(f"the observation space must be a 1-D Box, not {venv.observation_space}")
-        self.obs_dim = int(shape[0])
+        super().__init__(venv, client, obs_fn)
         n = self.num_envs
-        self._obs: Optional[np.ndarray] = None
-        self._actions: Optional[np.ndarray] = None
         self._pairs: List[tuple] = []  # per step: (states [n, od], actions [n, ad], true [n], dones [n])
         self.queries = 0
         #: Every finished episode: env steps when it ended, length, true and served return.
@@ -116,21 +117,12 @@ class DarlRewardRollout(VecEnvWrapper):
         n = self.num_envs
         self._true_sum, self._hat_sum, self._len = np.zeros(n), np.zeros(n), np.zeros(n, dtype=int)
 
-    def _states(self, obs: Any) -> np.ndarray:
-        o = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
-        return o if self.obs_fn is None else np.asarray(self.obs_fn(o), dtype=np.float32)
-
     def reset(self) -> Any:
-        obs = self.venv.reset()
-        self._obs = self._states(obs)
+        obs = super().reset()
         # A reset ends every episode in progress: none is carried over into the next.
         self._clear_episodes()
         self._ret[:] = 0.0
         return obs
-
-    def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
-        self.venv.step_async(actions)
 
     def step_wait(self) -> Any:
         if self._obs is None or self._actions is None:
