@@ -48,7 +48,14 @@ pub struct PpoConfig {
     pub normalize_reward: bool,
     /// Threads of an update: 2 runs the policy and the value epochs side by side, 1
     /// one after the other (the same numbers either way: each has its own seed).
+    /// How to run, not what to learn: never serialized, so checkpoints and policy
+    /// files made before it existed still load (their bincode layout is unchanged).
+    #[serde(skip, default = "two_threads")]
     pub update_threads: usize,
+}
+
+fn two_threads() -> usize {
+    2
 }
 
 impl Default for PpoConfig {
@@ -564,6 +571,18 @@ mod tests {
             sc.grads = vec![0.0; val.n_params()];
             value_loss_and_grad(&val, &mut sc) as f64
         });
+    }
+
+    #[test]
+    fn update_threads_is_not_part_of_the_serialized_config() {
+        let c = PpoConfig {
+            update_threads: 1,
+            ..PpoConfig::default()
+        };
+        let text = serde_json::to_string(&c).expect("json");
+        assert!(!text.contains("update_threads"), "{text}");
+        let back: PpoConfig = serde_json::from_str(&text).expect("back");
+        assert_eq!(back.update_threads, 2, "read back: the default");
     }
 
     #[test]
