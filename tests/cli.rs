@@ -587,6 +587,24 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     );
     assert_eq!(stamp(&res.join("runs/darl-s0.json")), before);
     assert!(!err.contains("seed 0"), "seed 0 was run again: {err}");
+    // A run whose checkpoints no longer load (an older binary's, say) starts over
+    // instead of stopping the comparison.
+    std::fs::remove_file(res.join("runs/oracle-s1.json")).expect("remove");
+    // The last round's checkpoints go (a finished run is not resumed), the earlier
+    // ones are spoiled: their names say "resume from round 7", their contents fail.
+    let ckpts = runs.join("oracle-s1/checkpoints");
+    for e in std::fs::read_dir(&ckpts).expect("checkpoints") {
+        let path = e.expect("entry").path();
+        if path.to_string_lossy().contains("-000008") {
+            std::fs::remove_file(&path).expect("remove");
+        } else {
+            std::fs::write(&path, b"not a checkpoint").expect("spoil");
+        }
+    }
+    let (ok, _, err) = compare("2");
+    assert!(ok, "{err}");
+    assert!(err.contains("starting it afresh"), "{err}");
+    assert!(res.join("runs/oracle-s1.json").exists());
     // Another budget on the same result folder is refused, naming the file.
     let (ok, _, err) = compare_with("1", "equal-steps");
     assert!(!ok);

@@ -566,8 +566,22 @@ fn transfer(
     tc.samples_per_round = cfg.scale.samples_per_round();
     tc.window_steps = tc.samples_per_round as u64;
     let dir = cfg.runs_dir.join(format!("{method}-s{seed}"));
-    let report = crate::transfer::run(&tc, &dir, progress)
-        .with_context(|| format!("transfer run {method}, seed {seed}"))?;
+    let report = match crate::transfer::run(&tc, &dir, progress) {
+        Ok(r) => r,
+        // A checkpoint that no longer loads (say, made by an older binary) must not
+        // stop a campaign: the run starts over, and says so.
+        Err(e) if dir.join("checkpoints").exists() => {
+            eprintln!(
+                "transfer run {method}, seed {seed}: could not go on from its checkpoint ({e:#}); \
+                 starting it afresh"
+            );
+            std::fs::remove_dir_all(dir.join("checkpoints"))
+                .with_context(|| format!("deleting {}", dir.join("checkpoints").display()))?;
+            crate::transfer::run(&tc, &dir, progress)
+                .with_context(|| format!("transfer run {method}, seed {seed}"))?
+        }
+        Err(e) => return Err(e.context(format!("transfer run {method}, seed {seed}"))),
+    };
     if cfg.prune {
         prune_run_files(&dir, report.audit_ok)?;
     }

@@ -259,7 +259,8 @@ impl Campaign {
 
 /// Runs what is missing, seed by seed: seed 0 of every comparison (in file order),
 /// then seed 1, ...; `only` restricts it to the named comparisons. The plan block of
-/// `plan_in` is rewritten after every robot × setting.
+/// `plan_in` is rewritten after every robot × setting. A comparison that fails is
+/// reported and the rest go on; the result is then an error naming every failure.
 pub fn run(campaign: &Campaign, only: &[String], progress: bool, command: &str) -> Result<()> {
     for name in only {
         campaign.comparison(name)?;
@@ -272,6 +273,7 @@ pub fn run(campaign: &Campaign, only: &[String], progress: bool, command: &str) 
     let max_seeds = chosen.iter().map(|c| c.seeds).max().unwrap_or(0);
     let p = plan::Plan::of(&campaign.all_configs(command))?;
     eprint!("{}", p.text());
+    let mut failed = Vec::new();
     for n in 1..=max_seeds {
         for c in chosen.iter().filter(|c| c.seeds >= n) {
             for &task in &c.tasks {
@@ -287,8 +289,13 @@ pub fn run(campaign: &Campaign, only: &[String], progress: bool, command: &str) 
                         n - 1,
                         todo.len()
                     );
-                    crate::compare::run(&cfg, progress)
-                        .with_context(|| format!("{}: {task} {perturb}, seeds 0..{n}", c.name))?;
+                    // One failed comparison does not stop the others; the campaign
+                    // ends with the list of what failed.
+                    if let Err(e) = crate::compare::run(&cfg, progress) {
+                        let what = format!("{}: {task} {perturb}, seeds 0..{n}", c.name);
+                        eprintln!("campaign: {what} failed: {e:#}; going on with the rest");
+                        failed.push(format!("{what}: {e:#}"));
+                    }
                     if let Some(readme) = &campaign.plan_in {
                         plan::Plan::of(&campaign.all_configs(command))?.write_into(readme)?;
                     }
@@ -296,6 +303,12 @@ pub fn run(campaign: &Campaign, only: &[String], progress: bool, command: &str) 
             }
         }
     }
+    anyhow::ensure!(
+        failed.is_empty(),
+        "{} comparison(s) failed:\n{}",
+        failed.len(),
+        failed.join("\n")
+    );
     Ok(())
 }
 
