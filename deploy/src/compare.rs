@@ -618,15 +618,23 @@ fn transferred_policy(
 }
 
 /// Deletes a finished run's `checkpoints/` and, when its audit passed, its
-/// `run.mcap`; what the comparison reads (JSON, policy, ensemble, metrics) stays.
+/// recordings (`run.mcap`, and `run-from-<round>.mcap` of a resumed run); what the
+/// comparison reads (JSON, policy, ensemble, metrics) stays.
 pub fn prune_run_files(dir: &Path, audit_ok: Option<bool>) -> Result<()> {
     let ckpt = dir.join("checkpoints");
     if ckpt.exists() {
         std::fs::remove_dir_all(&ckpt).with_context(|| format!("deleting {}", ckpt.display()))?;
     }
-    let mcap = dir.join("run.mcap");
-    if audit_ok == Some(true) && mcap.exists() {
-        std::fs::remove_file(&mcap).with_context(|| format!("deleting {}", mcap.display()))?;
+    if audit_ok != Some(true) {
+        return Ok(());
+    }
+    // run.mcap, and run-from-<round>.mcap of each resumed part.
+    for e in std::fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))? {
+        let path = e?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if name.starts_with("run") && name.ends_with(".mcap") {
+            std::fs::remove_file(&path).with_context(|| format!("deleting {}", path.display()))?;
+        }
     }
     Ok(())
 }
