@@ -1,0 +1,381 @@
+//! The return grid (the paper's Fig. 3): per task, each method's final true return
+//! normalized over the methods shown (best 1, worst 0), as bars, and the counts of
+//! the paper's claims.
+
+use super::{Cell, Claim, commits, footer, seeds_note, summary};
+use crate::campaign::paper;
+use crate::campaign::{Campaign, Comparison};
+use crate::compare::{MethodSummary, ORACLE, TRANSFERRED};
+use crate::plot::{BarPanel, bar_grid};
+use anyhow::Result;
+use serde::Serialize;
+use std::collections::BTreeSet;
+use std::path::Path;
+
+/// The return grid of a comparison (the paper's Fig. 3).
+#[derive(Debug, Clone, Serialize)]
+pub struct ReturnGrid {
+    /// Comparison name.
+    pub comparison: String,
+    /// PPO rounds `B` of each fresh policy.
+    pub transfer_rounds: u32,
+    /// Seeds asked for.
+    pub seeds: u64,
+    /// Methods, in bar order (the learned rewards, the oracle, the transferred policy).
+    pub methods: Vec<String>,
+    /// One per robot and setting, robots in rows and settings in columns.
+    pub tasks: Vec<GridTask>,
+    /// Settings per robot (the grid's columns).
+    pub columns: usize,
+    /// The paper's counts, checked.
+    pub claims: Vec<Claim>,
+    /// Commits of the binaries that made the runs.
+    pub commits: Vec<String>,
+    /// The command that wrote the report.
+    pub command: String,
+}
+
+/// One transfer task of the grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct GridTask {
+    /// Robot task.
+    pub task: String,
+    /// Setting.
+    pub perturb: String,
+    /// Per method present: final true return ± se and its normalized value ± se.
+    pub methods: Vec<GridCell>,
+}
+
+/// One method's bar.
+#[derive(Debug, Clone, Serialize)]
+pub struct GridCell {
+    /// Method name.
+    pub method: String,
+    /// Final true return over seeds.
+    pub ret: Cell,
+    /// `ret` mapped so that the best method of the task is 1 and the worst 0.
+    pub normalized: f64,
+    /// Its standard error on the same scale.
+    pub normalized_se: Option<f64>,
+}
+
+pub(super) fn return_grid(
+    campaign: &Campaign,
+    c: &Comparison,
+    command: &str,
+) -> Result<ReturnGrid> {
+    let mut methods: Vec<String> = c.algos.iter().map(|a| a.name().to_string()).collect();
+    methods.extend([ORACLE.into(), TRANSFERRED.into()]);
+    let mut tasks = Vec::new();
+    let mut commit_set = BTreeSet::new();
+    for &task in &c.tasks {
+        for p in &c.perturbs {
+            let cfg = campaign.compare_config(c, task, p, c.seeds, command);
+            let s = summary(&cfg)?;
+            commits(&cfg, &mut commit_set)?;
+            let present: Vec<(&String, &MethodSummary)> = methods
+                .iter()
+                .filter_map(|m| s.methods.get(m).map(|v| (m, v)))
+                .collect();
+            let (lo, hi) = crate::transfer::range(present.iter().map(|(_, v)| v.return_mean));
+            let span = if hi > lo { hi - lo } else { 1.0 };
+            tasks.push(GridTask {
+                task: task.name().into(),
+                perturb: p.clone(),
+                methods: present
+                    .iter()
+                    .map(|(m, v)| GridCell {
+                        method: m.to_string(),
+                        ret: Cell {
+                            mean: v.return_mean,
+                            se: v.return_se,
+                            seeds: v.seeds.len(),
+                        },
+                        normalized: if hi > lo {
+                            (v.return_mean - lo) / span
+                        } else {
+                            1.0
+                        },
+                        normalized_se: v.return_se.map(|se| se / span).filter(|_| hi > lo),
+                    })
+                    .collect(),
+            });
+        }
+    }
+    let claims = grid_claims(&tasks, &methods, c.seeds);
+    Ok(ReturnGrid {
+        comparison: c.name.clone(),
+        transfer_rounds: c.transfer_rounds,
+        seeds: c.seeds,
+        methods,
+        columns: c.perturbs.len(),
+        tasks,
+        claims,
+        commits: commit_set.into_iter().collect(),
+        command: command.to_string(),
+    })
+}
+
+fn grid_claims(tasks: &[GridTask], methods: &[String], seeds: u64) -> Vec<Claim> {
+    let get = |t: &GridTask, m: &str| t.methods.iter().find(|c| c.method == m).cloned();
+    // (holds, of, detail) per claim.
+    let mut best_learned = (0, 0, Vec::new());
+    let mut best_all = (0, 0, Vec::new());
+    let mut best_transfer = (0, 0, Vec::new());
+    let mut above_tp = (0, 0, Vec::new());
+    let mut above_tp_2se = (0, 0, Vec::new());
+    let mut incomplete = Vec::new();
+    for t in tasks {
+        let name = format!("{} {}", t.task, t.perturb);
+        let complete = methods
+            .iter()
+            .all(|m| get(t, m).is_some_and(|c| c.ret.seeds as u64 >= seeds));
+        let Some(d) = get(t, "darl").filter(|_| complete) else {
+            incomplete.push(name);
+            continue;
+        };
+        let rivals = |with_tp: bool| -> Option<GridCell> {
+            t.methods
+                .iter()
+                .filter(|c| {
+                    c.method != "darl" && c.method != ORACLE && (with_tp || c.method != TRANSFERRED)
+                })
+                .max_by(|a, b| a.ret.mean.total_cmp(&b.ret.mean))
+                .cloned()
+        };
+        let tally = |acc: &mut (usize, usize, Vec<String>), top: Option<GridCell>| {
+            if let Some(top) = top {
+                acc.1 += 1;
+                if d.ret.mean > top.ret.mean {
+                    acc.0 += 1;
+                } else {
+                    acc.2.push(format!(
+                        "{name}: {} {:.0} ≥ {:.0}",
+                        top.method, top.ret.mean, d.ret.mean
+                    ));
+                }
+            }
+        };
+        tally(&mut best_learned, rivals(false));
+        tally(&mut best_all, rivals(true));
+        if t.perturb != "none" {
+            tally(&mut best_transfer, rivals(true));
+        }
+        if let Some(tp) = get(t, TRANSFERRED) {
+            above_tp.1 += 1;
+            above_tp_2se.1 += 1;
+            let gap = d.ret.mean - tp.ret.mean;
+            if gap > 0.0 {
+                above_tp.0 += 1;
+            } else {
+                above_tp
+                    .2
+                    .push(format!("{name}: {:.0} ≤ {:.0}", d.ret.mean, tp.ret.mean));
+            }
+            let se = (d.ret.se.unwrap_or(f64::INFINITY).powi(2) + tp.ret.se.unwrap_or(0.0).powi(2))
+                .sqrt();
+            if gap > 2.0 * se {
+                above_tp_2se.0 += 1;
+            }
+        }
+    }
+    let rivals_note = "against more rivals than ours: f-IRL, MCE-IRL and IQ-Learn too";
+    let claim = |claim: &str,
+                 paper: Option<(usize, usize)>,
+                 note: &str,
+                 acc: (usize, usize, Vec<String>)| Claim {
+        claim: claim.into(),
+        paper,
+        paper_note: note.into(),
+        ours: (acc.0, acc.1),
+        detail: if acc.2.is_empty() {
+            "everywhere".into()
+        } else {
+            format!("not in {}", acc.2.join("; "))
+        },
+        incomplete: incomplete.clone(),
+    };
+    vec![
+        claim(
+            "DARL is the best learned reward (final true return)",
+            Some(paper::FIG3_DARL_BEST),
+            "stated for the next line's claim, against more rivals than ours: f-IRL, MCE-IRL \
+             and IQ-Learn too",
+            best_learned,
+        ),
+        claim(
+            "DARL has the highest return but for the oracle's (the transferred policy included)",
+            Some(paper::FIG3_DARL_BEST),
+            rivals_note,
+            best_all,
+        ),
+        claim(
+            "the same, in the tasks with a dynamics change",
+            Some(paper::FIG3_DARL_BEST_UNDER_TRANSFER),
+            rivals_note,
+            best_transfer,
+        ),
+        claim(
+            "DARL is above the transferred policy",
+            None,
+            "it counts the significant cases only: next line",
+            above_tp,
+        ),
+        claim(
+            "DARL is above the transferred policy by more than two combined standard errors",
+            Some(paper::FIG3_DARL_ABOVE_TRANSFERRED),
+            "by its significance test; two standard errors are our stand-in",
+            above_tp_2se,
+        ),
+    ]
+}
+
+impl ReturnGrid {
+    pub(super) fn draw(&self, path: &Path) -> Result<()> {
+        let labels: Vec<&str> = self.methods.iter().map(String::as_str).collect();
+        let panels: Vec<BarPanel> = self
+            .tasks
+            .iter()
+            .map(|t| {
+                let bars: Vec<Option<(f64, f64)>> = self
+                    .methods
+                    .iter()
+                    .map(|m| {
+                        t.methods
+                            .iter()
+                            .find(|c| &c.method == m)
+                            .map(|c| (c.normalized, c.normalized_se.unwrap_or(0.0)))
+                    })
+                    .collect();
+                // The star: the best method but for the oracle, as the paper marks it.
+                let best = self
+                    .methods
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, m)| m.as_str() != ORACLE)
+                    .filter_map(|(i, _)| bars[i].map(|b| (i, b.0)))
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(i, _)| i);
+                BarPanel {
+                    title: format!("{} · {}", t.task, t.perturb),
+                    bars,
+                    starred: best.into_iter().collect(),
+                }
+            })
+            .collect();
+        bar_grid(
+            path,
+            &format!(
+                "Normalized final true return (best 1, worst 0) ± se, B = {}, {} seeds; * best but for the oracle",
+                self.transfer_rounds, self.seeds
+            ),
+            &labels,
+            &panels,
+            self.columns.max(1),
+            (-0.05, 1.25),
+        )
+    }
+
+    pub(super) fn markdown(&self) -> String {
+        let mut t = format!(
+            "# Final return in the transfer tasks (the paper's Fig. 3)\n\n\
+             Comparison `{}`: the fresh policy's final deterministic true return in the 20 \
+             perturbed envs after B = {} PPO rounds of 10,000 samples, mean ± standard error over \
+             seeds; in brackets, normalized over the methods shown (best 1, worst 0, as the \
+             paper).{}\n\n| task | {} |\n|---|{}\n",
+            self.comparison,
+            self.transfer_rounds,
+            if self.tasks.iter().any(|t| !t.methods.is_empty()) {
+                format!(" ![grid]({}.png)", self.comparison)
+            } else {
+                String::new()
+            },
+            self.methods.join(" | "),
+            "---|".repeat(self.methods.len())
+        );
+        for g in &self.tasks {
+            let cells: Vec<String> = self
+                .methods
+                .iter()
+                .map(|m| match g.methods.iter().find(|c| &c.method == m) {
+                    Some(c) => {
+                        let mut s = format!("{} [{:.2}]", c.ret.text(0), c.normalized);
+                        if c.ret.seeds as u64 != self.seeds {
+                            s += &seeds_note(c.ret.seeds);
+                        }
+                        s
+                    }
+                    None => "–".into(),
+                })
+                .collect();
+            t += &format!("| {} {} | {} |\n", g.task, g.perturb, cells.join(" | "));
+        }
+        t += "\nThe paper's counts, on our tasks:\n\n";
+        for c in &self.claims {
+            t += &c.line();
+        }
+        t + &footer(&self.commits, &self.command)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cell(method: &str, mean: f64, se: f64) -> GridCell {
+        GridCell {
+            method: method.into(),
+            ret: Cell {
+                mean,
+                se: Some(se),
+                seeds: 3,
+            },
+            normalized: 0.0,
+            normalized_se: None,
+        }
+    }
+
+    #[test]
+    fn grid_claims_count_the_tasks_where_darl_leads() {
+        let task = |perturb: &str, darl: f64, gail: f64, tp: f64| GridTask {
+            task: "hopper".into(),
+            perturb: perturb.into(),
+            methods: vec![
+                cell("darl", darl, 10.0),
+                cell("gail", gail, 10.0),
+                cell(ORACLE, 5000.0, 10.0),
+                cell(TRANSFERRED, tp, 10.0),
+            ],
+        };
+        let mut partial = task("gravity+dof_damping", 5000.0, 0.0, 0.0);
+        partial.methods.retain(|c| c.method != "gail");
+        let tasks = [
+            task("none", 1000.0, 900.0, 1100.0),
+            task("gravity", 1000.0, 1200.0, 100.0),
+            task("dof_damping", 1000.0, 900.0, 990.0),
+            partial,
+        ];
+        let methods: Vec<String> = ["darl", "gail", ORACLE, TRANSFERRED]
+            .map(String::from)
+            .to_vec();
+        let c = grid_claims(&tasks, &methods, 3);
+        // The task without gail is not counted, and says so.
+        assert!(
+            c.iter()
+                .all(|c| c.incomplete == ["hopper gravity+dof_damping"]),
+            "{c:?}"
+        );
+        assert_eq!(c[3].paper, None);
+        assert_eq!(c[0].ours, (2, 3), "best learned: {:?}", c[0]);
+        assert_eq!(c[1].ours, (1, 3), "best but the oracle: {:?}", c[1]);
+        assert_eq!(c[2].ours, (1, 2), "under transfer: {:?}", c[2]);
+        assert_eq!(c[3].ours, (2, 3), "above transferred: {:?}", c[3]);
+        // 1000 - 990 = 10 is under 2 × √200: only gravity's 900 counts.
+        assert_eq!(c[4].ours, (1, 3), "by 2 se: {:?}", c[4]);
+        assert!(
+            c[1].detail.contains("hopper none: transferred_policy 1100"),
+            "{}",
+            c[1].detail
+        );
+    }
+}

@@ -1,0 +1,165 @@
+//! The reports of a campaign, from the per-run JSON of its comparisons (each
+//! comparison's summaries are rewritten on the way): `<report_dir>/<name>.md` and
+//! `.json` for every comparison, plus `<name>.png` for a return grid.
+//!
+//! - `rc-table` (the paper's Table 1): RC ± standard error per robot and method,
+//!   the paper's value beside, and the table's claims checked.
+//! - `return-grid` (the paper's Fig. 3): per task, each method's final true return
+//!   normalized over the methods shown (best 1, worst 0, as the paper), as bars;
+//!   the counts of the paper's claims.
+//! - `scale`: RC and final return at this comparison's `B` beside the baseline's,
+//!   per robot, method and seed.
+
+mod grid;
+mod rc_table;
+mod scale;
+
+pub use grid::{GridCell, GridTask, ReturnGrid};
+pub use rc_table::{LearnRow, RcCell, RcRow, RcTable};
+pub use scale::{ScaleCheck, ScaleRow};
+
+use super::{Campaign, ReportKind};
+use crate::compare::{CompareConfig, CompareRun, MethodSummary, Summary, TRANSFERRED};
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+
+/// Writes every comparison's report; returns the files written.
+pub fn write(campaign: &Campaign, command: &str) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(&campaign.report_dir)
+        .with_context(|| format!("creating {}", campaign.report_dir.display()))?;
+    let mut files = Vec::new();
+    for c in &campaign.comparisons {
+        let stem = campaign.report_dir.join(&c.name);
+        let (json, md) = match c.report {
+            ReportKind::RcTable => {
+                let t = rc_table::rc_table(campaign, c, command)?;
+                (serde_json::to_value(&t)?, t.markdown())
+            }
+            ReportKind::ReturnGrid => {
+                let g = grid::return_grid(campaign, c, command)?;
+                let png = stem.with_extension("png");
+                if g.tasks.iter().any(|t| !t.methods.is_empty()) {
+                    g.draw(&png)?;
+                    files.push(png);
+                }
+                (serde_json::to_value(&g)?, g.markdown())
+            }
+            ReportKind::Scale => {
+                let s = scale::scale(campaign, c, command)?;
+                (serde_json::to_value(&s)?, s.markdown())
+            }
+        };
+        crate::write_json(&stem.with_extension("json"), &json)?;
+        let md_path = stem.with_extension("md");
+        std::fs::write(&md_path, md).with_context(|| format!("writing {}", md_path.display()))?;
+        files.extend([stem.with_extension("json"), md_path]);
+    }
+    Ok(files)
+}
+
+/// The summary of one robot × setting, rewritten from its per-run JSON.
+fn summary(cfg: &CompareConfig) -> Result<Summary> {
+    if !cfg.out.join("runs").exists() {
+        return Ok(Summary::empty(cfg));
+    }
+    crate::compare::write_summary(cfg, &cfg.methods())
+}
+
+/// The commits behind the runs of `cfg` (`unrecorded` for runs made before the
+/// commit was recorded).
+fn commits(cfg: &CompareConfig, into: &mut BTreeSet<String>) -> Result<()> {
+    for m in cfg.methods() {
+        for seed in 0..cfg.seeds {
+            let p = cfg.run_json(&m, seed);
+            if m == TRANSFERRED || !p.exists() {
+                continue;
+            }
+            let text =
+                std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+            let r: CompareRun =
+                serde_json::from_str(&text).with_context(|| format!("parsing {}", p.display()))?;
+            into.insert(r.report.commit.unwrap_or_else(|| "unrecorded".into()));
+        }
+    }
+    Ok(())
+}
+
+/// A value ± its standard error over seeds, and how many seeds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Cell {
+    /// Mean over seeds.
+    pub mean: f64,
+    /// Standard error (None from one seed).
+    pub se: Option<f64>,
+    /// Seeds behind it.
+    pub seeds: usize,
+}
+
+impl Cell {
+    fn rc(m: &MethodSummary) -> Option<Self> {
+        Some(Cell {
+            mean: m.rc_mean?,
+            se: m.rc_se,
+            seeds: m.seeds.len(),
+        })
+    }
+    fn text(&self, digits: usize) -> String {
+        match self.se {
+            Some(se) => format!("{:.digits$} ± {se:.digits$}", self.mean),
+            None => format!("{:.digits$}", self.mean),
+        }
+    }
+}
+
+/// The last line of a report: the commits behind its runs and the command.
+fn footer(commits: &[String], command: &str) -> String {
+    format!(
+        "\nCommits of the runs: {}. Report: `{command}`.\n",
+        commits.join(", ")
+    )
+}
+
+/// ` (1 seed)`, ` (2 seeds)`: a cell with fewer seeds than asked for.
+fn seeds_note(n: usize) -> String {
+    format!(" ({n} seed{})", if n == 1 { "" } else { "s" })
+}
+
+/// A claim of the paper, and on how many of our rows it holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Claim {
+    /// The claim.
+    pub claim: String,
+    /// The paper's count, as `(holds, of)` (None where the paper gives none for it).
+    pub paper: Option<(usize, usize)>,
+    /// What the paper's count stands on, where it differs from ours.
+    pub paper_note: String,
+    /// Ours, over the complete rows: every method there with every seed.
+    pub ours: (usize, usize),
+    /// The rows and their figures.
+    pub detail: String,
+    /// Rows not counted yet (a method or seed missing).
+    pub incomplete: Vec<String>,
+}
+
+impl Claim {
+    /// `- <claim>: the paper 15 of 16 (<note>), ours 3 of 4 (<detail>); not counted yet: ...`
+    fn line(&self) -> String {
+        let paper = match (self.paper, self.paper_note.is_empty()) {
+            (Some((k, n)), true) => format!("the paper {k} of {n}"),
+            (Some((k, n)), false) => format!("the paper {k} of {n} ({})", self.paper_note),
+            (None, _) => format!("the paper gives no count ({})", self.paper_note),
+        };
+        let ours = match self.ours {
+            (_, 0) => "ours: no complete row yet".into(),
+            (k, n) => format!("ours {k} of {n} ({})", self.detail),
+        };
+        let rest = if self.incomplete.is_empty() {
+            String::new()
+        } else {
+            format!("; not counted yet: {}", self.incomplete.join(", "))
+        };
+        format!("- {}: {paper}, {ours}{rest}.\n", self.claim)
+    }
+}

@@ -1,0 +1,115 @@
+//! The scale check: RC and final return at a comparison's `B` beside its baseline's,
+//! per robot, method and seed.
+
+use crate::campaign::{Campaign, Comparison};
+use crate::compare::{CompareConfig, CompareRun, TRANSFERRED};
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+/// This comparison's `B` against its baseline's, per run.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScaleCheck {
+    /// Comparison name.
+    pub comparison: String,
+    /// The baseline comparison.
+    pub baseline: String,
+    /// `B` of the baseline and of this comparison.
+    pub transfer_rounds: (u32, u32),
+    /// One per robot, setting, method and seed with both runs there.
+    pub rows: Vec<ScaleRow>,
+    /// The command that wrote the report.
+    pub command: String,
+}
+
+/// One method and seed at both `B`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScaleRow {
+    /// Robot task.
+    pub task: String,
+    /// Setting.
+    pub perturb: String,
+    /// Method.
+    pub method: String,
+    /// Seed.
+    pub seed: u64,
+    /// RC at the baseline's `B` and at this one's.
+    pub rc: (Option<f64>, Option<f64>),
+    /// Final true return at both.
+    pub final_return: (f64, f64),
+}
+
+pub(super) fn scale(campaign: &Campaign, c: &Comparison, command: &str) -> Result<ScaleCheck> {
+    let base_name = c.baseline.clone().unwrap_or_default();
+    let base = campaign.comparison(&base_name)?;
+    let mut rows = Vec::new();
+    for &task in &c.tasks {
+        for p in &c.perturbs {
+            let at = |cmp: &Comparison| campaign.compare_config(cmp, task, p, c.seeds, command);
+            let (lo, hi) = (at(base), at(c));
+            for m in hi.methods().iter().filter(|m| m.as_str() != TRANSFERRED) {
+                for seed in 0..c.seeds {
+                    let (Some(a), Some(b)) = (read_run(&lo, m, seed)?, read_run(&hi, m, seed)?)
+                    else {
+                        continue;
+                    };
+                    rows.push(ScaleRow {
+                        task: task.name().into(),
+                        perturb: p.clone(),
+                        method: m.clone(),
+                        seed,
+                        rc: (a.report.rc, b.report.rc),
+                        final_return: (a.report.final_return, b.report.final_return),
+                    });
+                }
+            }
+        }
+    }
+    Ok(ScaleCheck {
+        comparison: c.name.clone(),
+        baseline: base_name,
+        transfer_rounds: (base.transfer_rounds, c.transfer_rounds),
+        rows,
+        command: command.to_string(),
+    })
+}
+
+fn read_run(cfg: &CompareConfig, method: &str, seed: u64) -> Result<Option<CompareRun>> {
+    let p = cfg.run_json(method, seed);
+    if !p.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+    Ok(Some(
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", p.display()))?,
+    ))
+}
+
+impl ScaleCheck {
+    pub(super) fn markdown(&self) -> String {
+        let (a, b) = self.transfer_rounds;
+        let mut t = format!(
+            "# What a smaller B costs: B = {a} against B = {b}\n\n\
+             Comparison `{}` against `{}`: the same learned rewards, fresh PPO policies for B = {a} \
+             and B = {b} rounds of 10,000 samples (the paper's B = 1,000 is 1e7 env steps).\n\n\
+             | task | method | seed | RC at {a} | RC at {b} | final return at {a} | at {b} |\n\
+             |---|---|---|---|---|---|---|\n",
+            self.comparison, self.baseline
+        );
+        let f = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.3}"));
+        for r in &self.rows {
+            t += &format!(
+                "| {} {} | {} | {} | {} | {} | {:.0} | {:.0} |\n",
+                r.task,
+                r.perturb,
+                r.method,
+                r.seed,
+                f(r.rc.0),
+                f(r.rc.1),
+                r.final_return.0,
+                r.final_return.1
+            );
+        }
+        t += &format!("\nReport: `{}`.\n", self.command);
+        t
+    }
+}
