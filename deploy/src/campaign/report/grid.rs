@@ -19,6 +19,8 @@ pub struct ReturnGrid {
     pub comparison: String,
     /// PPO rounds `B` of each fresh policy.
     pub transfer_rounds: u32,
+    /// Samples per PPO round.
+    pub samples_per_round: usize,
     /// Seeds asked for.
     pub seeds: u64,
     /// Methods, in bar order (the learned rewards, the oracle, the transferred policy).
@@ -106,6 +108,7 @@ pub(super) fn return_grid(
     Ok(ReturnGrid {
         comparison: c.name.clone(),
         transfer_rounds: c.transfer_rounds,
+        samples_per_round: campaign.scale.samples_per_round(),
         seeds: c.seeds,
         methods,
         columns: c.perturbs.len(),
@@ -280,11 +283,12 @@ impl ReturnGrid {
         let mut t = format!(
             "# Final return in the transfer tasks (the paper's Fig. 3)\n\n\
              Comparison `{}`: the fresh policy's final deterministic true return in the 20 \
-             perturbed envs after B = {} PPO rounds of 10,000 samples, mean ± standard error over \
+             perturbed envs after B = {} PPO rounds of {} samples, mean ± standard error over \
              seeds; in brackets, normalized over the methods shown (best 1, worst 0, as the \
              paper).{}\n\n| task | {} |\n|---|{}\n",
             self.comparison,
             self.transfer_rounds,
+            self.samples_per_round,
             if self.tasks.iter().any(|t| !t.methods.is_empty()) {
                 format!(" ![grid]({}.png)", self.comparison)
             } else {

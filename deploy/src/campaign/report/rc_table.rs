@@ -18,6 +18,8 @@ pub struct RcTable {
     pub perturbs: Vec<String>,
     /// PPO rounds `B` of each fresh policy.
     pub transfer_rounds: u32,
+    /// Samples per PPO round.
+    pub samples_per_round: usize,
     /// Seeds asked for.
     pub seeds: u64,
     /// Methods, in column order.
@@ -102,6 +104,7 @@ pub(super) fn rc_table(campaign: &Campaign, c: &Comparison, command: &str) -> Re
         comparison: c.name.clone(),
         perturbs: c.perturbs.clone(),
         transfer_rounds: c.transfer_rounds,
+        samples_per_round: campaign.scale.samples_per_round(),
         seeds: c.seeds,
         methods,
         rows,
@@ -240,12 +243,13 @@ impl RcTable {
             "# Reward consistency in {} transfer (the paper's Table 1)\n\n\
              Comparison `{}`: reward learning under the paper's protocol (its iterations of \
              Algorithm 2, each method its own g_steps), then a fresh PPO policy for B = {} rounds \
-             of 10,000 samples in the 20 perturbed envs. RC (Eq. 12) ± standard error over seeds, \
+             of {} samples in the 20 perturbed envs. RC (Eq. 12) ± standard error over seeds, \
              the paper's MuJoCo value in brackets; the best of a row in bold; a cell with fewer \
              than {} seeds says how many.\n\n| robot | {} |\n|---|{}\n",
             self.perturbs.join(", "),
             self.comparison,
             self.transfer_rounds,
+            self.samples_per_round,
             self.seeds,
             self.methods.join(" | "),
             "---|".repeat(self.methods.len())

@@ -15,6 +15,8 @@ pub struct ScaleCheck {
     pub baseline: String,
     /// `B` of the baseline and of this comparison.
     pub transfer_rounds: (u32, u32),
+    /// Samples per PPO round.
+    pub samples_per_round: usize,
     /// One per robot, setting, method and seed with both runs there.
     pub rows: Vec<ScaleRow>,
     /// The command that wrote the report.
@@ -68,6 +70,7 @@ pub(super) fn scale(campaign: &Campaign, c: &Comparison, command: &str) -> Resul
         comparison: c.name.clone(),
         baseline: base_name,
         transfer_rounds: (base.transfer_rounds, c.transfer_rounds),
+        samples_per_round: campaign.scale.samples_per_round(),
         rows,
         command: command.to_string(),
     })
@@ -87,10 +90,11 @@ fn read_run(cfg: &CompareConfig, method: &str, seed: u64) -> Result<Option<Compa
 impl ScaleCheck {
     pub(super) fn markdown(&self) -> String {
         let (a, b) = self.transfer_rounds;
+        let n = self.samples_per_round;
         let mut t = format!(
             "# What a smaller B costs: B = {a} against B = {b}\n\n\
              Comparison `{}` against `{}`: the same learned rewards, fresh PPO policies for B = {a} \
-             and B = {b} rounds of 10,000 samples (the paper's B = 1,000 is 1e7 env steps).\n\n\
+             and B = {b} rounds of {n} samples (the paper's B = 1,000 is 1e7 env steps).\n\n\
              | task | method | seed | RC at {a} | RC at {b} | final return at {a} | at {b} |\n\
              |---|---|---|---|---|---|---|\n",
             self.comparison, self.baseline
