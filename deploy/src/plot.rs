@@ -216,19 +216,28 @@ pub fn bar_grid(
         ));
     }
     let rows = panels.len().div_ceil(cols);
-    let (w, h) = (330 * cols as u32, 250 * rows as u32 + 90);
+    // The legend: as many labels a line as fit at 150 px each, then more lines.
+    let w = 330 * cols as u32;
+    let per_line = ((w as usize - 24) / 150).clamp(1, labels.len());
+    let legend_lines = labels.len().div_ceil(per_line) as u32;
+    let head_h = 44 + 24 * legend_lines;
+    let h = 250 * rows as u32 + head_h;
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
-    let (head, body) = root.split_vertically(90);
+    let (head, body) = root.split_vertically(head_h);
     head.draw(&Text::new(title, (12, 8), ("sans-serif", 22)))
         .map_err(e)?;
     let colors = bar_colors(labels.len());
-    let step = (w as i32 - 24) / labels.len() as i32;
+    let step = (w as i32 - 24) / per_line as i32;
     for (i, l) in labels.iter().enumerate() {
-        let x = 12 + step * i as i32;
-        head.draw(&Rectangle::new([(x, 50), (x + 16, 66)], colors[i].filled()))
-            .map_err(e)?;
-        head.draw(&Text::new(*l, (x + 20, 50), ("sans-serif", 15)))
+        let x = 12 + step * (i % per_line) as i32;
+        let y = 44 + 24 * (i / per_line) as i32;
+        head.draw(&Rectangle::new(
+            [(x, y), (x + 16, y + 16)],
+            colors[i].filled(),
+        ))
+        .map_err(e)?;
+        head.draw(&Text::new(*l, (x + 20, y), ("sans-serif", 15)))
             .map_err(e)?;
     }
     let n = labels.len() as f64;
@@ -286,11 +295,14 @@ pub fn bar_grid(
                     .map_err(e)?;
             }
             if p.starred.contains(&i) {
-                let y = ((v + err).min(y_range.1) + (y_range.1 - y_range.0) * 0.03).min(y_range.1);
+                // Text hangs down from its anchor: anchor it above the bar (and its
+                // error bar), but never above the plot.
+                let span = y_range.1 - y_range.0;
+                let y = ((v + err).max(v) + span * 0.13).min(y_range.1 - span * 0.01);
                 chart
                     .draw_series(std::iter::once(Text::new(
                         "*",
-                        (i as f64 + 0.32, y + (y_range.1 - y_range.0) * 0.1),
+                        (i as f64 + 0.32, y),
                         ("sans-serif", 24),
                     )))
                     .map_err(e)?;
