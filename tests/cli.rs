@@ -534,6 +534,7 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         20
     );
     assert_eq!(darl_run["audit_ok"], true);
+    assert_eq!(darl_run["rounds_run"], 8, "a fresh run runs every round");
     // Every round's time split: the served reward's query and the PPO update, both
     // inside the update's time; the oracle's rounds have no reward query.
     let rounds = |run: &str| -> Vec<serde_json::Value> {

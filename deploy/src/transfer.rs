@@ -131,6 +131,10 @@ pub struct TransferReport {
     pub audit_ok: Option<bool>,
     /// Wall-clock seconds (of this invocation).
     pub seconds: f64,
+    /// PPO rounds this invocation ran (fewer than `rounds` when it resumed from a
+    /// checkpoint; None in files written before it was recorded).
+    #[serde(default)]
+    pub rounds_run: Option<u32>,
     /// Commit of the binary that made it (None in files written before it was recorded).
     #[serde(default)]
     pub commit: Option<String>,
@@ -204,6 +208,12 @@ pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferR
     let report_path = out.join("transfer.json");
     let _ = std::fs::remove_file(&report_path);
     let resume = crate::launch::resumable(&topo, out);
+    let from = if resume {
+        darl_learner::checkpoint::latest_complete(&darl_learner::checkpoint::dir(out), topo.actors)
+            .unwrap_or(0)
+    } else {
+        0
+    };
     let summary = crate::launch::run_locked(&topo, out, RunOptions { progress, resume })?;
     let rounds = round_returns(out)?;
     let w = windows(&rounds, cfg.window_steps);
@@ -237,6 +247,7 @@ pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferR
         final_returns: eval.returns,
         audit_ok: summary.audit.as_ref().map(|a| a.ok),
         seconds: t0.elapsed().as_secs_f64(),
+        rounds_run: Some(cfg.rounds.saturating_sub(from)),
         commit: Some(crate::COMMIT.into()),
     };
     plot_run(&report, &out.join("learning_curve.png"))?;

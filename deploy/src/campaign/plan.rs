@@ -118,11 +118,13 @@ impl History {
                     continue;
                 }
                 let r: CompareRun = read_json(&f)?;
-                if r.report.rounds > 0 && r.report.seconds > 0.0 {
+                // A resumed run's seconds are those of its last part only.
+                let rounds = r.report.rounds_run.unwrap_or(r.report.rounds);
+                if rounds > 0 && r.report.seconds > 0.0 {
                     h.transfer
                         .entry((r.report.task.clone(), method))
                         .or_default()
-                        .push(r.report.seconds / r.report.rounds as f64);
+                        .push(r.report.seconds / rounds as f64);
                 }
             }
         }
