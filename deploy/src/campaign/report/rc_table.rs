@@ -297,7 +297,16 @@ impl RcTable {
         t += &format!(
             "\nThe reward-learning runs behind the rewards: their own final policy's \
              deterministic true return in the original robot (5 episodes), mean ± standard \
-             error over the seeds learned so far.\n\n| robot | expert | {} |\n|---|---|{}\n",
+             error over the seeds learned so far{}.\n\n| robot | expert | {} |\n|---|---|{}\n",
+            if ["gail", "gail-e"]
+                .iter()
+                .all(|m| self.methods.iter().any(|x| x == m))
+            {
+                " (GAIL and GAIL-E learn alike, GAIL-E only exporting an ensemble of the same \
+                 discriminators: with the same seed their policies, and these columns, agree)"
+            } else {
+                ""
+            },
             self.methods.join(" | "),
             "---|".repeat(self.methods.len())
         );
