@@ -788,7 +788,7 @@ report = "rc-table"
 tasks = ["hopper"]
 perturbs = ["gravity"]
 methods = ["darl", "gail"]
-seeds = 1
+seeds = 2
 transfer_rounds = 4
 out = "{d}/res/table1"
 [[comparison]]
@@ -820,28 +820,38 @@ out = "{d}/res"
         (last_json(&String::from_utf8_lossy(&o.stdout)), err)
     };
     let (plan, _) = campaign(&["plan"]);
-    // Two rewards learned once for both comparisons (darl, gail); transfer runs:
-    // table1 darl, gail and the oracle, fig3 darl and the oracle per setting.
-    assert_eq!(plan["missing_runs"], 2 + 3 + 2 * 2, "{plan}");
+    // Rewards (darl, gail) learned once per seed for both comparisons: table1 has
+    // 2 seeds, fig3 1; transfer runs: table1 darl, gail and the oracle per seed, fig3
+    // darl and the oracle per setting.
+    assert_eq!(plan["missing_runs"], 2 * 2 + 3 * 2 + 2 * 2, "{plan}");
     let rows = plan["rows"].as_array().expect("rows");
     assert_eq!(rows.len(), 3);
     assert_eq!(
         (rows[0]["learn"].clone(), rows[0]["transfer"].clone()),
-        (2.into(), 3.into())
+        (4.into(), 6.into())
     );
     assert_eq!(
         (rows[1]["learn"].clone(), rows[1]["transfer"].clone()),
         (0.into(), 2.into())
     );
     assert_eq!(
-        rows[0]["wanted"], 4,
+        rows[0]["wanted"], 8,
         "darl, gail, oracle, transferred policy"
     );
-    assert_eq!(plan["unestimated"], 9, "nothing done yet to estimate from");
+    assert_eq!(plan["unestimated"], 14, "nothing done yet to estimate from");
 
     let (after, err) = campaign(&["run", "--quiet"]);
     assert_eq!(after["missing_runs"], 0, "{err}");
     assert_eq!(err.matches("learned darl seed 0").count(), 1, "{err}");
+    assert_eq!(err.matches("learned darl seed 1").count(), 1, "{err}");
+    // Seed by seed: every comparison's seed 0 before any seed 1.
+    let at = |what: &str| err.find(what).unwrap_or_else(|| panic!("{what}: {err}"));
+    assert!(
+        at("campaign: table1 hopper gravity seed 0") < at("campaign: fig3 hopper none seed 0")
+            && at("campaign: fig3 hopper gravity seed 0")
+                < at("campaign: table1 hopper gravity seed 1"),
+        "{err}"
+    );
     let readme = std::fs::read_to_string(dir.join("res/README.md")).expect("readme");
     assert!(readme.starts_with("# Results\n"), "{readme}");
     assert!(readme.contains("0 runs missing"), "{readme}");
