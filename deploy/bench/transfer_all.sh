@@ -7,6 +7,8 @@
 # results/transfer/equal-steps/<task>-<perturb>/).
 # Seed by seed over all four comparisons, so that an interrupted script has covered
 # every comparison evenly. `darl compare` resumes: rerunning runs only what is missing.
+# The run folders keep their checkpoints and recordings (--keep-run-files): the
+# diagnoses (results/diagnosis/*/commands.sh, dynamics_check.sh) read them.
 # Usage: [BUDGET=paper|equal-steps] deploy/bench/transfer_all.sh [path/to/darl] [seeds]
 set -euo pipefail
 DARL=${1:-target/release/darl}
@@ -28,7 +30,7 @@ for n in $(seq 1 "$SEEDS"); do
   for task in hopper halfcheetah; do
     for perturb in gravity dof_damping; do
       nice -n 10 "$DARL" compare --task "$task" --perturb "$perturb" --algos darl,gail,gail-e,airl-so \
-        --seeds "$n" --scale small --budget "$BUDGET" --transfer-rounds "$B" $(eta_flag "$task") --quiet \
+        --seeds "$n" --scale small --budget "$BUDGET" --transfer-rounds "$B" $(eta_flag "$task") --quiet --keep-run-files \
         --out "$RES/$task-$perturb" \
         --learn-dir "runs/compare/$task-learn" --runs-dir "runs/compare/$task-$perturb-$BUDGET-b$B"
     done
