@@ -505,7 +505,7 @@ fn ensure_learned(
 ) -> Result<(PathBuf, usize)> {
     let dir = cfg.learn_run(algo, seed)?;
     let ens = dir.join("reward.ensemble");
-    if dir.join("learn.json").exists() && ens.exists() {
+    if is_learned(&dir) {
         let e = darl_reward::Ensemble::load(&ens)?;
         // The learner writes its reward config into the provenance: a run made with
         // other settings (e.g. before a default changed) is refused, never reused.
@@ -639,7 +639,8 @@ pub fn prune_run_files(dir: &Path, audit_ok: Option<bool>) -> Result<()> {
     Ok(())
 }
 
-fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
+/// A JSON file as `T`, its path in the error.
+pub(crate) fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))

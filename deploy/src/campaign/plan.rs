@@ -91,7 +91,7 @@ impl History {
                 learn_files.extend(rd.flatten().map(|e| e.path().join("learn.json")));
             }
             for f in learn_files.into_iter().filter(|f| f.exists()) {
-                let v: serde_json::Value = read_json(&f)?;
+                let v: serde_json::Value = crate::compare::read(&f)?;
                 let (Some(task), Some(algo), Some(s)) = (
                     v["task"].as_str(),
                     v["algo"].as_str(),
@@ -117,7 +117,7 @@ impl History {
                 if method == crate::compare::TRANSFERRED {
                     continue;
                 }
-                let r: CompareRun = read_json(&f)?;
+                let r: CompareRun = crate::compare::read(&f)?;
                 // A resumed run's seconds are those of its last part only.
                 let rounds = r.report.rounds_run.unwrap_or(r.report.rounds);
                 if rounds > 0 && r.report.seconds > 0.0 {
@@ -410,12 +410,6 @@ fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
         .collect();
     v.sort();
     Ok(v)
-}
-
-fn read_json<T: for<'de> serde::Deserialize<'de>>(path: &Path) -> Result<T> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
 }
 
 #[cfg(test)]

@@ -76,10 +76,7 @@ fn commits(cfg: &CompareConfig, into: &mut BTreeSet<String>) -> Result<()> {
             if m == TRANSFERRED || !p.exists() {
                 continue;
             }
-            let text =
-                std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-            let r: CompareRun =
-                serde_json::from_str(&text).with_context(|| format!("parsing {}", p.display()))?;
+            let r: CompareRun = crate::compare::read(&p)?;
             into.insert(r.report.commit.unwrap_or_else(|| "unrecorded".into()));
         }
     }

@@ -3,7 +3,7 @@
 
 use crate::campaign::{Campaign, Comparison};
 use crate::compare::{CompareConfig, CompareRun, TRANSFERRED};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde::Serialize;
 
 /// This comparison's `B` against its baseline's, per run.
@@ -81,10 +81,7 @@ fn read_run(cfg: &CompareConfig, method: &str, seed: u64) -> Result<Option<Compa
     if !p.exists() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-    Ok(Some(
-        serde_json::from_str(&text).with_context(|| format!("parsing {}", p.display()))?,
-    ))
+    Ok(Some(crate::compare::read(&p)?))
 }
 
 impl ScaleCheck {
