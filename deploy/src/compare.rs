@@ -154,6 +154,57 @@ pub struct CompareConfig {
     /// a campaign then keeps megabytes per run instead of up to 2 GB. Off, the run
     /// folders stay whole (`darl dynamics-check` and `darl ensemble members` read them).
     pub prune: bool,
+    /// Only this machine's share of the runs (a campaign spread over machines).
+    pub share: Option<Share>,
+}
+
+/// Machine `k` of `n` (written `k/n`, `1 <= k <= n`): the runs whose key hashes to
+/// it. The key is (robot, the method whose reward the run needs, seed), so one
+/// machine learns a reward and makes every transfer run that uses it, and the
+/// machines' result folders merge without a conflict.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Share {
+    /// This machine, 1-based.
+    pub k: u32,
+    /// Machines in all.
+    pub n: u32,
+}
+
+impl std::str::FromStr for Share {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("share '{s}' must be k/n with 1 <= k <= n, e.g. 2/3");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (k, n): (u32, u32) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if k == 0 || n == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Self { k, n })
+    }
+}
+
+impl std::fmt::Display for Share {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+impl Share {
+    /// Whether the run of `method` (its reward's method: GAIL's for the transferred
+    /// policy) on `task` with `seed` is this machine's.
+    pub fn takes(&self, task: Task, method: &str, seed: u64) -> bool {
+        let method = if method == TRANSFERRED {
+            "gail"
+        } else {
+            method
+        };
+        let key = format!("{}/{method}/{seed}", task.name());
+        crc32fast::hash(key.as_bytes()) % self.n == self.k - 1
+    }
 }
 
 /// One method's line of the summary.
@@ -427,6 +478,9 @@ pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
                 dir: cfg.runs_dir.join(format!("{ORACLE}-s{seed}")),
             });
         }
+    }
+    if let Some(sh) = cfg.share {
+        out.retain(|m| sh.takes(cfg.task, &m.method, m.seed));
     }
     Ok(out)
 }
@@ -853,6 +907,33 @@ normalized: best method 1, worst 0; learning: iterations of Algorithm 2 / env st
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shares_split_the_runs_without_overlap_and_keep_a_reward_with_its_users() {
+        let task = Task::new(darl_sim::Robot::Hopper);
+        let shares: Vec<Share> = (1..=3).map(|k| Share { k, n: 3 }).collect();
+        let mut per = [0usize; 3];
+        for seed in 0..3 {
+            for m in ["darl", "gail", "gail-e", "vail", "oracle", TRANSFERRED] {
+                let takers: Vec<usize> =
+                    (0..3).filter(|&i| shares[i].takes(task, m, seed)).collect();
+                assert_eq!(takers.len(), 1, "{m} s{seed}: exactly one machine");
+                per[takers[0]] += 1;
+            }
+            // GAIL's transferred policy goes where GAIL's reward is learned.
+            let gail = (0..3).find(|&i| shares[i].takes(task, "gail", seed));
+            let tp = (0..3).find(|&i| shares[i].takes(task, TRANSFERRED, seed));
+            assert_eq!(gail, tp);
+        }
+        assert!(
+            per.iter().all(|&n| n > 0),
+            "every machine gets work: {per:?}"
+        );
+        assert_eq!("2/3".parse::<Share>(), Ok(Share { k: 2, n: 3 }));
+        for bad in ["0/3", "4/3", "3", "a/b", "1/0"] {
+            assert!(bad.parse::<Share>().is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn mean_curve_interpolates_over_the_common_range() {

@@ -232,6 +232,12 @@ pub fn encode_policy(h: &PolicyHeader, payload: &[f32]) -> Vec<u8> {
 
 /// The header back from a recorded policy message; checks the array lengths match it.
 pub fn decode_policy(data: &[u8]) -> Result<PolicyHeader, CdrError> {
+    decode_policy_payload(data).map(|(h, _)| h)
+}
+
+/// A policy message's header and its payload as the bus carries it (params, log-std,
+/// normalizer mean, normalizer var), each array's length checked against the header.
+pub fn decode_policy_payload(data: &[u8]) -> Result<(PolicyHeader, Vec<f32>), CdrError> {
     let mut r = CdrReader::new(data)?;
     let mut h = PolicyHeader {
         wire_version: r.u32()?,
@@ -247,22 +253,29 @@ pub fn decode_policy(data: &[u8]) -> Result<PolicyHeader, CdrError> {
     h.n_params = r.u64()?;
     h.sent_unix_ns = r.u64()?;
     let (od, ad) = (h.obs_dim as usize, h.act_dim as usize);
+    let mut payload = Vec::with_capacity(h.payload_len());
     for (name, want) in [
         ("params", h.n_params as usize),
         ("log_std", ad),
         ("obs_mean", od),
         ("obs_var", od),
     ] {
-        let got = r.f32s()?.len() / 4;
+        let bytes = r.f32s()?;
+        let got = bytes.len() / 4;
         if got != want {
             return Err(CdrError(format!(
                 "policy {}: {name} has {got} floats, header says {want}",
                 h.policy_version
             )));
         }
+        payload.extend(
+            bytes
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])),
+        );
     }
     r.done()?;
-    Ok(h)
+    Ok((h, payload))
 }
 
 /// CDR bytes of a reward-audit message.
@@ -467,6 +480,8 @@ mod tests {
         let payload = vec![0.5f32; h.payload_len()];
         let bytes = encode_policy(&h, &payload);
         assert_eq!(decode_policy(&bytes).expect("decodes"), h);
+        let (h2, p2) = decode_policy_payload(&bytes).expect("decodes");
+        assert_eq!((h2, p2), (h, payload.clone()));
         let short = encode_policy(&h, &payload[..10]);
         assert!(decode_policy(&short).is_err());
     }

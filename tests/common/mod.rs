@@ -77,3 +77,82 @@ impl Bus {
         Some((self.prefix.clone(), self.root.join("iox")))
     }
 }
+
+/// The Python package's folder.
+pub const PY_PACKAGE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../reward-server/python");
+
+/// A venv with the Python package installed as a user would, `pip install
+/// "reward-server/python[test,remote]"` (made once, reinstalled when the package's
+/// files change; one venv for every test binary). Panics with the reason when
+/// python3, venv or pip fail.
+pub fn python_venv() -> PathBuf {
+    // The tests of this binary run in parallel: one of them builds the venv.
+    static VENV: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    VENV.get_or_init(build_python_venv).clone()
+}
+
+fn build_python_venv() -> PathBuf {
+    let dir = option_env!("CARGO_TARGET_TMPDIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(std::env::temp_dir)
+        .join("darl-py-venv");
+    // The stamp: every file of the package (pyproject.toml, src/), so an edit reinstalls.
+    let mut want = String::new();
+    let mut files = vec![PathBuf::from(PY_PACKAGE).join("pyproject.toml")];
+    let mut stack = vec![PathBuf::from(PY_PACKAGE).join("src")];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap_or_else(|e| panic!("{}: {e}", d.display())) {
+            let p = e.expect("entry").path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "py" || x == "typed") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    for f in &files {
+        want += &format!("{}\n", f.display());
+        want += &std::fs::read_to_string(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+    }
+    let python = dir.join("bin").join("python");
+    let stamp = dir.join("darl-package.stamp");
+    if python.exists() && std::fs::read_to_string(&stamp).is_ok_and(|s| s == want) {
+        return python;
+    }
+    if !python.exists() {
+        let _ = std::fs::remove_dir_all(&dir);
+        let out = Command::new("python3")
+            .args(["-m", "venv"])
+            .arg(&dir)
+            .output()
+            .unwrap_or_else(|e| {
+                panic!("the Python package tests need python3 on PATH (with venv): {e}")
+            });
+        assert!(
+            out.status.success(),
+            "python3 -m venv {} failed (on Debian: apt-get install python3-venv):\n{}",
+            dir.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let pip = |args: &[&str]| {
+        let out = Command::new(&python)
+            .args(["-m", "pip", "install", "--disable-pip-version-check", "-q"])
+            .args(args)
+            .output()
+            .unwrap_or_else(|e| panic!("running {}: {e}", python.display()));
+        assert!(
+            out.status.success(),
+            "pip install {args:?} failed (needs PyPI):\n{}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    // The package itself afresh (its version does not change with its files), then
+    // its dependencies and the test extra.
+    pip(&["--force-reinstall", "--no-deps", PY_PACKAGE]);
+    pip(&[&format!("{PY_PACKAGE}[test,remote]")]);
+    std::fs::write(&stamp, want).expect("venv stamp");
+    python
+}

@@ -41,6 +41,9 @@ pub struct Campaign {
     /// The comparisons, in the order each seed runs them.
     #[serde(rename = "comparison")]
     pub comparisons: Vec<Comparison>,
+    /// This machine's share of the runs (`--share k/n`, not in the file).
+    #[serde(skip)]
+    pub share: Option<crate::compare::Share>,
 }
 
 fn default_runs() -> PathBuf {
@@ -237,6 +240,7 @@ impl Campaign {
                 .join(format!("{task}-{perturb}-{}-b{b}", Budget::Paper)),
             command: command.to_string(),
             prune: true,
+            share: self.share,
         }
     }
 

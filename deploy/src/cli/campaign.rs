@@ -17,6 +17,9 @@ pub enum CampaignCommand {
         /// Also rewrite the plan block of the file's `plan_in` Markdown.
         #[arg(long)]
         write: bool,
+        /// Only machine k of n's share of the runs (see `run --share`).
+        #[arg(long)]
+        share: Option<crate::compare::Share>,
     },
     /// Make what is missing, seed by seed over the comparisons (resumes; the
     /// plan block of `plan_in` is rewritten after every robot × setting).
@@ -29,6 +32,11 @@ pub enum CampaignCommand {
         /// Hide progress bars.
         #[arg(long)]
         quiet: bool,
+        /// Make only machine k of n's share (`2/3`): a run goes to one machine by
+        /// its robot, reward method and seed, so the machines never repeat each
+        /// other's work; copy their result folders together and `report`.
+        #[arg(long)]
+        share: Option<crate::compare::Share>,
     },
     /// Write each comparison's report (`<report_dir>/<name>.md`, `.json`, and the
     /// bar grid `.png` of a return grid) from the runs there are; prints the files.
@@ -42,8 +50,9 @@ impl CampaignCommand {
     /// Runs the command.
     pub fn run(self, command_line: &str) -> Result<()> {
         match self {
-            Self::Plan { file, write } => {
-                let c = Campaign::load(&file)?;
+            Self::Plan { file, write, share } => {
+                let mut c = Campaign::load(&file)?;
+                c.share = share;
                 let p = Plan::of(&c.all_configs(command_line))?;
                 eprint!("{}", p.text());
                 if write {
@@ -54,8 +63,14 @@ impl CampaignCommand {
                 }
                 print_json(&p)
             }
-            Self::Run { file, only, quiet } => {
-                let c = Campaign::load(&file)?;
+            Self::Run {
+                file,
+                only,
+                quiet,
+                share,
+            } => {
+                let mut c = Campaign::load(&file)?;
+                c.share = share;
                 crate::campaign::run(&c, &only, !quiet, command_line)?;
                 let p = Plan::of(&c.all_configs(command_line))?;
                 if let Some(readme) = &c.plan_in {

@@ -65,6 +65,10 @@ pub struct CompareArgs {
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Make only machine k of n's share of the runs (`2/3`), for a comparison
+    /// spread over machines; the result folders merge by their per-run JSON.
+    #[arg(long)]
+    pub share: Option<crate::compare::Share>,
 }
 
 impl CompareArgs {
@@ -86,6 +90,7 @@ impl CompareArgs {
             keep_run_files,
             plan,
             quiet,
+            share,
         } = self;
         use crate::compare::Budget;
         let b = transfer_rounds.unwrap_or(scale.transfer_rounds());
@@ -111,6 +116,7 @@ impl CompareArgs {
             perturb,
             command: command_line.to_string(),
             prune: !keep_run_files,
+            share,
         };
         if plan {
             let p = crate::campaign::plan::Plan::of(&[("compare".into(), cfg)])?;

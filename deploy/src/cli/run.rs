@@ -18,6 +18,10 @@ pub struct RunArgs {
     /// Continue from the newest complete checkpoint in the run folder.
     #[arg(long)]
     pub resume: bool,
+    /// This machine's name in a topology across hosts (`[[hosts]]`): start only
+    /// its roles. Every host runs the same topology file.
+    #[arg(long)]
+    pub host: Option<String>,
 }
 
 impl RunArgs {
@@ -28,6 +32,7 @@ impl RunArgs {
             out,
             quiet,
             resume,
+            host,
         } = self;
         let topo = crate::launch::Topology::load(&topology)?;
         let name = topology
@@ -38,6 +43,9 @@ impl RunArgs {
             progress: !quiet,
             resume,
         };
-        print_json(&crate::launch::run(&topo, &out, opts)?)
+        match host {
+            Some(h) => print_json(&crate::launch::run_host(&topo, &out, opts, &h)?),
+            None => print_json(&crate::launch::run(&topo, &out, opts)?),
+        }
     }
 }

@@ -5,19 +5,26 @@
 //! child on Ctrl-C, and audits the recorded `run.mcap` at the end.
 
 //!
-//! In five files: `topology` (what a run is), `lock` (one run per folder),
-//! `bus_dir` (the run's own bus), `roles` (each role's command line) and
-//! `supervise` (the loop that starts, watches and stops them).
+//! In these files: `topology` (what a run is), `lock` (one run per folder),
+//! `bus_dir` (the run's own bus), `roles` (each role's command line), `actors`
+//! (one host's actor processes), `supervise` (the loop that starts, watches and
+//! stops them), and for a run across hosts `cluster` (which bridge a host starts)
+//! and `away` (the loop of a host other than the learner's).
 
+mod actors;
+mod away;
 mod bus_dir;
+mod cluster;
 mod lock;
 mod roles;
 mod supervise;
 mod topology;
 
+pub use away::HostSummary;
+pub use cluster::{BRIDGE_ENV, CREDENTIALS_ENV};
 pub use lock::RunLock;
 pub use supervise::read_progress;
-pub use topology::Topology;
+pub use topology::{ActorGroup, Host, Placement, Topology};
 
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -99,6 +106,59 @@ pub fn run(topo: &Topology, out: &Path, opts: RunOptions) -> Result<RunSummary> 
 /// [`run`] in a run folder whose [`RunLock`] the caller holds.
 pub fn run_locked(topo: &Topology, out: &Path, opts: RunOptions) -> Result<RunSummary> {
     topo.validate()?;
+    if let Some(p) = &topo.placement {
+        let names: Vec<&str> = topo.hosts.iter().map(|h| h.name.as_str()).collect();
+        anyhow::bail!(
+            "this topology runs on several hosts ({}): start it on each with `darl run <topology> --host <name>` (the learner's host is {})",
+            names.join(", "),
+            p.learner
+        );
+    }
+    start(topo, out, opts, None)
+}
+
+/// What `darl run --host` ends with: the run's summary on the learner's host, this
+/// host's on any other.
+#[derive(Debug, Serialize)]
+#[serde(untagged)]
+pub enum HostOutcome {
+    /// The learner's host: the whole run.
+    Run(RunSummary),
+    /// Another host: its actors and bridge.
+    Host(HostSummary),
+}
+
+/// Runs `host`'s share of a topology across hosts into `out` (on the learner's
+/// host, the run folder; elsewhere, that host's logs and checkpoints).
+pub fn run_host(topo: &Topology, out: &Path, opts: RunOptions, host: &str) -> Result<HostOutcome> {
+    topo.validate()?;
+    let p = topo.placement.as_ref().with_context(|| {
+        format!(
+            "--host {host}: the topology has no [[hosts]] and [placement]; run it without --host"
+        )
+    })?;
+    topo.host(host)?;
+    anyhow::ensure!(
+        !opts.resume,
+        "--resume of a run across hosts is not supported yet: start it afresh"
+    );
+    let _lock = RunLock::acquire(out)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    if host == p.learner {
+        start(topo, out, opts, Some(host)).map(HostOutcome::Run)
+    } else {
+        std::fs::write(out.join("topology.toml"), toml::to_string(topo)?)?;
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()?;
+        rt.block_on(away::supervise_away(topo, out, host))
+            .map(HostOutcome::Host)
+    }
+}
+
+/// Starts this host's roles of `topo` (all of them for `host` None) and supervises
+/// them to the end.
+fn start(topo: &Topology, out: &Path, opts: RunOptions, host: Option<&str>) -> Result<RunSummary> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let resume_round = if opts.resume {
         let dir = darl_learner::checkpoint::dir(out);
@@ -123,5 +183,5 @@ pub fn run_locked(topo: &Topology, out: &Path, opts: RunOptions) -> Result<RunSu
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
-    rt.block_on(supervise::supervise(topo, out, opts, resume_round))
+    rt.block_on(supervise::supervise(topo, out, opts, resume_round, host))
 }

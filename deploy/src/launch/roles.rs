@@ -20,6 +20,8 @@ pub(super) struct Roles<'a> {
     pub bus: &'a BusDir,
     /// The checkpoint round a resumed run starts from.
     pub resume: Option<u32>,
+    /// The binary every role is a subcommand of (this `darl`).
+    pub exe: &'a Path,
 }
 
 impl Roles<'_> {
@@ -173,6 +175,7 @@ mod tests {
             out,
             bus: &bus,
             resume: Some(4),
+            exe: Path::new("darl"),
         });
     }
 

@@ -2,11 +2,13 @@
 //! actors), restarts crashed or silent actors, ends the run when the learner ends
 //! or a signal arrives, and says why a run failed.
 
+use super::actors::Actors;
 use super::bus_dir::BusDir;
+use super::cluster;
 use super::roles::{Roles, spawn, spawn_niced};
 use super::{AuditBrief, RunOptions, RunSummary, Topology, this_binary};
 use anyhow::{Context, Result, bail};
-use darl_protocol::bus::{self, role};
+use darl_protocol::bus;
 use iceoryx2::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
@@ -14,7 +16,7 @@ use std::time::{Duration, Instant};
 use tokio::process::{Child, Command};
 
 /// The launcher's own bus ports: control (to stop everyone) and heartbeats.
-struct Watch {
+pub(super) struct Watch {
     _node: Node<ipc::Service>,
     control: bus::ControlPublisher,
     heartbeats: iceoryx2::port::subscriber::Subscriber<
@@ -22,11 +24,16 @@ struct Watch {
         [f32],
         darl_protocol::bus::HeartbeatHeader,
     >,
-    last_beat: HashMap<u32, Instant>,
+    control_in: iceoryx2::port::subscriber::Subscriber<
+        ipc::Service,
+        [f32],
+        darl_protocol::bus::ControlHeader,
+    >,
+    pub(super) last_beat: HashMap<u32, Instant>,
 }
 
 impl Watch {
-    fn new(bus: &BusDir) -> Result<Self> {
+    pub(super) fn new(bus: &BusDir) -> Result<Self> {
         let node = bus::node(&bus.prefix, &bus.root)?;
         let control = bus::open_control(&node)?
             .publisher_builder()
@@ -36,20 +43,35 @@ impl Watch {
             .subscriber_builder()
             .create()
             .map_err(bus::ipc("heartbeat subscriber"))?;
+        let control_in = bus::open_control(&node)?
+            .subscriber_builder()
+            .create()
+            .map_err(bus::ipc("control subscriber"))?;
         Ok(Self {
             _node: node,
             control,
             heartbeats,
+            control_in,
             last_beat: HashMap::new(),
         })
     }
 
-    fn stop_everyone(&self) {
+    /// Whether a stop command has arrived (on another host: the learner's, through
+    /// the bridge).
+    pub(super) fn stop_heard(&self) -> bool {
+        let mut stop = false;
+        while let Ok(Some(s)) = self.control_in.receive() {
+            stop |= s.user_header().command == darl_protocol::bus::Command::Stop as u32;
+        }
+        stop
+    }
+
+    pub(super) fn stop_everyone(&self) {
         // Best effort: the children are killed after a grace period anyway.
         let _ = bus::send_stop(&self.control);
     }
 
-    fn drain(&mut self) {
+    pub(super) fn drain(&mut self) {
         while let Ok(Some(s)) = self.heartbeats.receive() {
             self.last_beat.insert(s.user_header().role, Instant::now());
         }
@@ -58,7 +80,7 @@ impl Watch {
 
 /// Starts a role that touches `ready` once it listens (removing a stale one first)
 /// and waits for it, as [`wait_ready`] does.
-async fn start_ready(
+pub(super) async fn start_ready(
     start: impl FnOnce(&Path) -> Result<Child>,
     ready: &Path,
     who: &str,
@@ -105,21 +127,19 @@ async fn wait_ready(
 /// killed; the recorder gets a moment to close its file.
 async fn abort(
     watch: &Watch,
-    actors: &mut [Child],
+    actors: &mut Actors,
     learner: &mut Child,
     recorder: Option<&mut Child>,
 ) {
     watch.stop_everyone();
-    for a in actors.iter_mut() {
-        let _ = a.kill().await;
-    }
+    actors.kill().await;
     let _ = learner.kill().await;
     if let Some(r) = recorder {
         wait_or_kill(r, Duration::from_secs(3)).await;
     }
 }
 
-async fn wait_or_kill(child: &mut Child, within: Duration) {
+pub(super) async fn wait_or_kill(child: &mut Child, within: Duration) {
     let deadline = Instant::now() + within;
     while matches!(child.try_wait(), Ok(None)) && Instant::now() < deadline {
         tokio::time::sleep(Duration::from_millis(50)).await;
@@ -127,11 +147,15 @@ async fn wait_or_kill(child: &mut Child, within: Duration) {
     let _ = child.kill().await;
 }
 
+/// Runs the roles of this host: every role on one host (`host` None), or the
+/// learner's host of a run across hosts (its bridge, the recorder, a reward
+/// server, the learner and the actors placed there).
 pub(super) async fn supervise(
     topo: &Topology,
     out: &Path,
     opts: RunOptions,
     resume: Option<u32>,
+    host: Option<&str>,
 ) -> Result<RunSummary> {
     let t0 = Instant::now();
     let bus = BusDir::new();
@@ -141,6 +165,7 @@ pub(super) async fn supervise(
         out,
         bus: &bus,
         resume,
+        exe: &exe,
     };
     let mut watch = Watch::new(&bus)?;
     bus.restrict();
@@ -169,27 +194,23 @@ pub(super) async fn supervise(
         let within = Duration::from_secs(30);
         reward_server = Some(start_ready(start, &ready, "the reward server", &log, within).await?);
     }
+    // The bridge to the other hosts, before the learner publishes its first policy.
+    let mut bridge = match host {
+        Some(h) => Some(start_bridge(topo, h, &bus, out).await?),
+        None => None,
+    };
     let metrics = out.join("metrics.jsonl");
     if resume.is_none() {
         // A fresh run must not show a previous run's rounds.
         let _ = std::fs::remove_file(&metrics);
     }
     let mut learner = spawn(&exe, roles.learner(), &out.join("learner.log"))?;
-    let mut actors = Vec::new();
-    let mut started = Vec::new();
-    for i in 0..topo.actors {
-        actors.push(spawn(
-            &exe,
-            roles.actor(i, false),
-            &out.join(format!("actor-{i}.log")),
-        )?);
-        started.push(Instant::now());
-    }
+    let mut actors = Actors::start(&roles, topo.actors_on(host), out)?;
     write_pids(
         out,
         &bus,
         &learner,
-        &actors,
+        &actors.children,
         recorder.as_ref(),
         reward_server.as_ref(),
     )?;
@@ -205,7 +226,6 @@ pub(super) async fn supervise(
     });
     let first_round = resume.unwrap_or(0) as usize;
     let silence = Duration::from_secs_f64(topo.heartbeat_timeout_s);
-    let mut restarts = 0u32;
     let mut tick = tokio::time::interval(Duration::from_millis(200));
     let ctrl_c = tokio::signal::ctrl_c();
     tokio::pin!(ctrl_c);
@@ -231,36 +251,16 @@ pub(super) async fn supervise(
         if let Some(st) = learner.try_wait()? {
             break st;
         }
-        let mut restarted = false;
-        for (i, a) in actors.iter_mut().enumerate() {
-            let role = role::ACTOR_BASE + i as u32;
-            let last = watch.last_beat.get(&role).copied().unwrap_or(started[i]);
-            if last.elapsed() > silence && matches!(a.try_wait(), Ok(None)) {
-                tracing::warn!(actor = i, "no heartbeat for {silence:?}: killing it");
-                let _ = a.kill().await;
+        let restarted = match actors
+            .tend(&mut watch, &roles, out, silence, topo.max_restarts)
+            .await
+        {
+            Ok(r) => r,
+            Err(e) => {
+                let _ = learner.kill().await;
+                return Err(e);
             }
-            if let Some(st) = a.try_wait()?
-                && !st.success()
-            {
-                restarts += 1;
-                if restarts > topo.max_restarts {
-                    let _ = learner.kill().await;
-                    bail!(
-                        "actors crashed {restarts} times (see {}/actor-*.log); giving up",
-                        out.display()
-                    );
-                }
-                tracing::warn!(actor = i, %st, "actor crashed; restarting");
-                *a = spawn(
-                    &exe,
-                    roles.actor(i, true),
-                    &out.join(format!("actor-{i}.log")),
-                )?;
-                started[i] = Instant::now();
-                watch.last_beat.remove(&role);
-                restarted = true;
-            }
-        }
+        };
         if let Some(r) = recorder.as_mut()
             && let Some(st) = r.try_wait()?
         {
@@ -283,12 +283,24 @@ pub(super) async fn supervise(
                 out.join("reward-server.log").display()
             );
         }
+        // Without its bridge the learner would wait for the other hosts forever.
+        if let Some(b) = bridge.as_mut()
+            && let Some(st) = b.try_wait()?
+        {
+            abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
+            let log = out.join("bridge.log");
+            bail!(
+                "the bridge died ({st}){}; see {}",
+                last_error(&log),
+                log.display()
+            );
+        }
         if restarted {
             write_pids(
                 out,
                 &bus,
                 &learner,
-                &actors,
+                &actors.children,
                 recorder.as_ref(),
                 reward_server.as_ref(),
             )?;
@@ -307,10 +319,12 @@ pub(super) async fn supervise(
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    // The learner's stop command reaches actors and recorder; make sure, then wait.
+    // The learner's stop command reaches actors, recorder and bridge; make sure, then wait.
     watch.stop_everyone();
-    for a in actors.iter_mut() {
-        wait_or_kill(a, Duration::from_secs(5)).await;
+    actors.wait(Duration::from_secs(5)).await;
+    if let Some(b) = bridge.as_mut() {
+        // It repeats the stop to the other hosts for a few seconds, then exits.
+        wait_or_kill(b, Duration::from_secs(15)).await;
     }
     if let Some(r) = recorder.as_mut() {
         wait_or_kill(r, Duration::from_secs(15)).await;
@@ -339,17 +353,9 @@ pub(super) async fn supervise(
             bail!("the learner failed ({status}): {full}; {hint}");
         }
         let log = out.join("learner.log");
-        let said = std::fs::read_to_string(&log)
-            .ok()
-            .and_then(|t| {
-                t.lines()
-                    .rev()
-                    .find(|l| l.contains("error"))
-                    .map(|l| format!(": {}", l.trim()))
-            })
-            .unwrap_or_default();
         bail!(
-            "the learner failed ({status}){said}; see {}; {hint}",
+            "the learner failed ({status}){}; see {}; {hint}",
+            last_error(&log),
             log.display()
         );
     }
@@ -373,11 +379,39 @@ pub(super) async fn supervise(
         out: out.display().to_string(),
         rounds: n,
         last_return: last,
-        actor_restarts: restarts,
+        actor_restarts: actors.restarts,
         resumed_from: resume,
         audit,
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// Starts `host`'s bridge (logging to `bridge.log` in `out`) and waits until its
+/// ports are open.
+pub(super) async fn start_bridge(
+    topo: &Topology,
+    host: &str,
+    bus: &BusDir,
+    out: &Path,
+) -> Result<Child> {
+    let bin = cluster::bridge_binary()?;
+    let (ready, log) = (out.join(".bridge.ready"), out.join("bridge.log"));
+    let args = cluster::bridge_args(topo, host, bus, &ready)?;
+    let start = |_: &Path| spawn(&bin, args.argv(), &log);
+    start_ready(start, &ready, "the bridge", &log, Duration::from_secs(60)).await
+}
+
+/// `: <the last line of log that mentions an error>`, or nothing.
+pub(super) fn last_error(log: &Path) -> String {
+    std::fs::read_to_string(log)
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .rev()
+                .find(|l| l.contains("error"))
+                .map(|l| format!(": {}", l.trim()))
+        })
+        .unwrap_or_default()
 }
 
 /// `processes.json` in the run folder: the pids of the live children (for operators and tests).

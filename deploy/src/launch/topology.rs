@@ -63,6 +63,49 @@ pub struct Topology {
     /// with it on the run's bus and the learner queries it each round.
     #[serde(default)]
     pub reward_ensemble: Option<PathBuf>,
+    /// The machines of a run across hosts (`[[hosts]]`: name, endpoint); none: every
+    /// role on this host, over iceoryx2 alone.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hosts: Vec<Host>,
+    /// Which host runs the learner and how many actors each host runs (with `hosts`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placement: Option<Placement>,
+    /// A file holding the run's `user:password` (mode 0600, the same file on every
+    /// host); a run across hosts needs it, or `DARL_CLUSTER_CREDENTIALS` naming one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub credentials: Option<PathBuf>,
+}
+
+/// One machine of a run across hosts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Host {
+    /// Its name, as `darl run --host <name>` and the placement use it.
+    pub name: String,
+    /// The zenoh endpoint its bridge listens on, reachable from the other hosts
+    /// (`tcp/<address>:<port>`).
+    pub endpoint: String,
+}
+
+/// Where the roles of a run across hosts run. The recorder and a reward server run
+/// on the learner's host: every host's traffic arrives there.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Placement {
+    /// The learner's host.
+    pub learner: String,
+    /// Actor groups in actor-id order (their counts add up to `actors`).
+    pub actors: Vec<ActorGroup>,
+}
+
+/// Some actors on one host.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActorGroup {
+    /// The host.
+    pub host: String,
+    /// How many actors.
+    pub count: usize,
 }
 
 fn default_envs() -> usize {
@@ -108,6 +151,9 @@ impl Topology {
             keep_snapshots: false,
             reward_options: Default::default(),
             reward_ensemble: None,
+            hosts: Vec::new(),
+            placement: None,
+            credentials: None,
         }
     }
 
@@ -173,7 +219,103 @@ impl Topology {
                 );
             }
         }
+        self.validate_hosts()
+    }
+
+    fn validate_hosts(&self) -> Result<()> {
+        let Some(p) = &self.placement else {
+            anyhow::ensure!(
+                self.hosts.is_empty(),
+                "[[hosts]] need a [placement] (learner = \"<host>\", actors = [{{ host = \"<host>\", count = <n> }}, ...])"
+            );
+            return Ok(());
+        };
+        anyhow::ensure!(
+            !self.hosts.is_empty(),
+            "[placement] needs the [[hosts]] it names"
+        );
+        let mut names = std::collections::BTreeSet::new();
+        for h in &self.hosts {
+            anyhow::ensure!(
+                !h.name.is_empty()
+                    && h.name.len() <= 32
+                    && h.name
+                        .bytes()
+                        .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_'),
+                "host name '{}' must be 1-32 letters, digits, '-' or '_'",
+                h.name
+            );
+            anyhow::ensure!(
+                names.insert(h.name.as_str()),
+                "host '{}' is listed twice",
+                h.name
+            );
+            anyhow::ensure!(
+                h.endpoint.starts_with("tcp/") && h.endpoint[4..].rsplit_once(':').is_some(),
+                "host '{}': endpoint '{}' must be tcp/<address>:<port> (the build speaks TCP only)",
+                h.name,
+                h.endpoint
+            );
+        }
+        let known = |h: &str, what: &str| {
+            anyhow::ensure!(
+                names.contains(h),
+                "{what} host '{h}' is not among [[hosts]] ({})",
+                names.iter().copied().collect::<Vec<_>>().join(", ")
+            );
+            Ok(())
+        };
+        known(&p.learner, "the learner's")?;
+        let mut total = 0;
+        for g in &p.actors {
+            known(&g.host, "an actor group's")?;
+            anyhow::ensure!(g.count >= 1, "actor group on '{}' has no actors", g.host);
+            total += g.count;
+        }
+        anyhow::ensure!(
+            total == self.actors,
+            "the placement's actor groups hold {total} actors, the topology has actors = {}",
+            self.actors
+        );
         Ok(())
+    }
+
+    /// Whether the roles are spread over several hosts.
+    pub fn is_cluster(&self) -> bool {
+        self.placement.is_some()
+    }
+
+    /// The host of each actor id (all `None` on one host).
+    pub fn actor_hosts(&self) -> Vec<Option<&str>> {
+        match &self.placement {
+            None => vec![None; self.actors],
+            Some(p) => p
+                .actors
+                .iter()
+                .flat_map(|g| std::iter::repeat_n(Some(g.host.as_str()), g.count))
+                .collect(),
+        }
+    }
+
+    /// The actor ids `host` runs (every actor for `None` on one host).
+    pub fn actors_on(&self, host: Option<&str>) -> Vec<usize> {
+        self.actor_hosts()
+            .into_iter()
+            .enumerate()
+            .filter(|(_, h)| h.is_none() || *h == host)
+            .map(|(i, _)| i)
+            .collect()
+    }
+
+    /// The host named `name`.
+    pub fn host(&self, name: &str) -> Result<&Host> {
+        self.hosts.iter().find(|h| h.name == name).with_context(|| {
+            let all: Vec<&str> = self.hosts.iter().map(|h| h.name.as_str()).collect();
+            format!(
+                "no host '{name}' in the topology (hosts: {})",
+                all.join(", ")
+            )
+        })
     }
 
     /// Samples per round.

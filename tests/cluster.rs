@@ -1,0 +1,539 @@
+//! Runs across hosts on one machine: hosts a, b and c are network namespaces
+//! joined by veth pairs (a–b on 198.18.1.0/24, a–c on 198.18.2.0/24, addresses of
+//! the benchmarking range), and each runs its roles under `unshare -m` with its
+//! own tmpfs /dev/shm and /tmp, so that iceoryx2 and zenoh cannot meet through
+//! shared memory and every byte between hosts crosses a link.
+//!
+//! Needs root, `ip` and `unshare`; elsewhere each test prints why it is skipped.
+//! Every namespace and link is removed at the end, also when a test fails.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+mod common;
+
+/// The namespaces of one test, removed on drop.
+struct Hosts {
+    tag: String,
+}
+
+impl Hosts {
+    /// a, b and c with their links; `None` (reason printed) where the machine
+    /// cannot make them.
+    fn new(test: &str) -> Option<Self> {
+        let root = Command::new("id")
+            .arg("-u")
+            .output()
+            .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0");
+        let have = |tool: &str| {
+            Command::new(tool)
+                .arg("--version")
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .is_ok()
+        };
+        if !root || !have("ip") || !have("unshare") {
+            eprintln!("skipped {test}: needs root, `ip` and `unshare`");
+            return None;
+        }
+        // Short and unique: interface names are at most 15 bytes.
+        let tag = format!("{:x}{}", std::process::id() % 0xfffff, &test[..1]);
+        let h = Self { tag };
+        let t = &h.tag;
+        let ok = [
+            format!("netns add {t}a"),
+            format!("netns add {t}b"),
+            format!("netns add {t}c"),
+            format!("link add {t}ab type veth peer name {t}ba"),
+            format!("link set {t}ab netns {t}a"),
+            format!("link set {t}ba netns {t}b"),
+            format!("link add {t}ac type veth peer name {t}ca"),
+            format!("link set {t}ac netns {t}a"),
+            format!("link set {t}ca netns {t}c"),
+            format!("-n {t}a addr add 198.18.1.1/24 dev {t}ab"),
+            format!("-n {t}b addr add 198.18.1.2/24 dev {t}ba"),
+            format!("-n {t}a addr add 198.18.2.1/24 dev {t}ac"),
+            format!("-n {t}c addr add 198.18.2.2/24 dev {t}ca"),
+            format!("-n {t}a link set {t}ab up"),
+            format!("-n {t}a link set {t}ac up"),
+            format!("-n {t}b link set {t}ba up"),
+            format!("-n {t}c link set {t}ca up"),
+            format!("-n {t}a link set lo up"),
+            format!("-n {t}b link set lo up"),
+            format!("-n {t}c link set lo up"),
+            // a's endpoint is its address on the a–b link; c reaches it over a–c.
+            format!("-n {t}c route add 198.18.1.1/32 dev {t}ca"),
+        ]
+        .iter()
+        .all(|args| ip(args));
+        if !ok {
+            eprintln!("skipped {test}: the network namespaces could not be made");
+            return None;
+        }
+        Some(h)
+    }
+
+    fn ns(&self, host: &str) -> String {
+        format!("{}{host}", self.tag)
+    }
+
+    /// Takes the b side of the a–b link down or up.
+    fn link_b(&self, up: bool) {
+        let state = if up { "up" } else { "down" };
+        assert!(ip(&format!(
+            "-n {}b link set {}ba {state}",
+            self.tag, self.tag
+        )));
+    }
+
+    /// `darl run <topology> --host <host> --out <out>` inside `host`'s namespace,
+    /// with a private /dev/shm and /tmp.
+    fn run(&self, host: &str, topology: &Path, out: &Path) -> Child {
+        let darl = env!("CARGO_BIN_EXE_darl");
+        let script = format!(
+            "mount -t tmpfs none /dev/shm && mount -t tmpfs none /tmp && exec {darl} run {} --host {host} --out {} --quiet",
+            topology.display(),
+            out.display()
+        );
+        Command::new("ip")
+            .args([
+                "netns",
+                "exec",
+                &self.ns(host),
+                "unshare",
+                "-m",
+                "--propagation",
+                "private",
+                "sh",
+                "-c",
+                &script,
+            ])
+            .env("DARL_BRIDGE", bridge_binary())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("ip netns exec runs")
+    }
+}
+
+impl Drop for Hosts {
+    fn drop(&mut self) {
+        // Deleting a namespace deletes the veth ends in it, and so both ends.
+        for h in ["a", "b", "c"] {
+            let _ = Command::new("ip")
+                .args(["netns", "pids", &self.ns(h)])
+                .output()
+                .map(|o| {
+                    for pid in String::from_utf8_lossy(&o.stdout).split_whitespace() {
+                        let _ = Command::new("kill").args(["-9", pid]).status();
+                    }
+                });
+            ip(&format!("netns del {}", self.ns(h)));
+        }
+    }
+}
+
+fn ip(args: &str) -> bool {
+    Command::new("ip")
+        .args(args.split_whitespace())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// `darl-bridge`, built next to `darl` by `cargo test --workspace`.
+fn bridge_binary() -> PathBuf {
+    let p = Path::new(env!("CARGO_BIN_EXE_darl")).with_file_name("darl-bridge");
+    assert!(
+        p.exists(),
+        "{} is not built: run the workspace's tests (cargo test --release --workspace) or `cargo build --release -p darl-bridge`",
+        p.display()
+    );
+    p
+}
+
+/// A folder outside /tmp (each host mounts its own /tmp), removed on drop.
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(name: &str) -> Self {
+        let p = Path::new(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("cluster-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).expect("test folder");
+        Self(p)
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A tiny hopper run: 2 actors of 4 envs, 125 steps a round.
+const TOPOLOGY: &str = "task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\n";
+
+/// The same run across hosts: learner on a, actor 0 on b, actor 1 on c.
+fn cluster_topology(dir: &Path, rounds: u32, seed: u64, secret: &str) -> PathBuf {
+    let cred = dir.join(format!("secret-{secret}"));
+    std::fs::write(&cred, format!("darl:{secret}\n")).expect("secret");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&cred, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+    }
+    let p = dir.join(format!("cluster-{secret}.toml"));
+    std::fs::write(
+        &p,
+        format!(
+            "{TOPOLOGY}rounds = {rounds}\nseed = {seed}\ncredentials = \"{}\"\n\
+             [[hosts]]\nname = \"a\"\nendpoint = \"tcp/198.18.1.1:7447\"\n\
+             [[hosts]]\nname = \"b\"\nendpoint = \"tcp/198.18.1.2:7447\"\n\
+             [[hosts]]\nname = \"c\"\nendpoint = \"tcp/198.18.2.2:7447\"\n\
+             [placement]\nlearner = \"a\"\nactors = [{{ host = \"b\", count = 1 }}, {{ host = \"c\", count = 1 }}]\n",
+            cred.display()
+        ),
+    )
+    .expect("topology");
+    p
+}
+
+fn one_host_topology(dir: &Path, rounds: u32, seed: u64) -> PathBuf {
+    let p = dir.join("one-host.toml");
+    std::fs::write(&p, format!("{TOPOLOGY}rounds = {rounds}\nseed = {seed}\n")).expect("topology");
+    p
+}
+
+fn finish(child: Child, what: &str) -> (Output, serde_json::Value) {
+    let out = child.wait_with_output().expect("wait");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{what} failed: {}\n{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json = common::last_json(&stdout);
+    (out, json)
+}
+
+fn metrics(out: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(out.join("metrics.jsonl"))
+        .expect("metrics written")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON line"))
+        .collect()
+}
+
+/// What must depend on the seed alone: each round's training return, policy loss
+/// and the learner's episode sums.
+fn fingerprint(m: &[serde_json::Value]) -> Vec<(Option<f64>, f64, String)> {
+    m.iter()
+        .map(|r| {
+            (
+                r["train_return"].as_f64(),
+                r["ppo"]["policy_loss"].as_f64().expect("loss"),
+                r["returns"].to_string(),
+            )
+        })
+        .collect()
+}
+
+fn audit(file: &Path) -> serde_json::Value {
+    let (ok, stdout, stderr) = common::darl(&["audit", file.to_str().expect("utf8")]);
+    assert!(ok, "audit of {} failed: {stderr}\n{stdout}", file.display());
+    common::last_json(&stdout)
+}
+
+/// Runs the cluster topology on a, b and c; `during` acts on the hosts while it runs.
+fn run_three(hosts: &Hosts, topo: &Path, dir: &Path, during: impl FnOnce(&Path)) -> PathBuf {
+    let outs: Vec<PathBuf> = ["a", "b", "c"]
+        .iter()
+        .map(|h| dir.join(format!("run-{h}")))
+        .collect();
+    // The other hosts first: they wait for the learner's host.
+    let b = hosts.run("b", topo, &outs[1]);
+    let c = hosts.run("c", topo, &outs[2]);
+    let a = hosts.run("a", topo, &outs[0]);
+    during(&outs[0]);
+    let (_, sa) = finish(a, "host a");
+    let (_, sb) = finish(b, "host b");
+    let (_, sc) = finish(c, "host c");
+    assert_eq!(sb["actors"], serde_json::json!([0]), "{sb}");
+    assert_eq!(sc["actors"], serde_json::json!([1]), "{sc}");
+    assert_eq!(sa["audit"]["ok"], true, "{sa}");
+    // Each remote bridge sent its actor's chunk of every round, and ended on the stop.
+    let rounds = sa["rounds"].as_u64().expect("rounds");
+    for s in [&sb, &sc] {
+        assert_eq!(s["bridge"]["chunks"].as_u64(), Some(rounds), "{s}");
+        assert_eq!(s["bridge"]["stopped"], true, "{s}");
+    }
+    eprintln!("bridges: b {} / c {}", sb["bridge"], sc["bridge"]);
+    outs[0].clone()
+}
+
+#[test]
+fn a_run_across_three_hosts_matches_the_one_host_run_round_by_round() {
+    let Some(hosts) = Hosts::new("same") else {
+        return;
+    };
+    let dir = Dir::new("same");
+    let (ok, stdout, stderr) = common::darl(&[
+        "run",
+        one_host_topology(&dir.0, 5, 3).to_str().expect("utf8"),
+        "--out",
+        dir.0.join("one").to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    assert!(ok, "one-host run: {stderr}\n{stdout}");
+    let topo = cluster_topology(&dir.0, 5, 3, "s3cret");
+    let a = run_three(&hosts, &topo, &dir.0, |_| {});
+    let (one, three) = (metrics(&dir.0.join("one")), metrics(&a));
+    assert_eq!(three.len(), 5);
+    assert_eq!(fingerprint(&one), fingerprint(&three));
+    // The recording on a holds every chunk of both remote actors, once.
+    let rep = audit(&a.join("run.mcap"));
+    assert_eq!(rep["ok"], true, "{rep}");
+    assert_eq!(
+        rep["chunks_per_actor"],
+        serde_json::json!({"0": 5, "1": 5}),
+        "{rep}"
+    );
+    assert_eq!(rep["duplicate_chunks"], 0, "{rep}");
+}
+
+#[test]
+fn a_link_down_for_5_s_loses_and_doubles_no_chunk() {
+    let Some(hosts) = Hosts::new("link") else {
+        return;
+    };
+    let dir = Dir::new("link");
+    let rounds = 12;
+    let (ok, stdout, stderr) = common::darl(&[
+        "run",
+        one_host_topology(&dir.0, rounds, 5).to_str().expect("utf8"),
+        "--out",
+        dir.0.join("one").to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    assert!(ok, "one-host run: {stderr}\n{stdout}");
+    let topo = cluster_topology(&dir.0, rounds, 5, "s3cret");
+    let a = run_three(&hosts, &topo, &dir.0, |a_out| {
+        // Down at round 3, for 5 s: b's chunks and a's policies meet a dead link.
+        let t0 = Instant::now();
+        while metrics_len(a_out) < 3 {
+            assert!(
+                t0.elapsed() < Duration::from_secs(120),
+                "the run did not reach round 3"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        hosts.link_b(false);
+        std::thread::sleep(Duration::from_secs(5));
+        hosts.link_b(true);
+    });
+    let three = metrics(&a);
+    assert_eq!(three.len(), rounds as usize);
+    for r in &three {
+        assert_eq!(
+            (r["stale_chunks"].as_u64(), r["duplicate_chunks"].as_u64()),
+            (Some(0), Some(0)),
+            "{r}"
+        );
+    }
+    assert_eq!(
+        fingerprint(&metrics(&dir.0.join("one"))),
+        fingerprint(&three)
+    );
+    let rep = audit(&a.join("run.mcap"));
+    assert_eq!(
+        rep["chunks_per_actor"],
+        serde_json::json!({"0": rounds, "1": rounds}),
+        "{rep}"
+    );
+    assert_eq!(rep["duplicate_chunks"], 0, "{rep}");
+}
+
+fn metrics_len(out: &Path) -> usize {
+    std::fs::read_to_string(out.join("metrics.jsonl"))
+        .map(|t| t.lines().count())
+        .unwrap_or(0)
+}
+
+/// `darl-reward-gateway`, built next to `darl` like the bridge.
+fn gateway_binary() -> PathBuf {
+    bridge_binary().with_file_name("darl-reward-gateway")
+}
+
+fn wait_for(file: &Path, what: &str, child: &mut Child) {
+    let t0 = Instant::now();
+    while !file.exists() {
+        if let Ok(Some(st)) = child.try_wait() {
+            let mut err = String::new();
+            if let Some(mut e) = child.stderr.take() {
+                use std::io::Read;
+                let _ = e.read_to_string(&mut err);
+            }
+            panic!("{what} exited ({st}) before it was ready: {err}");
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "{what} was not ready within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn a_reward_server_on_a_answers_queries_from_b_in_rust_and_in_python() {
+    let Some(hosts) = Hosts::new("reward") else {
+        return;
+    };
+    let dir = Dir::new("reward");
+    let ens = dir.0.join("r.ensemble");
+    let (ok, _, err) = common::darl(&[
+        "ensemble",
+        "synth",
+        "--task",
+        "hopper",
+        "--members",
+        "8",
+        "--seed",
+        "4",
+        "--out",
+        ens.to_str().expect("utf8"),
+    ]);
+    assert!(ok, "synth: {err}");
+    let cred = dir.0.join("secret");
+    std::fs::write(&cred, "darl:gate-secret\n").expect("secret");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&cred, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+    }
+    let (served, local, listening) = (
+        dir.0.join("served"),
+        dir.0.join("local.json"),
+        dir.0.join("listening"),
+    );
+    // On a: the server, a query on a's own bus (the reference), then the gateway.
+    let darl = env!("CARGO_BIN_EXE_darl");
+    let gw = gateway_binary();
+    let script = format!(
+        "mount -t tmpfs none /dev/shm && mount -t tmpfs none /tmp && \
+         ({darl} serve --ensemble {ens} --ready-file {served} > {log} 2>&1 &) && \
+         while [ ! -e {served} ]; do sleep 0.05; done && \
+         {gw} query --obs-dim 11 --act-dim 3 --count 64 --seed 7 > {local} && \
+         exec {gw} serve --listen tcp/198.18.1.1:7448 --credentials {cred} --ready-file {listening}",
+        ens = ens.display(),
+        served = served.display(),
+        log = dir.0.join("serve.log").display(),
+        gw = gw.display(),
+        local = local.display(),
+        cred = cred.display(),
+        listening = listening.display(),
+    );
+    let mut a = Command::new("ip")
+        .args([
+            "netns",
+            "exec",
+            &hosts.ns("a"),
+            "unshare",
+            "-m",
+            "--propagation",
+            "private",
+            "sh",
+            "-c",
+            &script,
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("ip netns exec runs");
+    wait_for(&listening, "the gateway on a", &mut a);
+    let reference: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&local).expect("local query")).expect("json");
+    // From b, the Rust client.
+    let out = Command::new("ip")
+        .args(["netns", "exec", &hosts.ns("b")])
+        .arg(&gw)
+        .args(["query", "--connect", "tcp/198.18.1.1:7448", "--credentials"])
+        .arg(&cred)
+        .args([
+            "--obs-dim",
+            "11",
+            "--act-dim",
+            "3",
+            "--count",
+            "64",
+            "--seed",
+            "7",
+        ])
+        .output()
+        .expect("query runs");
+    assert!(
+        out.status.success(),
+        "remote query: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let remote = common::last_json(&String::from_utf8_lossy(&out.stdout));
+    assert_eq!(
+        remote["rewards"], reference["rewards"],
+        "the remote answer is the local one"
+    );
+    assert_eq!(remote["ensemble_hash"], reference["ensemble_hash"]);
+    assert_eq!(remote["members"], 8);
+    // From b, the Python client, on the same pairs.
+    let python = common::python_venv();
+    let check = format!(
+        r#"
+import json, numpy as np
+from darl_reward.remote import RemoteRewardClient
+ref = json.load(open("{local}"))
+obs = np.array(ref["obs"], dtype=np.float32).reshape(-1, 11)
+act = np.array(ref["act"], dtype=np.float32).reshape(-1, 3)
+with RemoteRewardClient("tcp/198.18.1.1:7448", credentials="{cred}") as c:
+    r, reply = c.rewards(obs, act)
+want = np.array(ref["rewards"], dtype=np.float32)
+assert reply.members == 8, reply
+assert np.array_equal(r, want), (r[:4], want[:4])
+print(json.dumps({{"pairs": len(r), "hash": hex(reply.ensemble_hash)}}))
+"#,
+        local = local.display(),
+        cred = cred.display()
+    );
+    let out = Command::new("ip")
+        .args(["netns", "exec", &hosts.ns("b")])
+        .arg(&python)
+        .args(["-c", &check])
+        .output()
+        .expect("python runs");
+    assert!(
+        out.status.success(),
+        "python remote client: {}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // A client with another password gets no answer.
+    let wrong = dir.0.join("wrong");
+    std::fs::write(&wrong, "darl:not-it\n").expect("secret");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&wrong, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+    }
+    let out = Command::new("ip")
+        .args(["netns", "exec", &hosts.ns("b")])
+        .arg(&gw)
+        .args(["query", "--connect", "tcp/198.18.1.1:7448", "--credentials"])
+        .arg(&wrong)
+        .args(["--obs-dim", "11", "--act-dim", "3", "--count", "4"])
+        .output()
+        .expect("query runs");
+    assert!(!out.status.success(), "the wrong password got an answer");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("credentials"), "{err}");
+    let _ = a.kill();
+}
