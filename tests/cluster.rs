@@ -5,142 +5,63 @@
 //! shared memory and every byte between hosts crosses a link.
 //!
 //! Needs root, `ip` and `unshare`; elsewhere each test prints why it is skipped.
-//! Every namespace and link is removed at the end, also when a test fails.
+//! Every namespace and link is removed at the end, also when a test fails
+//! (`darl_deploy::netns`, which `darl bench pipeline --remote` uses too).
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Output, Stdio};
 use std::time::{Duration, Instant};
+
+use darl_deploy::netns::Namespaces;
 
 mod common;
 
-/// The namespaces of one test, removed on drop.
-struct Hosts {
-    tag: String,
-}
+/// Hosts a, b and c of one test (`darl_deploy::netns`), removed on drop.
+struct Hosts(Namespaces);
 
 impl Hosts {
-    /// a, b and c with their links; `None` (reason printed) where the machine
-    /// cannot make them.
+    /// `None` (reason printed) where the machine cannot make them.
     fn new(test: &str) -> Option<Self> {
-        let root = Command::new("id")
-            .arg("-u")
-            .output()
-            .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0");
-        let have = |tool: &str| {
-            Command::new(tool)
-                .arg("--version")
-                .stdout(Stdio::null())
-                .stderr(Stdio::null())
-                .status()
-                .is_ok()
-        };
-        if !root || !have("ip") || !have("unshare") {
-            eprintln!("skipped {test}: needs root, `ip` and `unshare`");
+        if let Err(why) = Namespaces::available() {
+            eprintln!("skipped {test}: {why}");
             return None;
         }
-        // Short and unique: interface names are at most 15 bytes.
+        // Short and unique per test and process.
         let tag = format!("{:x}{}", std::process::id() % 0xfffff, &test[..1]);
-        let h = Self { tag };
-        let t = &h.tag;
-        let ok = [
-            format!("netns add {t}a"),
-            format!("netns add {t}b"),
-            format!("netns add {t}c"),
-            format!("link add {t}ab type veth peer name {t}ba"),
-            format!("link set {t}ab netns {t}a"),
-            format!("link set {t}ba netns {t}b"),
-            format!("link add {t}ac type veth peer name {t}ca"),
-            format!("link set {t}ac netns {t}a"),
-            format!("link set {t}ca netns {t}c"),
-            format!("-n {t}a addr add 198.18.1.1/24 dev {t}ab"),
-            format!("-n {t}b addr add 198.18.1.2/24 dev {t}ba"),
-            format!("-n {t}a addr add 198.18.2.1/24 dev {t}ac"),
-            format!("-n {t}c addr add 198.18.2.2/24 dev {t}ca"),
-            format!("-n {t}a link set {t}ab up"),
-            format!("-n {t}a link set {t}ac up"),
-            format!("-n {t}b link set {t}ba up"),
-            format!("-n {t}c link set {t}ca up"),
-            format!("-n {t}a link set lo up"),
-            format!("-n {t}b link set lo up"),
-            format!("-n {t}c link set lo up"),
-            // a's endpoint is its address on the a–b link; c reaches it over a–c.
-            format!("-n {t}c route add 198.18.1.1/32 dev {t}ca"),
-        ]
-        .iter()
-        .all(|args| ip(args));
-        if !ok {
-            eprintln!("skipped {test}: the network namespaces could not be made");
-            return None;
+        match Namespaces::star(&tag, &["a", "b", "c"]) {
+            Ok(n) => Some(Self(n)),
+            Err(e) => {
+                eprintln!("skipped {test}: {e:#}");
+                None
+            }
         }
-        Some(h)
-    }
-
-    fn ns(&self, host: &str) -> String {
-        format!("{}{host}", self.tag)
     }
 
     /// Takes the b side of the a–b link down or up.
     fn link_b(&self, up: bool) {
-        let state = if up { "up" } else { "down" };
-        assert!(ip(&format!(
-            "-n {}b link set {}ba {state}",
-            self.tag, self.tag
-        )));
+        self.0.set_link("b", up).expect("link");
     }
 
-    /// `darl run <topology> --host <host> --out <out>` inside `host`'s namespace,
-    /// with a private /dev/shm and /tmp.
+    /// `darl run <topology> --host <host> --out <out>` inside `host`'s namespace.
     fn run(&self, host: &str, topology: &Path, out: &Path) -> Child {
         let darl = env!("CARGO_BIN_EXE_darl");
-        let script = format!(
-            "mount -t tmpfs none /dev/shm && mount -t tmpfs none /tmp && exec {darl} run {} --host {host} --out {} --quiet",
-            topology.display(),
-            out.display()
-        );
-        Command::new("ip")
-            .args([
-                "netns",
-                "exec",
-                &self.ns(host),
-                "unshare",
-                "-m",
-                "--propagation",
-                "private",
-                "sh",
-                "-c",
-                &script,
-            ])
+        let args: Vec<&std::ffi::OsStr> = vec![
+            "run".as_ref(),
+            topology.as_os_str(),
+            "--host".as_ref(),
+            host.as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--quiet".as_ref(),
+        ];
+        self.0
+            .command(host, darl.as_ref(), &args)
             .env("DARL_BRIDGE", bridge_binary())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .expect("ip netns exec runs")
     }
-}
-
-impl Drop for Hosts {
-    fn drop(&mut self) {
-        // Deleting a namespace deletes the veth ends in it, and so both ends.
-        for h in ["a", "b", "c"] {
-            let _ = Command::new("ip")
-                .args(["netns", "pids", &self.ns(h)])
-                .output()
-                .map(|o| {
-                    for pid in String::from_utf8_lossy(&o.stdout).split_whitespace() {
-                        let _ = Command::new("kill").args(["-9", pid]).status();
-                    }
-                });
-            ip(&format!("netns del {}", self.ns(h)));
-        }
-    }
-}
-
-fn ip(args: &str) -> bool {
-    Command::new("ip")
-        .args(args.split_whitespace())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
 }
 
 /// `darl-bridge`, built next to `darl` by `cargo test --workspace`.
@@ -422,8 +343,7 @@ fn a_reward_server_on_a_answers_queries_from_b_in_rust_and_in_python() {
     let darl = env!("CARGO_BIN_EXE_darl");
     let gw = gateway_binary();
     let script = format!(
-        "mount -t tmpfs none /dev/shm && mount -t tmpfs none /tmp && \
-         ({darl} serve --ensemble {ens} --ready-file {served} > {log} 2>&1 &) && \
+        "({darl} serve --ensemble {ens} --ready-file {served} > {log} 2>&1 &) && \
          while [ ! -e {served} ]; do sleep 0.05; done && \
          {gw} query --obs-dim 11 --act-dim 3 --count 64 --seed 7 > {local} && \
          exec {gw} serve --listen tcp/198.18.1.1:7448 --credentials {cred} --ready-file {listening}",
@@ -435,19 +355,9 @@ fn a_reward_server_on_a_answers_queries_from_b_in_rust_and_in_python() {
         cred = cred.display(),
         listening = listening.display(),
     );
-    let mut a = Command::new("ip")
-        .args([
-            "netns",
-            "exec",
-            &hosts.ns("a"),
-            "unshare",
-            "-m",
-            "--propagation",
-            "private",
-            "sh",
-            "-c",
-            &script,
-        ])
+    let mut a = hosts
+        .0
+        .shell("a", &script)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -456,9 +366,9 @@ fn a_reward_server_on_a_answers_queries_from_b_in_rust_and_in_python() {
     let reference: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&local).expect("local query")).expect("json");
     // From b, the Rust client.
-    let out = Command::new("ip")
-        .args(["netns", "exec", &hosts.ns("b")])
-        .arg(&gw)
+    let out = hosts
+        .0
+        .command_net("b", gw.as_os_str())
         .args(["query", "--connect", "tcp/198.18.1.1:7448", "--credentials"])
         .arg(&cred)
         .args([
@@ -504,9 +414,9 @@ print(json.dumps({{"pairs": len(r), "hash": hex(reply.ensemble_hash)}}))
         local = local.display(),
         cred = cred.display()
     );
-    let out = Command::new("ip")
-        .args(["netns", "exec", &hosts.ns("b")])
-        .arg(&python)
+    let out = hosts
+        .0
+        .command_net("b", python.as_os_str())
         .args(["-c", &check])
         .output()
         .expect("python runs");
@@ -524,9 +434,9 @@ print(json.dumps({{"pairs": len(r), "hash": hex(reply.ensemble_hash)}}))
         use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(&wrong, std::fs::Permissions::from_mode(0o600)).expect("chmod");
     }
-    let out = Command::new("ip")
-        .args(["netns", "exec", &hosts.ns("b")])
-        .arg(&gw)
+    let out = hosts
+        .0
+        .command_net("b", gw.as_os_str())
         .args(["query", "--connect", "tcp/198.18.1.1:7448", "--credentials"])
         .arg(&wrong)
         .args(["--obs-dim", "11", "--act-dim", "3", "--count", "4"])

@@ -514,6 +514,172 @@ pub fn pipeline(
     })
 }
 
+/// One bus run's figures over its timed rounds (every round but the first).
+#[derive(Debug, Serialize)]
+pub struct BusFigures {
+    /// Env steps per second over the timed rounds.
+    pub env_steps_per_sec: f64,
+    /// Share of the timed rounds' wall time spent on the bus.
+    pub bus_time_fraction: f64,
+    /// Wall time of the whole run, process start and audit included.
+    pub run_seconds: f64,
+}
+
+fn bus_figures(
+    out: &std::path::Path,
+    rounds: u32,
+    samples: usize,
+    run_seconds: f64,
+) -> Result<BusFigures> {
+    let rows = round_metrics(out, rounds)?;
+    let (mut secs, mut bus) = (0.0, 0.0);
+    for r in &rows[1..] {
+        secs += r["round_seconds"].as_f64().unwrap_or(f64::NAN);
+        bus += r["bus_seconds"].as_f64().unwrap_or(f64::NAN);
+    }
+    Ok(BusFigures {
+        env_steps_per_sec: ((rows.len() - 1) * samples) as f64 / secs,
+        bus_time_fraction: bus / secs,
+        run_seconds,
+    })
+}
+
+/// `darl bench pipeline --remote`: the same rounds on one host and with the
+/// actors on another "host" (a network namespace behind a veth limited to `rate`),
+/// side by side.
+#[derive(Debug, Serialize)]
+pub struct RemotePipelineBench {
+    /// Robot task.
+    pub task: String,
+    /// Actor processes (all on the other host in the remote run).
+    pub actors: usize,
+    /// Samples per round.
+    pub samples_per_round: usize,
+    /// Rounds timed in each run.
+    pub rounds_timed: usize,
+    /// The link between the two hosts.
+    pub link: String,
+    /// Every role on one host, over iceoryx2.
+    pub one_host: BusFigures,
+    /// Learner and recorder on host a, the actors on host b, over zenoh between them.
+    pub remote: BusFigures,
+    /// `remote.env_steps_per_sec / one_host.env_steps_per_sec`.
+    pub remote_to_one_host: f64,
+}
+
+/// Times `rounds` rounds at paper scale on one host, then across two network
+/// namespaces joined by a link limited to `rate`; needs root and `darl-bridge`.
+pub fn pipeline_remote(
+    task: Task,
+    actors: usize,
+    rounds: u32,
+    out: &std::path::Path,
+    rate: &str,
+) -> Result<RemotePipelineBench> {
+    use crate::launch::{ActorGroup, Host, Placement, Topology};
+    anyhow::ensure!(
+        rounds >= 2,
+        "--rounds must be at least 2 (one is a warm-up)"
+    );
+    let bridge = crate::launch::bridge_binary()?;
+    std::fs::create_dir_all(out)?;
+    let out = out.canonicalize()?;
+    // The namespaces mount their own /tmp: nothing the runs share may live there.
+    anyhow::ensure!(
+        !out.starts_with(std::env::temp_dir()),
+        "--out must be outside {} for --remote",
+        std::env::temp_dir().display()
+    );
+    let (envs, steps, _) = crate::expert::Scale::Paper.shape(actors);
+    let samples = actors * envs * steps;
+    let mut topo = Topology::new(task, actors, envs, steps, rounds);
+    topo.checkpoint_every = 0;
+
+    let one = out.join("one-host");
+    let t0 = Instant::now();
+    crate::launch::run(&topo, &one, crate::launch::RunOptions::default())?;
+    let one_host = bus_figures(&one, rounds, samples, t0.elapsed().as_secs_f64())?;
+
+    let net = crate::netns::Namespaces::star(
+        &format!("bp{:x}", std::process::id() % 0xffff),
+        &["a", "b"],
+    )?;
+    net.limit("b", rate)?;
+    let secret = out.join("secret");
+    std::fs::write(&secret, format!("darl:{:x}\n", crate::launch::random_u64()))?;
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&secret, std::fs::Permissions::from_mode(0o600))?;
+    }
+    topo.hosts = vec![
+        Host {
+            name: "a".into(),
+            endpoint: format!("tcp/{}:7447", net.address("a")),
+        },
+        Host {
+            name: "b".into(),
+            endpoint: format!("tcp/{}:7447", net.address("b")),
+        },
+    ];
+    topo.placement = Some(Placement {
+        learner: "a".into(),
+        actors: vec![ActorGroup {
+            host: "b".into(),
+            count: actors,
+        }],
+    });
+    topo.credentials = Some(secret);
+    let topo_file = out.join("remote.toml");
+    std::fs::write(&topo_file, toml::to_string(&topo)?)?;
+    let exe = std::env::current_exe()?;
+    let start = |host: &str| -> Result<std::process::Child> {
+        let dir = out.join(format!("remote-{host}"));
+        let args: Vec<&std::ffi::OsStr> = vec![
+            "run".as_ref(),
+            topo_file.as_os_str(),
+            "--host".as_ref(),
+            host.as_ref(),
+            "--out".as_ref(),
+            dir.as_os_str(),
+            "--quiet".as_ref(),
+        ];
+        Ok(net
+            .command(host, exe.as_os_str(), &args)
+            .env(crate::launch::BRIDGE_ENV, &bridge)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()?)
+    };
+    let t0 = Instant::now();
+    let b = start("b")?;
+    let a = start("a")?;
+    for (host, child) in [("a", a), ("b", b)] {
+        let o = child.wait_with_output()?;
+        anyhow::ensure!(
+            o.status.success(),
+            "host {host} of the remote run failed: {}",
+            String::from_utf8_lossy(&o.stderr).trim()
+        );
+    }
+    let remote = bus_figures(
+        &out.join("remote-a"),
+        rounds,
+        samples,
+        t0.elapsed().as_secs_f64(),
+    )?;
+    Ok(RemotePipelineBench {
+        task: task.name().into(),
+        actors,
+        samples_per_round: samples,
+        rounds_timed: rounds as usize - 1,
+        link: format!("veth, tc tbf {rate} both ways"),
+        remote_to_one_host: remote.env_steps_per_sec / one_host.env_steps_per_sec,
+        one_host,
+        remote,
+    })
+}
+
 /// The learner's metrics lines of the bus run in `out`, one per round; an error
 /// unless there are `rounds` of them.
 fn round_metrics(out: &std::path::Path, rounds: u32) -> Result<Vec<serde_json::Value>> {

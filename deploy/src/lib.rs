@@ -15,6 +15,7 @@ pub mod fonts;
 pub mod launch;
 pub mod learn;
 pub mod members;
+pub mod netns;
 pub mod npz;
 pub mod plot;
 pub mod policy;

@@ -58,6 +58,13 @@ pub enum BenchCommand {
         /// Transfer setting of the --reward rounds.
         #[arg(long, default_value = "gravity")]
         perturb: String,
+        /// Also run the actors on another "host" (a network namespace behind a
+        /// veth limited to --link; needs root and darl-bridge) and compare.
+        #[arg(long, conflicts_with = "reward")]
+        remote: bool,
+        /// The remote run's link rate (tc's syntax).
+        #[arg(long, default_value = "1gbit", requires = "remote")]
+        link: String,
     },
     /// A reward server with a synthetic ensemble, driven by concurrent clients; last
     /// line JSON with p50_ms, p99_ms, pairs_per_sec, gflops and gemm_gflops.
@@ -125,6 +132,7 @@ impl BenchCommand {
                 out,
                 reward: Some(ensemble),
                 perturb,
+                ..
             } => {
                 anyhow::ensure!(
                     actors == 2,
@@ -134,6 +142,18 @@ impl BenchCommand {
                     task, &perturb, &ensemble, rounds, &out,
                 )?)
             }
+            BenchCommand::Pipeline {
+                task,
+                actors,
+                rounds,
+                out,
+                reward: None,
+                remote: true,
+                link,
+                ..
+            } => print_json(&crate::bench::pipeline_remote(
+                task, actors, rounds, &out, &link,
+            )?),
             BenchCommand::Pipeline {
                 task,
                 actors,

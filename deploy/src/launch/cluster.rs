@@ -77,7 +77,12 @@ pub fn bridge_args(topo: &Topology, host: &str, bus: &BusDir, ready: &Path) -> R
         } else {
             vec![learner.endpoint.clone()]
         },
-        credentials: credentials(topo)?,
+        credentials: {
+            let c = credentials(topo)?;
+            // Refused here, with the reason, rather than in the bridge's log.
+            darl_bridge::Credentials::load(&c)?;
+            c
+        },
         ready_file: Some(ready.to_path_buf()),
         peer_timeout_s: 300.0,
     })
@@ -112,8 +117,20 @@ mod tests {
                 },
             ],
         });
-        t.credentials = Some("/etc/darl/secret".into());
+        t.credentials = Some(secret());
         t
+    }
+
+    /// A credentials file for the tests (mode 0600).
+    fn secret() -> PathBuf {
+        let p = std::env::temp_dir().join(format!("darl-cluster-secret-{}", std::process::id()));
+        std::fs::write(&p, "darl:test\n").expect("secret");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+        }
+        p
     }
 
     #[test]
@@ -132,7 +149,9 @@ mod tests {
         assert_eq!(c.connect, vec!["tcp/198.18.0.1:7447".to_string()]);
         assert_eq!(a.run_key, c.run_key, "every host derives the same run key");
         let mut elsewhere = t.clone();
-        elsewhere.credentials = Some("/home/me/secret".into());
+        let moved = secret().with_extension("elsewhere");
+        std::fs::copy(secret(), &moved).expect("copy");
+        elsewhere.credentials = Some(moved);
         let k = bridge_args(&elsewhere, "b", &bus, Path::new("r")).expect("b");
         assert_eq!(
             k.run_key, a.run_key,
@@ -142,6 +161,18 @@ mod tests {
         other.seed = 9;
         let k = bridge_args(&other, "b", &bus, Path::new("r")).expect("b");
         assert_ne!(k.run_key, a.run_key, "another run, another key");
+        let mut open = t.clone();
+        let exposed = secret().with_extension("exposed");
+        std::fs::write(&exposed, "darl:test\n").expect("write");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(&exposed, std::fs::Permissions::from_mode(0o644))
+                .expect("chmod");
+            open.credentials = Some(exposed);
+            let e = bridge_args(&open, "b", &bus, Path::new("r")).expect_err("0644");
+            assert!(e.to_string().contains("chmod 600"), "{e}");
+        }
         let text = toml::to_string(&t).expect("toml");
         let back: Topology = toml::from_str(&text).expect("reads back");
         assert_eq!(back.placement, t.placement);

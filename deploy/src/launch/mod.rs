@@ -21,6 +21,7 @@ mod supervise;
 mod topology;
 
 pub use away::HostSummary;
+pub use cluster::bridge_binary;
 pub use cluster::{BRIDGE_ENV, CREDENTIALS_ENV};
 pub use lock::RunLock;
 pub use supervise::read_progress;
@@ -78,6 +79,14 @@ pub struct RunSummary {
 /// and `darl-recorder` binaries are the same entry points for operators).
 fn this_binary() -> Result<PathBuf> {
     std::env::current_exe().context("locating the darl binary")
+}
+
+/// A random number (run secrets of benchmarks), from the OS's hash seed.
+pub fn random_u64() -> u64 {
+    use std::hash::{BuildHasher, Hasher};
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u64(darl_protocol::bus::unix_ns());
+    h.finish()
 }
 
 /// Whether `out` holds an interrupted run of exactly `topo` that `--resume` can
