@@ -28,8 +28,13 @@ impl Hosts {
         }
         // Short and unique per test and process.
         let tag = format!("{:x}{}", std::process::id() % 0xfffff, &test[..1]);
+        // The binaries and the test folders, should the checkout be under /tmp.
+        let target = Path::new(env!("CARGO_BIN_EXE_darl"))
+            .parent()
+            .and_then(Path::parent)
+            .map(Path::to_path_buf);
         match Namespaces::star(&tag, &["a", "b", "c"]) {
-            Ok(n) => Some(Self(n)),
+            Ok(n) => Some(Self(n.keep(target))),
             Err(e) => {
                 eprintln!("skipped {test}: {e:#}");
                 None
@@ -169,7 +174,13 @@ fn audit(file: &Path) -> serde_json::Value {
 }
 
 /// Runs the cluster topology on a, b and c; `during` acts on the hosts while it runs.
-fn run_three(hosts: &Hosts, topo: &Path, dir: &Path, during: impl FnOnce(&Path)) -> PathBuf {
+/// Returns the learner's run folder and the summaries of b and c.
+fn run_three(
+    hosts: &Hosts,
+    topo: &Path,
+    dir: &Path,
+    during: impl FnOnce(&Path),
+) -> (PathBuf, serde_json::Value, serde_json::Value) {
     let outs: Vec<PathBuf> = ["a", "b", "c"]
         .iter()
         .map(|h| dir.join(format!("run-{h}")))
@@ -185,14 +196,15 @@ fn run_three(hosts: &Hosts, topo: &Path, dir: &Path, during: impl FnOnce(&Path))
     assert_eq!(sb["actors"], serde_json::json!([0]), "{sb}");
     assert_eq!(sc["actors"], serde_json::json!([1]), "{sc}");
     assert_eq!(sa["audit"]["ok"], true, "{sa}");
-    // Each remote bridge sent its actor's chunk of every round, and ended on the stop.
+    // Each remote bridge sent (at least) its actor's chunk of every round, and
+    // ended on the stop.
     let rounds = sa["rounds"].as_u64().expect("rounds");
     for s in [&sb, &sc] {
-        assert_eq!(s["bridge"]["chunks"].as_u64(), Some(rounds), "{s}");
+        assert!(s["bridge"]["chunks"].as_u64() >= Some(rounds), "{s}");
         assert_eq!(s["bridge"]["stopped"], true, "{s}");
     }
     eprintln!("bridges: b {} / c {}", sb["bridge"], sc["bridge"]);
-    outs[0].clone()
+    (outs[0].clone(), sb, sc)
 }
 
 #[test]
@@ -210,7 +222,15 @@ fn a_run_across_three_hosts_matches_the_one_host_run_round_by_round() {
     ]);
     assert!(ok, "one-host run: {stderr}\n{stdout}");
     let topo = cluster_topology(&dir.0, 5, 3, "s3cret");
-    let a = run_three(&hosts, &topo, &dir.0, |_| {});
+    let (a, sb, sc) = run_three(&hosts, &topo, &dir.0, |_| {});
+    for s in [&sb, &sc] {
+        assert_eq!(s["actor_restarts"].as_u64(), Some(0), "{s}");
+        assert_eq!(
+            s["bridge"]["chunks"].as_u64(),
+            Some(5),
+            "exactly one chunk a round: {s}"
+        );
+    }
     let (one, three) = (metrics(&dir.0.join("one")), metrics(&a));
     assert_eq!(three.len(), 5);
     assert_eq!(fingerprint(&one), fingerprint(&three));
@@ -241,7 +261,7 @@ fn a_link_down_for_5_s_loses_and_doubles_no_chunk() {
     ]);
     assert!(ok, "one-host run: {stderr}\n{stdout}");
     let topo = cluster_topology(&dir.0, rounds, 5, "s3cret");
-    let a = run_three(&hosts, &topo, &dir.0, |a_out| {
+    let (a, _, _) = run_three(&hosts, &topo, &dir.0, |a_out| {
         // Down at round 3, for 5 s: b's chunks and a's policies meet a dead link.
         let t0 = Instant::now();
         while metrics_len(a_out) < 3 {
@@ -275,6 +295,57 @@ fn a_link_down_for_5_s_loses_and_doubles_no_chunk() {
         "{rep}"
     );
     assert_eq!(rep["duplicate_chunks"], 0, "{rep}");
+}
+
+#[test]
+fn a_killed_remote_actor_is_restarted_by_its_own_host() {
+    let Some(hosts) = Hosts::new("kill") else {
+        return;
+    };
+    let dir = Dir::new("kill");
+    let rounds = 8;
+    let topo = cluster_topology(&dir.0, rounds, 2, "s3cret");
+    let (a, sb, sc) = run_three(&hosts, &topo, &dir.0, |a_out| {
+        let t0 = Instant::now();
+        while metrics_len(a_out) < 3 {
+            assert!(
+                t0.elapsed() < Duration::from_secs(120),
+                "the run did not reach round 3"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        // Actor 1 runs on c: its launcher must notice and restart it.
+        let c_out = a_out.with_file_name("run-c");
+        let pids: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(c_out.join("processes.json")).expect("c's processes.json"),
+        )
+        .expect("json");
+        let pid = pids["actors"][0].as_u64().expect("actor pid");
+        assert!(
+            std::process::Command::new("kill")
+                .args(["-9", &pid.to_string()])
+                .status()
+                .expect("kill")
+                .success()
+        );
+    });
+    let m = metrics(&a);
+    assert_eq!(
+        m.len(),
+        rounds as usize,
+        "every round done after the restart"
+    );
+    for (i, r) in m.iter().enumerate() {
+        assert_eq!(r["iteration"], i as u64 + 1, "rounds out of order");
+        assert_eq!(
+            r["env_steps"],
+            (i as u64 + 1) * 1000,
+            "round {} lost or doubled samples",
+            i + 1
+        );
+    }
+    assert_eq!(sc["actor_restarts"].as_u64(), Some(1), "{sc}");
+    assert_eq!(sb["actor_restarts"].as_u64(), Some(0), "{sb}");
 }
 
 fn metrics_len(out: &Path) -> usize {

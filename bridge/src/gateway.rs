@@ -11,6 +11,8 @@
 //!   version only once.
 //! - Trajectory chunks are exactly-once ([`crate::reliable`]): zenoh's reliable,
 //!   blocking publication, plus acknowledgements and resends for a link that drops.
+//!   Only chunks block; policies, control and acks drop when a link is congested
+//!   (they are repeated), so one dead link cannot stall the learner's host.
 //! - Control commands (stop) go like policies, and the home bridge lingers a few
 //!   seconds after a stop so that every host hears it.
 
@@ -21,6 +23,7 @@ use crate::session::{self, Endpoints};
 use crate::{BridgeArgs, BridgeError, wire};
 use darl_protocol::bus::{self, Command, ControlHeader, HeartbeatHeader, service};
 use iceoryx2::node::NodeWaitFailure;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo};
 use iceoryx2::prelude::*;
 use serde_json::json;
@@ -37,6 +40,8 @@ const RESEND_AFTER: Duration = Duration::from_secs(2);
 const LINGER: Duration = Duration::from_secs(3);
 /// How long an away bridge tries to deliver its last chunks after a stop.
 const FLUSH: Duration = Duration::from_secs(10);
+/// How often an away bridge offers its kept policy to new subscribers.
+const UPDATE_CONNECTIONS: Duration = Duration::from_millis(50);
 /// How long a republish may wait for a full local queue.
 const LOCAL_BACKPRESSURE: Duration = Duration::from_secs(60);
 
@@ -154,14 +159,16 @@ fn home(
         .publisher_builder()
         .create()
         .map_err(bus::ipc("heartbeat publisher"))?;
+    // Latest-value messages drop rather than block: the newest goes again every
+    // second, and a link that is down to one host must not stall the others.
     let z_policy = z
         .declare_publisher(keys.policy())
-        .congestion_control(CongestionControl::Block)
+        .congestion_control(CongestionControl::Drop)
         .wait()
         .map_err(zerr("policy publisher"))?;
     let z_control = z
         .declare_publisher(keys.control())
-        .congestion_control(CongestionControl::Block)
+        .congestion_control(CongestionControl::Drop)
         .wait()
         .map_err(zerr("control publisher"))?;
     let z_traj = z
@@ -256,8 +263,9 @@ fn home(
                 report.chunks += 1;
                 tracing::debug!(%host, actor = h.actor_id, version = h.policy_version, seq = e.seq, "chunk in");
             }
+            // A lost ack costs a resend, which is acknowledged again.
             z.put(keys.ack(&host), wire::ack(e.epoch, e.seq))
-                .congestion_control(CongestionControl::Block)
+                .congestion_control(CongestionControl::Drop)
                 .wait()
                 .map_err(zerr("ack put"))?;
         }
@@ -357,6 +365,7 @@ fn away(
     let mut newest = None::<(u64, u64)>;
     let mut controls = Inbox::default();
     let mut stop_at = None::<Instant>;
+    let mut last_update = Instant::now();
     loop {
         if signalled(node) {
             return Ok(());
@@ -417,6 +426,14 @@ fn away(
             s.send().map_err(bus::ipc("policy send"))?;
             policy_note.notify().map_err(bus::ipc("policy notify"))?;
             report.policies += 1;
+        }
+        // An actor restarted after the newest policy gets it (the kept history) only
+        // when the publisher updates its connections.
+        if last_update.elapsed() >= UPDATE_CONNECTIONS {
+            last_update = Instant::now();
+            policy_pub
+                .update_connections()
+                .map_err(bus::ipc("policy connections"))?;
         }
         while let Ok(Some(sample)) = z_control.try_recv() {
             last_heard = Instant::now();

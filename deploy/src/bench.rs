@@ -584,12 +584,6 @@ pub fn pipeline_remote(
     let bridge = crate::launch::bridge_binary()?;
     std::fs::create_dir_all(out)?;
     let out = out.canonicalize()?;
-    // The namespaces mount their own /tmp: nothing the runs share may live there.
-    anyhow::ensure!(
-        !out.starts_with(std::env::temp_dir()),
-        "--out must be outside {} for --remote",
-        std::env::temp_dir().display()
-    );
     let (envs, steps, _) = crate::expert::Scale::Paper.shape(actors);
     let samples = actors * envs * steps;
     let mut topo = Topology::new(task, actors, envs, steps, rounds);
@@ -600,10 +594,22 @@ pub fn pipeline_remote(
     crate::launch::run(&topo, &one, crate::launch::RunOptions::default())?;
     let one_host = bus_figures(&one, rounds, samples, t0.elapsed().as_secs_f64())?;
 
+    let exe = std::env::current_exe()?;
+    // The private /tmp of each namespace must still show the binaries and `out`.
+    let kept = [out.clone(), exe.clone(), bridge.clone()]
+        .into_iter()
+        .filter_map(|p| {
+            if p.is_file() {
+                p.parent().map(|d| d.to_path_buf())
+            } else {
+                Some(p)
+            }
+        });
     let net = crate::netns::Namespaces::star(
         &format!("bp{:x}", std::process::id() % 0xffff),
         &["a", "b"],
-    )?;
+    )?
+    .keep(kept);
     net.limit("b", rate)?;
     let secret = out.join("secret");
     std::fs::write(&secret, format!("darl:{:x}\n", crate::launch::random_u64()))?;
@@ -632,7 +638,6 @@ pub fn pipeline_remote(
     topo.credentials = Some(secret);
     let topo_file = out.join("remote.toml");
     std::fs::write(&topo_file, toml::to_string(&topo)?)?;
-    let exe = std::env::current_exe()?;
     let start = |host: &str| -> Result<std::process::Child> {
         let dir = out.join(format!("remote-{host}"));
         let args: Vec<&std::ffi::OsStr> = vec![

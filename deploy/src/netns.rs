@@ -16,6 +16,7 @@ use std::process::{Command, Stdio};
 pub struct Namespaces {
     tag: String,
     hosts: Vec<String>,
+    keep: Vec<std::path::PathBuf>,
 }
 
 impl Namespaces {
@@ -57,6 +58,7 @@ impl Namespaces {
         let n = Self {
             tag: tag.to_string(),
             hosts: hosts.iter().map(|h| h.to_string()).collect(),
+            keep: Vec::new(),
         };
         let t = tag;
         let hub = hosts[0];
@@ -87,6 +89,15 @@ impl Namespaces {
             }
         }
         Ok(n)
+    }
+
+    /// Folders under /tmp that the roles need (the binaries, the run folders) and
+    /// that the private /tmp would hide: each is bound back at the same path.
+    pub fn keep(mut self, paths: impl IntoIterator<Item = std::path::PathBuf>) -> Self {
+        let tmp = std::path::Path::new("/tmp");
+        self.keep
+            .extend(paths.into_iter().filter(|p| p.starts_with(tmp) && p != tmp));
+        self
     }
 
     /// The namespace of `host`.

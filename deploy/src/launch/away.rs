@@ -46,6 +46,7 @@ pub(super) async fn supervise_away(topo: &Topology, out: &Path, host: &str) -> R
     // The bridge subscribes to the trajectory service before any actor publishes.
     let mut bridge = start_bridge(topo, host, &bus, out).await?;
     let mut actors = Actors::start(&roles, topo.actors_on(Some(host)), out)?;
+    write_pids(out, &bus, &bridge, &actors)?;
     tracing::info!(host, actors = ?actors.ids, "actors started; waiting for the learner's host");
     let silence = Duration::from_secs_f64(topo.heartbeat_timeout_s);
     let mut tick = tokio::time::interval(Duration::from_millis(200));
@@ -89,12 +90,16 @@ pub(super) async fn supervise_away(topo: &Topology, out: &Path, host: &str) -> R
             // The actors heard it too; the bridge delivers their last chunks, then exits.
             continue;
         }
-        if let Err(e) = actors
+        match actors
             .tend(&mut watch, &roles, out, silence, topo.max_restarts)
             .await
         {
-            wait_or_kill(&mut bridge, Duration::from_secs(2)).await;
-            return Err(e);
+            Ok(true) => write_pids(out, &bus, &bridge, &actors)?,
+            Ok(false) => {}
+            Err(e) => {
+                wait_or_kill(&mut bridge, Duration::from_secs(2)).await;
+                return Err(e);
+            }
         }
     }
     actors.wait(Duration::from_secs(5)).await;
@@ -111,4 +116,21 @@ pub(super) async fn supervise_away(topo: &Topology, out: &Path, host: &str) -> R
         bridge: bridge_report,
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// `processes.json` in this host's folder: the bridge's and the actors' pids (for
+/// operators and tests).
+fn write_pids(
+    out: &Path,
+    bus: &BusDir,
+    bridge: &tokio::process::Child,
+    actors: &Actors,
+) -> Result<()> {
+    let v = serde_json::json!({
+        "bus_prefix": bus.prefix,
+        "bridge": bridge.id(),
+        "actor_ids": actors.ids,
+        "actors": actors.children.iter().map(|a| a.id()).collect::<Vec<_>>(),
+    });
+    std::fs::write(out.join("processes.json"), v.to_string()).context("writing processes.json")
 }

@@ -277,6 +277,12 @@ impl Topology {
             "the placement's actor groups hold {total} actors, the topology has actors = {}",
             self.actors
         );
+        // The learner's host's bridge is one more publisher of chunks there.
+        anyhow::ensure!(
+            self.actors < bus::MAX_PORTS,
+            "a run across hosts has at most {} actors",
+            bus::MAX_PORTS - 1
+        );
         Ok(())
     }
 
