@@ -28,13 +28,13 @@ impl Hosts {
         }
         // Short and unique per test and process.
         let tag = format!("{:x}{}", std::process::id() % 0xfffff, &test[..1]);
-        // The binaries and the test folders, should the checkout be under /tmp.
-        let target = Path::new(env!("CARGO_BIN_EXE_darl"))
-            .parent()
-            .and_then(Path::parent)
-            .map(Path::to_path_buf);
+        // Each host mounts its own /tmp, which would hide binaries built under it.
+        if Path::new(env!("CARGO_BIN_EXE_darl")).starts_with("/tmp") {
+            eprintln!("skipped {test}: the build is under /tmp, which each host replaces");
+            return None;
+        }
         match Namespaces::star(&tag, &["a", "b", "c"]) {
-            Ok(n) => Some(Self(n.keep(target))),
+            Ok(n) => Some(Self(n)),
             Err(e) => {
                 eprintln!("skipped {test}: {e:#}");
                 None

@@ -595,21 +595,18 @@ pub fn pipeline_remote(
     let one_host = bus_figures(&one, rounds, samples, t0.elapsed().as_secs_f64())?;
 
     let exe = std::env::current_exe()?;
-    // The private /tmp of each namespace must still show the binaries and `out`.
-    let kept = [out.clone(), exe.clone(), bridge.clone()]
-        .into_iter()
-        .filter_map(|p| {
-            if p.is_file() {
-                p.parent().map(|d| d.to_path_buf())
-            } else {
-                Some(p)
-            }
-        });
+    // Each namespace mounts its own /tmp: nothing the runs use may live there.
+    for p in [&out, &exe, &bridge] {
+        anyhow::ensure!(
+            !p.starts_with("/tmp"),
+            "{} is under /tmp, which --remote's hosts replace: use another folder",
+            p.display()
+        );
+    }
     let net = crate::netns::Namespaces::star(
         &format!("bp{:x}", std::process::id() % 0xffff),
         &["a", "b"],
-    )?
-    .keep(kept);
+    )?;
     net.limit("b", rate)?;
     let secret = out.join("secret");
     std::fs::write(&secret, format!("darl:{:x}\n", crate::launch::random_u64()))?;

@@ -7,6 +7,8 @@
 //! at .1 and the host at .2 (the benchmarking range 198.18.0.0/15). The hub's
 //! endpoint is its address on link 1, reachable from every host by a route. Needs
 //! root, `ip` and `unshare`; everything is removed on drop, also after a failure.
+//! Binaries and folders the roles use must not be under /tmp, which each host
+//! replaces.
 
 use anyhow::{Result, bail};
 use std::ffi::OsStr;
@@ -16,7 +18,6 @@ use std::process::{Command, Stdio};
 pub struct Namespaces {
     tag: String,
     hosts: Vec<String>,
-    keep: Vec<std::path::PathBuf>,
 }
 
 impl Namespaces {
@@ -58,7 +59,6 @@ impl Namespaces {
         let n = Self {
             tag: tag.to_string(),
             hosts: hosts.iter().map(|h| h.to_string()).collect(),
-            keep: Vec::new(),
         };
         let t = tag;
         let hub = hosts[0];
@@ -89,15 +89,6 @@ impl Namespaces {
             }
         }
         Ok(n)
-    }
-
-    /// Folders under /tmp that the roles need (the binaries, the run folders) and
-    /// that the private /tmp would hide: each is bound back at the same path.
-    pub fn keep(mut self, paths: impl IntoIterator<Item = std::path::PathBuf>) -> Self {
-        let tmp = std::path::Path::new("/tmp");
-        self.keep
-            .extend(paths.into_iter().filter(|p| p.starts_with(tmp) && p != tmp));
-        self
     }
 
     /// The namespace of `host`.
