@@ -102,15 +102,20 @@ impl Drop for Dir {
 /// A tiny hopper run: 2 actors of 4 envs, 125 steps a round.
 const TOPOLOGY: &str = "task = \"hopper\"\nactors = 2\nenvs_per_actor = 4\nsteps = 125\n";
 
-/// The same run across hosts: learner on a, actor 0 on b, actor 1 on c.
-fn cluster_topology(dir: &Path, rounds: u32, seed: u64, secret: &str) -> PathBuf {
-    let cred = dir.join(format!("secret-{secret}"));
-    std::fs::write(&cred, format!("darl:{secret}\n")).expect("secret");
+/// A credentials file as the bridges want it: `text`, mode 0600.
+fn write_secret(path: &Path, text: impl AsRef<[u8]>) {
+    std::fs::write(path, text).expect("secret");
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&cred, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o600)).expect("chmod");
     }
+}
+
+/// The same run across hosts: learner on a, actor 0 on b, actor 1 on c.
+fn cluster_topology(dir: &Path, rounds: u32, seed: u64, secret: &str) -> PathBuf {
+    let cred = dir.join(format!("secret-{secret}"));
+    write_secret(&cred, format!("darl:{secret}\n"));
     let p = dir.join(format!("cluster-{secret}.toml"));
     std::fs::write(
         &p,
@@ -143,28 +148,6 @@ fn finish(child: Child, what: &str) -> (Output, serde_json::Value) {
     );
     let json = common::last_json(&stdout);
     (out, json)
-}
-
-fn metrics(out: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(out.join("metrics.jsonl"))
-        .expect("metrics written")
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("JSON line"))
-        .collect()
-}
-
-/// What must depend on the seed alone: each round's training return, policy loss
-/// and the learner's episode sums.
-fn fingerprint(m: &[serde_json::Value]) -> Vec<(Option<f64>, f64, String)> {
-    m.iter()
-        .map(|r| {
-            (
-                r["train_return"].as_f64(),
-                r["ppo"]["policy_loss"].as_f64().expect("loss"),
-                r["returns"].to_string(),
-            )
-        })
-        .collect()
 }
 
 fn audit(file: &Path) -> serde_json::Value {
@@ -231,9 +214,9 @@ fn a_run_across_three_hosts_matches_the_one_host_run_round_by_round() {
             "exactly one chunk a round: {s}"
         );
     }
-    let (one, three) = (metrics(&dir.0.join("one")), metrics(&a));
+    let (one, three) = (common::metrics(&dir.0.join("one")), common::metrics(&a));
     assert_eq!(three.len(), 5);
-    assert_eq!(fingerprint(&one), fingerprint(&three));
+    assert_eq!(common::fingerprint(&one), common::fingerprint(&three));
     // The recording on a holds every chunk of both remote actors, once.
     let rep = audit(&a.join("run.mcap"));
     assert_eq!(rep["ok"], true, "{rep}");
@@ -264,7 +247,7 @@ fn a_link_down_for_5_s_loses_and_doubles_no_chunk() {
     let (a, _, _) = run_three(&hosts, &topo, &dir.0, |a_out| {
         // Down at round 3, for 5 s: b's chunks and a's policies meet a dead link.
         let t0 = Instant::now();
-        while metrics_len(a_out) < 3 {
+        while common::metrics_len(a_out) < 3 {
             assert!(
                 t0.elapsed() < Duration::from_secs(120),
                 "the run did not reach round 3"
@@ -275,7 +258,7 @@ fn a_link_down_for_5_s_loses_and_doubles_no_chunk() {
         std::thread::sleep(Duration::from_secs(5));
         hosts.link_b(true);
     });
-    let three = metrics(&a);
+    let three = common::metrics(&a);
     assert_eq!(three.len(), rounds as usize);
     for r in &three {
         assert_eq!(
@@ -285,8 +268,8 @@ fn a_link_down_for_5_s_loses_and_doubles_no_chunk() {
         );
     }
     assert_eq!(
-        fingerprint(&metrics(&dir.0.join("one"))),
-        fingerprint(&three)
+        common::fingerprint(&common::metrics(&dir.0.join("one"))),
+        common::fingerprint(&three)
     );
     let rep = audit(&a.join("run.mcap"));
     assert_eq!(
@@ -307,7 +290,7 @@ fn a_killed_remote_actor_is_restarted_by_its_own_host() {
     let topo = cluster_topology(&dir.0, rounds, 2, "s3cret");
     let (a, sb, sc) = run_three(&hosts, &topo, &dir.0, |a_out| {
         let t0 = Instant::now();
-        while metrics_len(a_out) < 3 {
+        while common::metrics_len(a_out) < 3 {
             assert!(
                 t0.elapsed() < Duration::from_secs(120),
                 "the run did not reach round 3"
@@ -329,7 +312,7 @@ fn a_killed_remote_actor_is_restarted_by_its_own_host() {
                 .success()
         );
     });
-    let m = metrics(&a);
+    let m = common::metrics(&a);
     assert_eq!(
         m.len(),
         rounds as usize,
@@ -346,12 +329,6 @@ fn a_killed_remote_actor_is_restarted_by_its_own_host() {
     }
     assert_eq!(sc["actor_restarts"].as_u64(), Some(1), "{sc}");
     assert_eq!(sb["actor_restarts"].as_u64(), Some(0), "{sb}");
-}
-
-fn metrics_len(out: &Path) -> usize {
-    std::fs::read_to_string(out.join("metrics.jsonl"))
-        .map(|t| t.lines().count())
-        .unwrap_or(0)
 }
 
 /// `darl-reward-gateway`, built next to `darl` like the bridge.
@@ -399,12 +376,7 @@ fn a_reward_server_on_a_answers_queries_from_b_in_rust_and_in_python() {
     ]);
     assert!(ok, "synth: {err}");
     let cred = dir.0.join("secret");
-    std::fs::write(&cred, "darl:gate-secret\n").expect("secret");
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&cred, std::fs::Permissions::from_mode(0o600)).expect("chmod");
-    }
+    write_secret(&cred, "darl:gate-secret\n");
     let (served, local, listening) = (
         dir.0.join("served"),
         dir.0.join("local.json"),
@@ -499,12 +471,7 @@ print(json.dumps({{"pairs": len(r), "hash": hex(reply.ensemble_hash)}}))
     );
     // A client with another password gets no answer.
     let wrong = dir.0.join("wrong");
-    std::fs::write(&wrong, "darl:not-it\n").expect("secret");
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(&wrong, std::fs::Permissions::from_mode(0o600)).expect("chmod");
-    }
+    write_secret(&wrong, "darl:not-it\n");
     let out = hosts
         .0
         .command_net("b", gw.as_os_str())

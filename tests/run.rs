@@ -59,7 +59,7 @@ fn audit(file: &Path, repair: Option<&Path>) -> (i32, serde_json::Value) {
 
 fn wait_for_rounds(out: &Path, n: usize) {
     let t0 = Instant::now();
-    while metrics_len(out) < n {
+    while common::metrics_len(out) < n {
         assert!(
             t0.elapsed() < Duration::from_secs(90),
             "run did not reach round {n}"
@@ -89,35 +89,13 @@ fn finish(child: Child) -> serde_json::Value {
     serde_json::from_str(stdout.lines().last().expect("summary line")).expect("JSON summary")
 }
 
-fn metrics(out: &Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(out.join("metrics.jsonl"))
-        .expect("metrics written")
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("JSON line"))
-        .collect()
-}
-
-/// Per-round training return, policy loss and the learner's episode sums: what must
-/// not depend on anything but the seed.
-fn fingerprint(m: &[serde_json::Value]) -> Vec<(Option<f64>, f64, String)> {
-    m.iter()
-        .map(|r| {
-            (
-                r["train_return"].as_f64(),
-                r["ppo"]["policy_loss"].as_f64().expect("loss"),
-                r["returns"].to_string(),
-            )
-        })
-        .collect()
-}
-
 #[test]
 fn learner_and_two_actors_improve_the_true_return() {
     let tmp = TempDir::new("e2e-learn");
     let dir = tmp.path().to_path_buf();
     let summary = finish(start(&topology(&dir, 8, 0), &dir.join("run")));
     assert_eq!(summary["rounds"], 8);
-    let m = metrics(&dir.join("run"));
+    let m = common::metrics(&dir.join("run"));
     let first = m[0]["train_return"].as_f64().expect("episodes in round 1");
     let last = m[7]["train_return"].as_f64().expect("episodes in round 8");
     assert!(last > 1.5 * first, "return {first:.1} -> {last:.1}");
@@ -187,8 +165,8 @@ fn a_resumed_run_matches_an_uninterrupted_one() {
     assert_eq!(resumed["rounds"], 6);
     assert_eq!(resumed["audit"]["ok"], true, "{resumed}");
     assert_eq!(
-        fingerprint(&metrics(&dir.join("whole"))),
-        fingerprint(&metrics(&part)),
+        common::fingerprint(&common::metrics(&dir.join("whole"))),
+        common::fingerprint(&common::metrics(&part)),
         "resumed rounds differ from the uninterrupted run"
     );
 }
@@ -278,7 +256,7 @@ fn a_killed_actor_is_restarted_and_no_round_is_lost_or_doubled() {
         "{summary}"
     );
     assert_eq!(summary["rounds"], 40);
-    let m = metrics(&out);
+    let m = common::metrics(&out);
     for (i, r) in m.iter().enumerate() {
         assert_eq!(r["iteration"], i as u64 + 1, "rounds out of order");
         assert_eq!(
@@ -290,12 +268,6 @@ fn a_killed_actor_is_restarted_and_no_round_is_lost_or_doubled() {
     }
     // The recording holds both actors' chunks, the restarted one's included.
     assert_eq!(summary["audit"]["ok"], true, "{summary}");
-}
-
-fn metrics_len(out: &Path) -> usize {
-    std::fs::read_to_string(out.join("metrics.jsonl"))
-        .map(|t| t.lines().count())
-        .unwrap_or(0)
 }
 
 #[test]
@@ -317,12 +289,12 @@ fn two_runs_in_parallel_do_not_interfere() {
     );
     // Same seed, same numbers, whether or not another run shares the machine and bus.
     assert_eq!(
-        fingerprint(&metrics(&dir.join("alone"))),
-        fingerprint(&metrics(&dir.join("a-run")))
+        common::fingerprint(&common::metrics(&dir.join("alone"))),
+        common::fingerprint(&common::metrics(&dir.join("a-run")))
     );
     assert_ne!(
-        fingerprint(&metrics(&dir.join("a-run"))),
-        fingerprint(&metrics(&dir.join("b-run")))
+        common::fingerprint(&common::metrics(&dir.join("a-run"))),
+        common::fingerprint(&common::metrics(&dir.join("b-run")))
     );
 }
 
@@ -346,7 +318,7 @@ fn a_second_run_on_a_folder_in_use_is_refused_and_the_first_finishes() {
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(finish(first)["rounds"], 20);
     assert_eq!(
-        metrics_len(&out),
+        common::metrics_len(&out),
         20,
         "the refused run touched the first one's metrics"
     );

@@ -25,6 +25,32 @@ pub fn last_json(stdout: &str) -> serde_json::Value {
     serde_json::from_str(line).expect("last line is JSON")
 }
 
+pub fn metrics(out: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(out.join("metrics.jsonl"))
+        .expect("metrics written")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON line"))
+        .collect()
+}
+/// Per-round training return, policy loss and the learner's episode sums: what must
+/// not depend on anything but the seed.
+pub fn fingerprint(m: &[serde_json::Value]) -> Vec<(Option<f64>, f64, String)> {
+    m.iter()
+        .map(|r| {
+            (
+                r["train_return"].as_f64(),
+                r["ppo"]["policy_loss"].as_f64().expect("loss"),
+                r["returns"].to_string(),
+            )
+        })
+        .collect()
+}
+pub fn metrics_len(out: &Path) -> usize {
+    std::fs::read_to_string(out.join("metrics.jsonl"))
+        .map(|t| t.lines().count())
+        .unwrap_or(0)
+}
+
 /// A fresh folder `<tmp>/darl-<pid>-<name>`, removed when dropped.
 pub struct TempDir(PathBuf);
 
