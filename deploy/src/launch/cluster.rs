@@ -121,9 +121,14 @@ mod tests {
         t
     }
 
-    /// A credentials file for the tests (mode 0600).
+    /// A credentials file for the tests (mode 0600), one per call: tests run
+    /// in parallel threads of one process, and a shared file being rewritten
+    /// by one test read empty in another (a CI failure).
     fn secret() -> PathBuf {
-        let p = std::env::temp_dir().join(format!("darl-cluster-secret-{}", std::process::id()));
+        static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let p =
+            std::env::temp_dir().join(format!("darl-cluster-secret-{}-{n}", std::process::id()));
         std::fs::write(&p, "darl:test\n").expect("secret");
         #[cfg(unix)]
         {
@@ -149,8 +154,9 @@ mod tests {
         assert_eq!(c.connect, vec!["tcp/198.18.0.1:7447".to_string()]);
         assert_eq!(a.run_key, c.run_key, "every host derives the same run key");
         let mut elsewhere = t.clone();
-        let moved = secret().with_extension("elsewhere");
-        std::fs::copy(secret(), &moved).expect("copy");
+        let original = secret();
+        let moved = original.with_extension("elsewhere");
+        std::fs::copy(&original, &moved).expect("copy");
         elsewhere.credentials = Some(moved);
         let k = bridge_args(&elsewhere, "b", &bus, Path::new("r")).expect("b");
         assert_eq!(
