@@ -623,8 +623,9 @@ fn transfer(
     let report = match crate::transfer::run(&tc, &dir, progress) {
         Ok(r) => r,
         // A checkpoint that no longer loads (say, made by an older binary) must not
-        // stop a campaign: the run starts over, and says so.
-        Err(e) if dir.join("checkpoints").exists() => {
+        // stop a campaign: the run starts over, and says so. An interruption is not
+        // such a failure: it ends the campaign and keeps the checkpoints.
+        Err(e) if dir.join("checkpoints").exists() && !crate::launch::Interrupted::is_in(&e) => {
             eprintln!(
                 "transfer run {method}, seed {seed}: could not go on from its checkpoint ({e:#}); \
                  starting it afresh"

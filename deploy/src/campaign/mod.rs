@@ -296,6 +296,10 @@ pub fn run(campaign: &Campaign, only: &[String], progress: bool, command: &str) 
                     // One failed comparison does not stop the others; the campaign
                     // ends with the list of what failed.
                     if let Err(e) = crate::compare::run(&cfg, progress) {
+                        // Ctrl-C or SIGTERM ends the whole campaign, not one comparison.
+                        if crate::launch::Interrupted::is_in(&e) {
+                            return Err(e.context("campaign stopped"));
+                        }
                         let what = format!("{}: {task} {perturb}, seeds 0..{n}", c.name);
                         eprintln!("campaign: {what} failed: {e:#}; going on with the rest");
                         failed.push(format!("{what}: {e:#}"));

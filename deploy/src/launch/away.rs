@@ -67,10 +67,11 @@ pub(super) async fn supervise_away(topo: &Topology, out: &Path, host: &str) -> R
             watch.stop_everyone();
             actors.kill().await;
             wait_or_kill(&mut bridge, Duration::from_secs(2)).await;
-            bail!(
-                "interrupted ({why}); this host's logs are in {}",
-                out.display()
-            );
+            return Err(super::Interrupted {
+                why,
+                detail: format!("this host's logs are in {}", out.display()),
+            }
+            .into());
         }
         bus.restrict();
         watch.drain();

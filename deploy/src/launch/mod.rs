@@ -40,6 +40,31 @@ pub struct RunOptions {
     pub resume: bool,
 }
 
+/// A run stopped by a signal (Ctrl-C, SIGTERM). Callers that retry a failed run
+/// (a campaign restarting a run whose checkpoint no longer loads) must pass it on.
+#[derive(Debug)]
+pub struct Interrupted {
+    /// The signal.
+    pub why: &'static str,
+    /// Where the partial results or logs are.
+    pub detail: String,
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "interrupted ({}); {}", self.why, self.detail)
+    }
+}
+
+impl std::error::Error for Interrupted {}
+
+impl Interrupted {
+    /// Whether `e`, or an error it wraps, is an interruption.
+    pub fn is_in(e: &anyhow::Error) -> bool {
+        e.chain().any(|c| c.is::<Interrupted>())
+    }
+}
+
 /// The audit of the recorded file, as `run` reports it.
 #[derive(Debug, Serialize)]
 pub struct AuditBrief {
@@ -193,4 +218,27 @@ fn start(topo: &Topology, out: &Path, opts: RunOptions, host: Option<&str>) -> R
         .enable_all()
         .build()?;
     rt.block_on(supervise::supervise(topo, out, opts, resume_round, host))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Interrupted;
+    use anyhow::Context;
+
+    #[test]
+    fn an_interruption_is_found_under_context_and_nothing_else_is_one() {
+        let e: anyhow::Result<()> = Err(Interrupted {
+            why: "Ctrl-C",
+            detail: "partial results are in r".into(),
+        }
+        .into());
+        let e = e.context("transfer run darl, seed 0").unwrap_err();
+        assert!(Interrupted::is_in(&e));
+        assert!(
+            e.chain()
+                .any(|c| c.to_string() == "interrupted (Ctrl-C); partial results are in r")
+        );
+        let other = anyhow::anyhow!("checkpoint 40: bad magic").context("transfer run darl");
+        assert!(!Interrupted::is_in(&other));
+    }
 }

@@ -241,10 +241,11 @@ pub(super) async fn supervise(
         if let Some(why) = signal {
             tracing::warn!("{why}: stopping every process");
             abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
-            bail!(
-                "interrupted ({why}); partial results are in {}",
-                out.display()
-            );
+            return Err(super::Interrupted {
+                why,
+                detail: format!("partial results are in {}", out.display()),
+            }
+            .into());
         }
         bus.restrict();
         watch.drain();
