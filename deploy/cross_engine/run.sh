@@ -21,7 +21,9 @@ if [ ! -x "$py" ] || ! "$py" -c "import gymnasium, mujoco, matplotlib, stable_ba
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install -q --disable-pip-version-check "gymnasium[mujoco]==1.*" matplotlib stable-baselines3
 fi
-# This checkout's package, always afresh (its version does not change with its files).
+# This checkout's package with its dependencies (iceoryx2, numpy), then the package
+# itself afresh (its version does not change with its files).
+"$VENV/bin/pip" install -q --disable-pip-version-check reward-server/python
 "$VENV/bin/pip" install -q --disable-pip-version-check --force-reinstall --no-deps reward-server/python
 case $WHAT in layout|all) "$py" deploy/cross_engine/layout_check.py --darl "$DARL" --out $OUT ;; esac
 case $WHAT in train|all)
