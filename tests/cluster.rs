@@ -452,6 +452,20 @@ with RemoteRewardClient("tcp/198.18.1.1:7448", credentials="{cred}") as c:
 want = np.array(ref["rewards"], dtype=np.float32)
 assert reply.members == 8, reply
 assert np.array_equal(r, want), (r[:4], want[:4])
+# The `darl-reward` command over --connect: its deterministic pairs, answered as the
+# client answers them.
+import contextlib, io
+from darl_reward.cli import deterministic_pairs, main
+buf = io.StringIO()
+with contextlib.redirect_stdout(buf):
+    code = main(["--connect", "tcp/198.18.1.1:7448", "--credentials", "{cred}", "--pairs", "5", "--seed", "2"])
+assert code == 0, code
+cli = json.loads(buf.getvalue().strip().splitlines()[-1])
+o, a = deterministic_pairs(5, 11, 3, 2)
+with RemoteRewardClient("tcp/198.18.1.1:7448", credentials="{cred}") as c:
+    r2, reply2 = c.rewards(o, a, 11, 3)
+assert cli["rewards"] == list(r2) and len(r2) == 5, (cli, r2)
+assert cli["members"] == 8 and cli["ensemble_hash"] == reply2.ensemble_hash, cli
 print(json.dumps({{"pairs": len(r), "hash": hex(reply.ensemble_hash)}}))
 "#,
         local = local.display(),

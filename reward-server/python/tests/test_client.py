@@ -110,3 +110,22 @@ def test_the_command_prints_one_json_line(server, capsys):
         want, _ = c.rewards(obs, act, 11, 3)
     assert got["rewards"] == want
     assert main(["--prefix", server.prefix, "--root", server.root, "--obs-dim", "5"]) == 2
+
+
+@pytest.mark.parametrize(
+    "argv, reason",
+    [
+        (["--connect", "tcp/127.0.0.1:7448"], "--connect and --credentials go together"),
+        (["--credentials", "secret"], "--connect and --credentials go together"),
+        (
+            ["--connect", "tcp/127.0.0.1:7448", "--credentials", "s", "--prefix", "p", "--root", "r"],
+            "leave out --prefix and --root",
+        ),
+        (["--connect", "tcp/127.0.0.1:7448", "--credentials", "s", "--per-member"], "--per-member"),
+    ],
+)
+def test_the_command_refuses_mixed_local_and_remote_options(argv, reason, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2
+    assert reason in capsys.readouterr().err
