@@ -912,3 +912,103 @@ out = "{d}/res"
         "DARL against the transferred policy in both"
     );
 }
+
+/// Ctrl-C during a campaign's transfer run ends the campaign: the run is not started
+/// afresh, no later comparison starts, and the run's checkpoints stay for the resume.
+/// (300 tiny rounds checkpoint every 60, a few seconds apart; the signal comes after
+/// the first.)
+#[test]
+fn ctrl_c_ends_a_campaign_and_keeps_the_runs_checkpoints() {
+    let tmp = TempDir::new("campaign-int");
+    let dir = tmp.path().to_path_buf();
+    let file = dir.join("campaign.toml");
+    let d = dir.display();
+    std::fs::write(
+        &file,
+        format!(
+            r#"report_dir = "{d}/res"
+plan_in = "{d}/res/README.md"
+runs = "{d}/runs"
+scale = "tiny"
+[[comparison]]
+name = "long"
+report = "rc-table"
+tasks = ["hopper"]
+perturbs = ["gravity"]
+methods = ["darl"]
+seeds = 1
+transfer_rounds = 300
+out = "{d}/res/long"
+[[comparison]]
+name = "after"
+report = "rc-table"
+tasks = ["walker2d"]
+perturbs = ["gravity"]
+methods = ["darl"]
+seeds = 1
+transfer_rounds = 3
+out = "{d}/res/after"
+"#
+        ),
+    )
+    .expect("campaign file");
+    std::fs::create_dir_all(dir.join("res")).expect("res");
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let child = Command::new(env!("CARGO_BIN_EXE_darl"))
+        .args(["campaign", "run", "--quiet"])
+        .arg(&file)
+        .current_dir(root)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("darl campaign runs");
+    // The first transfer run with a checkpoint in its folder (darl first, then the
+    // oracle; whichever is running).
+    let runs = dir.join("runs/hopper-gravity-paper-b300");
+    let t0 = std::time::Instant::now();
+    let checkpointed = loop {
+        let found = ["darl-s0", "oracle-s0"].into_iter().find(|r| {
+            std::fs::read_dir(runs.join(r).join("checkpoints"))
+                .map(|mut d| d.next().is_some())
+                .unwrap_or(false)
+        });
+        if let Some(r) = found {
+            break runs.join(r);
+        }
+        assert!(
+            t0.elapsed() < std::time::Duration::from_secs(240),
+            "no transfer run checkpointed"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let out = child.wait_with_output().expect("wait");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success(),
+        "an interrupted campaign claimed success: {err}"
+    );
+    assert!(
+        err.contains("campaign stopped") && err.contains("interrupted (Ctrl-C)"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("afresh") && !err.contains("going on"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("campaign: after walker2d"),
+        "a later comparison started: {err}"
+    );
+    assert!(
+        std::fs::read_dir(checkpointed.join("checkpoints"))
+            .map(|mut d| d.next().is_some())
+            .unwrap_or(false),
+        "the checkpoints of {} are gone",
+        checkpointed.display()
+    );
+}

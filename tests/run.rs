@@ -439,3 +439,52 @@ fn a_read_only_run_folder_is_named_in_the_error() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+/// Whether a process of this pid is alive (`kill -0`).
+fn alive(pid: u64) -> bool {
+    Command::new("kill")
+        .args(["-0", &pid.to_string()])
+        .stderr(Stdio::null())
+        .status()
+        .expect("kill")
+        .success()
+}
+
+#[test]
+fn ctrl_c_and_sigterm_stop_every_process_and_keep_the_checkpoints() {
+    let tmp = TempDir::new("e2e-signal");
+    let dir = tmp.path().to_path_buf();
+    for (signal, why) in [("-INT", "Ctrl-C"), ("-TERM", "SIGTERM")] {
+        let out = dir.join(format!("run{signal}"));
+        let child = start(&topology_with(&dir, 400, 0, "checkpoint_every = 2\n"), &out);
+        wait_for_rounds(&out, 5);
+        let p = pids(&out);
+        let roles: Vec<u64> = ["learner", "recorder"]
+            .iter()
+            .map(|r| p[r].as_u64().expect("pid"))
+            .chain(
+                p["actors"]
+                    .as_array()
+                    .expect("actors")
+                    .iter()
+                    .map(|a| a.as_u64().expect("pid")),
+            )
+            .collect();
+        let status = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .expect("kill");
+        assert!(status.success());
+        let res = child.wait_with_output().expect("wait");
+        assert!(!res.status.success(), "{signal}: the run claimed success");
+        let err = String::from_utf8_lossy(&res.stderr);
+        assert!(err.contains(&format!("interrupted ({why})")), "{err}");
+        for pid in roles {
+            assert!(!alive(pid), "{signal}: role process {pid} outlived the run");
+        }
+        let kept = std::fs::read_dir(out.join("checkpoints"))
+            .expect("the checkpoints stay")
+            .count();
+        assert!(kept > 0, "{signal}: no checkpoint left");
+    }
+}

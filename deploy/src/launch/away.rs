@@ -49,20 +49,11 @@ pub(super) async fn supervise_away(topo: &Topology, out: &Path, host: &str) -> R
     write_pids(out, &bus, &bridge, &actors)?;
     tracing::info!(host, actors = ?actors.ids, "actors started; waiting for the learner's host");
     let silence = Duration::from_secs_f64(topo.heartbeat_timeout_s);
-    let mut tick = tokio::time::interval(Duration::from_millis(200));
-    let ctrl_c = tokio::signal::ctrl_c();
-    tokio::pin!(ctrl_c);
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-        .context("installing the SIGTERM handler")?;
+    let mut signals = super::signals::Signals::new()?;
     let log = out.join("bridge.log");
     let mut stopped = false;
     loop {
-        let signal = tokio::select! {
-            _ = &mut ctrl_c => Some("Ctrl-C"),
-            _ = term.recv() => Some("SIGTERM"),
-            _ = tick.tick() => None,
-        };
-        if let Some(why) = signal {
+        if let Some(why) = signals.next().await {
             tracing::warn!("{why}: stopping this host's processes");
             watch.stop_everyone();
             actors.kill().await;

@@ -8,7 +8,7 @@
 //! In these files: `topology` (what a run is), `lock` (one run per folder),
 //! `bus_dir` (the run's own bus), `roles` (each role's command line), `actors`
 //! (one host's actor processes), `supervise` (the loop that starts, watches and
-//! stops them), and for a run across hosts `cluster` (which bridge a host starts)
+//! stops them; `signals` its beat), and for a run across hosts `cluster` (which bridge a host starts)
 //! and `away` (the loop of a host other than the learner's).
 
 mod actors;
@@ -17,6 +17,7 @@ mod bus_dir;
 mod cluster;
 mod lock;
 mod roles;
+mod signals;
 mod supervise;
 mod topology;
 
@@ -232,7 +233,9 @@ mod tests {
             detail: "partial results are in r".into(),
         }
         .into());
-        let e = e.context("transfer run darl, seed 0").unwrap_err();
+        let e = e
+            .context("transfer run darl, seed 0")
+            .expect_err("an error");
         assert!(Interrupted::is_in(&e));
         assert!(
             e.chain()

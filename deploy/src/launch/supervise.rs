@@ -226,19 +226,9 @@ pub(super) async fn supervise(
     });
     let first_round = resume.unwrap_or(0) as usize;
     let silence = Duration::from_secs_f64(topo.heartbeat_timeout_s);
-    let mut tick = tokio::time::interval(Duration::from_millis(200));
-    let ctrl_c = tokio::signal::ctrl_c();
-    tokio::pin!(ctrl_c);
-    // SIGTERM too: a killed launcher must not leave its role processes running.
-    let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-        .context("installing the SIGTERM handler")?;
+    let mut signals = super::signals::Signals::new()?;
     let status = loop {
-        let signal = tokio::select! {
-            _ = &mut ctrl_c => Some("Ctrl-C"),
-            _ = term.recv() => Some("SIGTERM"),
-            _ = tick.tick() => None,
-        };
-        if let Some(why) = signal {
+        if let Some(why) = signals.next().await {
             tracing::warn!("{why}: stopping every process");
             abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
             return Err(super::Interrupted {
