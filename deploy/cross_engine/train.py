@@ -24,13 +24,16 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 import uuid
 
 import gymnasium as gym
 import numpy as np
+import torch
 from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from darl_reward import RewardClient
@@ -62,6 +65,27 @@ def rc(ws):
     return float(np.mean([(b[0] - a[0]) * (b[1] - a[1]) > 0 for a, b in zip(ws, ws[1:])]))
 
 
+class Progress(BaseCallback):
+    """A line on stderr every `every` env steps: steps, seconds, and the mean true
+    MuJoCo return of the episodes that ended in the last five rollouts."""
+
+    def __init__(self, tag: str, served: DarlRewardRollout, total: int, every: int = 50_000):
+        super().__init__()
+        self.tag, self.served, self.total, self.every = tag, served, total, every
+        self.next, self.t0 = every, time.monotonic()
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self.next:
+            self.next += self.every
+            recent = self.served.rounds[-5:]
+            n = sum(r["episodes"] for r in recent)
+            ret = sum(r["true_return_sum"] for r in recent) / n if n else float("nan")
+            print(f"{self.tag}: {self.num_timesteps:,}/{self.total:,} env steps, "
+                  f"{time.monotonic() - self.t0:.0f} s, recent true return {ret:.1f}",
+                  file=sys.stderr, flush=True)
+        return True
+
+
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--task", required=True, choices=sorted(GYM))
@@ -72,6 +96,10 @@ def main() -> None:
     p.add_argument("--darl", default="target/release/darl")
     p.add_argument("--out", required=True, help="<out>.json")
     a = p.parse_args()
+    # One thread: these nets (64x64) gain nothing from a second one, and on a shared
+    # machine torch's idle threads spin (a 4,096-step run took 55 s of CPU with the
+    # default, beside other work).
+    torch.set_num_threads(1)
     learned = a.reward != "true"
     server = client = None
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
@@ -94,7 +122,9 @@ def main() -> None:
         venv = VecNormalize(served, norm_obs=True, norm_reward=False)
         model = PPO("MlpPolicy", venv, seed=a.seed, n_steps=2048 // a.envs, verbose=0, device="cpu")
         t0 = time.monotonic()
-        model.learn(total_timesteps=a.steps, callback=served.callback())
+        tag = f"{a.task} {'true' if not learned else os.path.basename(os.path.dirname(a.reward))} s{a.seed}"
+        progress = Progress(tag, served, a.steps)
+        model.learn(total_timesteps=a.steps, callback=CallbackList([served.callback(), progress]))
         seconds = time.monotonic() - t0
         # The final policy, deterministic, on MuJoCo's true reward.
         venv.training = False
