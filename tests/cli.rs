@@ -765,6 +765,21 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     assert!(err.contains("/nonexistent/reward.ensemble"), "{err}");
 }
 
+/// A tiny-scale campaign file in `dir` (reports under `dir/res`, runs under
+/// `dir/runs`, the plan in `dir/res/README.md`) with these `[[comparison]]` tables;
+/// `{d}` in them stands for `dir`.
+fn campaign_file(dir: &std::path::Path, comparisons: &str) -> std::path::PathBuf {
+    let d = dir.display().to_string();
+    let file = dir.join("campaign.toml");
+    let head = format!(
+        "report_dir = \"{d}/res\"\nplan_in = \"{d}/res/README.md\"\nruns = \"{d}/runs\"\nscale = \"tiny\"\n"
+    );
+    std::fs::write(&file, head + &comparisons.replace("{d}", &d)).expect("campaign file");
+    std::fs::create_dir_all(dir.join("res")).expect("res");
+    std::fs::write(dir.join("res/README.md"), "# Results\n").expect("readme");
+    file
+}
+
 /// `darl campaign` at tiny scale: one rc-table and one return-grid comparison that
 /// share their learned rewards; the plan lists what is missing, `run` makes it and
 /// rewrites the plan block, a second plan finds nothing, `report` writes the tables
@@ -773,16 +788,9 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
 fn campaign_plans_runs_and_reports_two_comparisons_on_one_set_of_rewards() {
     let tmp = TempDir::new("campaign");
     let dir = tmp.path().to_path_buf();
-    let file = dir.join("campaign.toml");
-    let d = dir.display();
-    std::fs::write(
-        &file,
-        format!(
-            r#"report_dir = "{d}/res"
-plan_in = "{d}/res/README.md"
-runs = "{d}/runs"
-scale = "tiny"
-[[comparison]]
+    let file = campaign_file(
+        &dir,
+        r#"[[comparison]]
 name = "table1"
 report = "rc-table"
 tasks = ["hopper"]
@@ -800,12 +808,8 @@ methods = ["darl"]
 seeds = 1
 transfer_rounds = 3
 out = "{d}/res"
-"#
-        ),
-    )
-    .expect("campaign file");
-    std::fs::create_dir_all(dir.join("res")).expect("res");
-    std::fs::write(dir.join("res/README.md"), "# Results\n").expect("readme");
+"#,
+    );
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
     let campaign = |args: &[&str]| {
         let o = Command::new(env!("CARGO_BIN_EXE_darl"))
@@ -921,16 +925,9 @@ out = "{d}/res"
 fn ctrl_c_ends_a_campaign_and_keeps_the_runs_checkpoints() {
     let tmp = TempDir::new("campaign-int");
     let dir = tmp.path().to_path_buf();
-    let file = dir.join("campaign.toml");
-    let d = dir.display();
-    std::fs::write(
-        &file,
-        format!(
-            r#"report_dir = "{d}/res"
-plan_in = "{d}/res/README.md"
-runs = "{d}/runs"
-scale = "tiny"
-[[comparison]]
+    let file = campaign_file(
+        &dir,
+        r#"[[comparison]]
 name = "long"
 report = "rc-table"
 tasks = ["hopper"]
@@ -948,11 +945,8 @@ methods = ["darl"]
 seeds = 1
 transfer_rounds = 3
 out = "{d}/res/after"
-"#
-        ),
-    )
-    .expect("campaign file");
-    std::fs::create_dir_all(dir.join("res")).expect("res");
+"#,
+    );
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
     let child = Command::new(env!("CARGO_BIN_EXE_darl"))
         .args(["campaign", "run", "--quiet"])
