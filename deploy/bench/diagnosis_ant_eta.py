@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""Ant's DARL with three MI weights: the default (the paper's eta = 0.1), eta = 0.005
+(the paper's eta x its transition loss over ours, the rule learner/src/eta.rs applies
+where our loss is measured) and eta = 0; the first 20 iterations (1M env steps) of
+each. From the runs' metrics.jsonl, writes results/diagnosis/ant-eta/summary.json and
+table.md, and curves.png where matplotlib is importable.
+Usage: python3 deploy/bench/diagnosis_ant_eta.py   (after deploy/bench/diagnosis_ant_eta.sh)"""
+import json
+import os
+import statistics
+
+OUT = "results/diagnosis/ant-eta"
+RUNS = [
+    ("0.1 (default, the paper's)", "runs/compare/ant-learn/darl-i100-s0"),
+    ("0.005 (paper eta x loss / ours)", "runs/diagnosis/ant-eta/eta0.005-s0"),
+    ("0 (no MI term)", "runs/diagnosis/ant-eta/eta0-s0"),
+]
+ITERATIONS = 20
+
+
+def load(run):
+    rows = [json.loads(l) for l in open(os.path.join(run, "metrics.jsonl"))]
+    rounds = [r for r in rows if r.get("train_return") is not None]
+    iters = [r["reward"] for r in rows if r.get("reward")][:ITERATIONS]
+    return rounds[: 5 * ITERATIONS], iters
+
+
+def summary(label, run):
+    rounds, iters = load(run)
+    tail = [r["train_return"] for r in rounds[-25:]]
+    gap = [i["d_expert"] - i["d_learner"] for i in iters]
+    return {
+        "eta": label,
+        "run": run,
+        "iterations": len(iters),
+        "rounds": len(rounds),
+        "train_return_last_25_rounds": statistics.mean(tail),
+        "train_length_last_25_rounds": statistics.mean(r["train_length"] for r in rounds[-25:]),
+        "d_expert_minus_d_learner_first_5": statistics.mean(gap[:5]),
+        "d_expert_minus_d_learner_last_10": statistics.mean(gap[-10:]),
+        "mi_last_10": statistics.mean(i["mi"] for i in iters[-10:]),
+        "transition_mse_mean": statistics.mean(i["transition_mse"] for i in iters),
+        "curve": [r["train_return"] for r in rounds],
+        "gap": gap,
+    }
+
+
+def main():
+    os.makedirs(OUT, exist_ok=True)
+    rows = [summary(l, r) for l, r in RUNS if os.path.exists(os.path.join(r, "learn.json"))]
+    with open(os.path.join(OUT, "summary.json"), "w") as f:
+        json.dump(rows, f, indent=1)
+    lines = [
+        "| eta | true return of the learner's policy, rounds 76-100 | episode length | D(expert) − D(learner), iterations 1-5 | the same, iterations 11-20 | vCLUB MI estimate, iterations 11-20 | transition loss (mean) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['eta']} | {r['train_return_last_25_rounds']:.0f} | {r['train_length_last_25_rounds']:.0f} | "
+            f"{r['d_expert_minus_d_learner_first_5']:.2f} | {r['d_expert_minus_d_learner_last_10']:.2f} | "
+            f"{r['mi_last_10']:.2f} | {r['transition_mse_mean']:.2f} |"
+        )
+    table = "\n".join(lines) + "\n"
+    open(os.path.join(OUT, "table.md"), "w").write(table)
+    print(table)
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("(no matplotlib: curves.png not drawn)")
+        return
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    for r in rows:
+        ax[0].plot(range(1, len(r["curve"]) + 1), r["curve"], label=f"eta {r['eta']}")
+        ax[1].plot(range(1, len(r["gap"]) + 1), r["gap"], label=f"eta {r['eta']}")
+    ax[0].set(xlabel="round (10,000 env steps)", ylabel="true return of the learner's policy", title="Ant, DARL reward learning, seed 0")
+    ax[1].set(xlabel="iteration of Algorithm 2", ylabel="D(expert) - D(learner)", title="how well D tells expert from learner")
+    ax[0].legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(OUT, "curves.png"), dpi=110)
+
+
+main()
