@@ -376,6 +376,23 @@ impl CompareConfig {
             (read::<TransferredPolicy>(&p)?.budget, None)
         } else {
             let r: CompareRun = read(&p)?;
+            // A reward learned under other settings (η, g_steps, ...: they are in its
+            // folder's name) is another method's run, whatever its budget. Folders
+            // named before the settings were (`<algo>-s<seed>`) are taken as before.
+            if let Ok(algo) = method.parse::<Algo>() {
+                let want = self.learn_run(algo, seed)?;
+                let made = Path::new(&r.report.reward);
+                let name = made.parent().and_then(Path::file_name);
+                let legacy = format!("{algo}-s{seed}");
+                anyhow::ensure!(
+                    name == want.file_name() || name == Some(std::ffi::OsStr::new(&legacy)),
+                    "{} was made with the reward {}, this comparison's is {}: its learning \
+                     settings differ; delete the file to redo the run, or give it its own --out",
+                    p.display(),
+                    made.display(),
+                    want.join("reward.ensemble").display()
+                );
+            }
             (r.budget, Some(r.report.rounds))
         };
         let want = self.method_budget(method, None)?;
@@ -934,6 +951,52 @@ mod tests {
         for bad in ["0/3", "4/3", "3", "a/b", "1/0"] {
             assert!(bad.parse::<Share>().is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_run_made_with_a_reward_of_other_settings_is_refused_with_the_file_to_delete() {
+        let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+        let made = root.join("results/transfer/table1/hopper-gravity/runs/darl-s0.json");
+        let tmp = std::env::temp_dir().join(format!("darl-have-run-{}", std::process::id()));
+        std::fs::create_dir_all(tmp.join("runs")).expect("tmp");
+        std::fs::copy(&made, tmp.join("runs/darl-s0.json")).expect("copy");
+        let task = Task::new(darl_sim::Robot::Hopper);
+        let mut cfg = CompareConfig {
+            task,
+            perturb: "gravity".into(),
+            algos: vec![Algo::Darl],
+            seeds: 1,
+            scale: CompareScale::Paper,
+            budget: Budget::Paper,
+            transfer_rounds: 200,
+            overrides: darl_learner::RewardOverrides::default(),
+            demos: PathBuf::from("demos.bin"),
+            out: tmp.clone(),
+            learn_dir: tmp.join("learn"),
+            runs_dir: tmp.join("transfer"),
+            command: String::new(),
+            prune: false,
+            share: None,
+        };
+        // The committed run: DARL, the default η, 100 iterations, B = 200.
+        assert!(cfg.have_run("darl", 0).expect("the same settings"));
+        cfg.overrides.eta = Some(0.005);
+        let e = cfg.have_run("darl", 0).expect_err("another η").to_string();
+        assert!(
+            e.contains("darl-i100-s0/reward.ensemble") && e.contains("darl-i100-eta0.005-s0"),
+            "{e}"
+        );
+        assert!(e.contains("delete the file"), "{e}");
+        // A reward folder of the older naming (no settings in it) is taken as before.
+        let old = root.join("results/transfer/equal-steps/hopper-gravity/runs/darl-s0.json");
+        std::fs::copy(&old, tmp.join("runs/darl-s0.json")).expect("copy");
+        cfg.budget = Budget::EqualSteps;
+        cfg.scale = CompareScale::Small;
+        let b: CompareRun = read(&old).expect("json");
+        cfg.transfer_rounds = b.report.rounds;
+        cfg.overrides.eta = None;
+        assert!(cfg.have_run("darl", 0).expect("the older naming"));
+        let _ = std::fs::remove_dir_all(&tmp);
     }
 
     #[test]
