@@ -19,6 +19,12 @@
 //! So DARL's default η keeps the paper's `η × loss` product in our space: the paper's
 //! η × its loss / our measured loss, where we have measured it; elsewhere the
 //! paper's η (`--eta` sets any, e.g. the paper's 0.02).
+//!
+//! Ant (results/diagnosis/ant-eta): our loss is 7.06 against the paper's 0.357, and
+//! at the paper's η = 0.1 the MI term erased what tells the expert from the learner
+//! (D's gap 0.02, the learner's own policy at −341 after 100 iterations); at
+//! 0.1 × 0.357 / 7.06 ≈ 0.005 the learner reached 1,531 in 20 iterations and its
+//! reward transferred with RC 0.58 and return 948 (paper η: 0.55, 117). One seed.
 
 use darl_reward::paper;
 
@@ -26,10 +32,13 @@ use darl_reward::paper;
 /// metrics: `‖s' − μ(z)‖² / dim` on normalized states) in a paper-budget DARL run
 /// with the paper's η, where measured. HalfCheetah: seed 0 of
 /// results/diagnosis/halfcheetah row a (`darl learn --task halfcheetah --algo darl
-/// --iterations 100 --seed 0`, mean over its 100 iterations: 2.24).
+/// --iterations 100 --seed 0`, mean over its 100 iterations: 2.24). Ant: seed 0 of
+/// the campaign's Table 1 run (`runs/compare/ant-learn/darl-i100-s0`, the same
+/// mean: 7.06; results/diagnosis/ant-eta).
 pub fn measured_transition_loss(task: &str) -> Option<f32> {
     match task.to_ascii_lowercase().as_str() {
         "halfcheetah" => Some(2.2424),
+        "ant" => Some(7.0553),
         _ => None,
     }
 }
@@ -62,6 +71,7 @@ mod tests {
         let hc = default_eta("halfcheetah").expect("eta");
         assert_eq!(hc, 0.1464);
         assert_ne!(Some(hc), paper::eta("halfcheetah"));
+        assert_eq!(default_eta("ant"), Some(0.00506));
         assert_eq!(default_eta("hopper"), paper::eta("hopper"));
         assert_eq!(default_eta("humanoid"), paper::eta("humanoid"));
         assert_eq!(default_eta("nope"), None);
@@ -69,7 +79,7 @@ mod tests {
     }
 
     #[test]
-    fn the_house_defaults_depart_from_the_paper_only_in_darls_halfcheetah_eta() {
+    fn the_house_defaults_depart_from_the_paper_only_in_darls_halfcheetah_and_ant_eta() {
         use crate::{Algo, RewardConfig};
         use darl_sim::{Robot, Task};
         let hc = Task::new(Robot::HalfCheetah);
@@ -77,6 +87,9 @@ mod tests {
         let p = RewardConfig::paper(Algo::Darl, hc).expect("paper");
         assert_eq!((d.eta, p.eta), (0.1464, 0.02));
         assert_eq!(d.departures(hc).expect("ok"), "-eta0.1464");
+        let ant = Task::new(Robot::Ant);
+        let d = RewardConfig::defaults(Algo::Darl, ant).expect("defaults");
+        assert_eq!(d.departures(ant).expect("ok"), "-eta0.00506");
         let hopper = Task::new(Robot::Hopper);
         for (algo, task) in [(Algo::Darl, hopper), (Algo::GailE, hc), (Algo::Gail, hc)] {
             assert_eq!(

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 pub struct RewardOverrides {
     /// DARL's MI-loss weight η instead of the default (the paper's, kept at the
     /// paper's η × transition loss in our state space where measured: HalfCheetah
-    /// 0.1464 for the paper's 0.02; 0: the ablation without it).
+    /// 0.1464 for the paper's 0.02, Ant 0.00506 for 0.1; 0: the ablation without it).
     #[arg(long)]
     #[serde(default)]
     pub eta: Option<f32>,
