@@ -959,13 +959,16 @@ out = "{d}/res/after"
     // The first transfer run with a checkpoint in its folder (darl first, then the
     // oracle; whichever is running).
     let runs = dir.join("runs/hopper-gravity-paper-b300");
+    let has_checkpoint = |run: &std::path::Path| {
+        std::fs::read_dir(run.join("checkpoints"))
+            .map(|mut d| d.next().is_some())
+            .unwrap_or(false)
+    };
     let t0 = std::time::Instant::now();
     let checkpointed = loop {
-        let found = ["darl-s0", "oracle-s0"].into_iter().find(|r| {
-            std::fs::read_dir(runs.join(r).join("checkpoints"))
-                .map(|mut d| d.next().is_some())
-                .unwrap_or(false)
-        });
+        let found = ["darl-s0", "oracle-s0"]
+            .into_iter()
+            .find(|r| has_checkpoint(&runs.join(r)));
         if let Some(r) = found {
             break runs.join(r);
         }
@@ -975,11 +978,7 @@ out = "{d}/res/after"
         );
         std::thread::sleep(std::time::Duration::from_millis(100));
     };
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(status.success());
+    assert!(common::signal(child.id().into(), "-INT"));
     let out = child.wait_with_output().expect("wait");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -999,9 +998,7 @@ out = "{d}/res/after"
         "a later comparison started: {err}"
     );
     assert!(
-        std::fs::read_dir(checkpointed.join("checkpoints"))
-            .map(|mut d| d.next().is_some())
-            .unwrap_or(false),
+        has_checkpoint(&checkpointed),
         "the checkpoints of {} are gone",
         checkpointed.display()
     );

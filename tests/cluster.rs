@@ -246,14 +246,7 @@ fn a_link_down_for_5_s_loses_and_doubles_no_chunk() {
     let topo = cluster_topology(&dir.0, rounds, 5, "s3cret");
     let (a, _, _) = run_three(&hosts, &topo, &dir.0, |a_out| {
         // Down at round 3, for 5 s: b's chunks and a's policies meet a dead link.
-        let t0 = Instant::now();
-        while common::metrics_len(a_out) < 3 {
-            assert!(
-                t0.elapsed() < Duration::from_secs(120),
-                "the run did not reach round 3"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        common::wait_for_rounds(a_out, 3, Duration::from_secs(120));
         hosts.link_b(false);
         std::thread::sleep(Duration::from_secs(5));
         hosts.link_b(true);
@@ -289,14 +282,7 @@ fn a_killed_remote_actor_is_restarted_by_its_own_host() {
     let rounds = 8;
     let topo = cluster_topology(&dir.0, rounds, 2, "s3cret");
     let (a, sb, sc) = run_three(&hosts, &topo, &dir.0, |a_out| {
-        let t0 = Instant::now();
-        while common::metrics_len(a_out) < 3 {
-            assert!(
-                t0.elapsed() < Duration::from_secs(120),
-                "the run did not reach round 3"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        common::wait_for_rounds(a_out, 3, Duration::from_secs(120));
         // Actor 1 runs on c: its launcher must notice and restart it.
         let c_out = a_out.with_file_name("run-c");
         let pids: serde_json::Value = serde_json::from_str(
@@ -304,13 +290,7 @@ fn a_killed_remote_actor_is_restarted_by_its_own_host() {
         )
         .expect("json");
         let pid = pids["actors"][0].as_u64().expect("actor pid");
-        assert!(
-            std::process::Command::new("kill")
-                .args(["-9", &pid.to_string()])
-                .status()
-                .expect("kill")
-                .success()
-        );
+        assert!(common::signal(pid, "-9"));
     });
     let m = common::metrics(&a);
     assert_eq!(
@@ -318,15 +298,7 @@ fn a_killed_remote_actor_is_restarted_by_its_own_host() {
         rounds as usize,
         "every round done after the restart"
     );
-    for (i, r) in m.iter().enumerate() {
-        assert_eq!(r["iteration"], i as u64 + 1, "rounds out of order");
-        assert_eq!(
-            r["env_steps"],
-            (i as u64 + 1) * 1000,
-            "round {} lost or doubled samples",
-            i + 1
-        );
-    }
+    common::assert_rounds_whole(&m, 1000);
     assert_eq!(sc["actor_restarts"].as_u64(), Some(1), "{sc}");
     assert_eq!(sb["actor_restarts"].as_u64(), Some(0), "{sb}");
 }

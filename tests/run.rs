@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 mod common;
 
@@ -58,14 +58,7 @@ fn audit(file: &Path, repair: Option<&Path>) -> (i32, serde_json::Value) {
 }
 
 fn wait_for_rounds(out: &Path, n: usize) {
-    let t0 = Instant::now();
-    while common::metrics_len(out) < n {
-        assert!(
-            t0.elapsed() < Duration::from_secs(90),
-            "run did not reach round {n}"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    common::wait_for_rounds(out, n, Duration::from_secs(90));
 }
 
 fn pids(out: &Path) -> serde_json::Value {
@@ -74,11 +67,7 @@ fn pids(out: &Path) -> serde_json::Value {
 }
 
 fn kill9(pid: u64) {
-    let status = Command::new("kill")
-        .args(["-9", &pid.to_string()])
-        .status()
-        .expect("kill");
-    assert!(status.success());
+    assert!(common::signal(pid, "-9"));
 }
 
 fn finish(child: Child) -> serde_json::Value {
@@ -256,16 +245,7 @@ fn a_killed_actor_is_restarted_and_no_round_is_lost_or_doubled() {
         "{summary}"
     );
     assert_eq!(summary["rounds"], 40);
-    let m = common::metrics(&out);
-    for (i, r) in m.iter().enumerate() {
-        assert_eq!(r["iteration"], i as u64 + 1, "rounds out of order");
-        assert_eq!(
-            r["env_steps"],
-            (i as u64 + 1) * 1000,
-            "round {} lost or doubled samples",
-            i + 1
-        );
-    }
+    common::assert_rounds_whole(&common::metrics(&out), 1000);
     // The recording holds both actors' chunks, the restarted one's included.
     assert_eq!(summary["audit"]["ok"], true, "{summary}");
 }
@@ -442,12 +422,7 @@ fn a_read_only_run_folder_is_named_in_the_error() {
 
 /// Whether a process of this pid is alive (`kill -0`).
 fn alive(pid: u64) -> bool {
-    Command::new("kill")
-        .args(["-0", &pid.to_string()])
-        .stderr(Stdio::null())
-        .status()
-        .expect("kill")
-        .success()
+    common::signal(pid, "-0")
 }
 
 #[test]
@@ -470,11 +445,7 @@ fn ctrl_c_and_sigterm_stop_every_process_and_keep_the_checkpoints() {
                     .map(|a| a.as_u64().expect("pid")),
             )
             .collect();
-        let status = Command::new("kill")
-            .args([signal, &child.id().to_string()])
-            .status()
-            .expect("kill");
-        assert!(status.success());
+        assert!(common::signal(child.id().into(), signal));
         let res = child.wait_with_output().expect("wait");
         assert!(!res.status.success(), "{signal}: the run claimed success");
         let err = String::from_utf8_lossy(&res.stderr);

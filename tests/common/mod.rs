@@ -51,6 +51,39 @@ pub fn metrics_len(out: &Path) -> usize {
         .unwrap_or(0)
 }
 
+/// Waits until the run in `out` has written `n` rounds of metrics; fails after `limit`.
+pub fn wait_for_rounds(out: &Path, n: usize, limit: std::time::Duration) {
+    let t0 = std::time::Instant::now();
+    while metrics_len(out) < n {
+        assert!(t0.elapsed() < limit, "the run did not reach round {n}");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// Every round of `m` in order, each adding exactly `samples` env steps: no round
+/// lost or doubled (after a restart, a link down, ...).
+pub fn assert_rounds_whole(m: &[serde_json::Value], samples: u64) {
+    for (i, r) in m.iter().enumerate() {
+        assert_eq!(r["iteration"], i as u64 + 1, "rounds out of order");
+        assert_eq!(
+            r["env_steps"],
+            (i as u64 + 1) * samples,
+            "round {} lost or doubled samples",
+            i + 1
+        );
+    }
+}
+
+/// `kill <sig> <pid>` (`sig` as `-9`, `-INT`, `-0`): whether it was delivered.
+pub fn signal(pid: u64, sig: &str) -> bool {
+    Command::new("kill")
+        .args([sig, &pid.to_string()])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .expect("kill runs")
+        .success()
+}
+
 /// A fresh folder `<tmp>/darl-<pid>-<name>`, removed when dropped.
 pub struct TempDir(PathBuf);
 
