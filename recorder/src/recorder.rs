@@ -199,6 +199,7 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
 
     let mut last_flush = Instant::now();
     let mut stop_at: Option<Instant> = None;
+    let mut last_policy: Option<u64> = None;
     let reason = loop {
         if let Err(NodeWaitFailure::TerminationRequest | NodeWaitFailure::Interrupt) =
             node.wait(Duration::ZERO)
@@ -206,15 +207,29 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
             break "signal";
         }
         let mut any = false;
-        while let Some(s) = policy.receive().map_err(bus::ipc("policy receive"))? {
-            any = true;
-            mcap.write(
-                topic::POLICY,
-                &record::encode_policy(s.user_header(), s.payload()),
-            )?;
-        }
+        // Policies before the chunks that use them: an actor can only send a chunk of
+        // a version published before it, but that version may reach the policy queue
+        // after this pass drained it (the chunk then arrives in the same pass), so a
+        // chunk of a newer version than recorded drains the policies again first.
+        let drain_policies =
+            |mcap: &mut Mcap, last: &mut Option<u64>| -> Result<bool, RecorderError> {
+                let mut got = false;
+                while let Some(s) = policy.receive().map_err(bus::ipc("policy receive"))? {
+                    got = true;
+                    *last = Some(s.user_header().policy_version);
+                    mcap.write(
+                        topic::POLICY,
+                        &record::encode_policy(s.user_header(), s.payload()),
+                    )?;
+                }
+                Ok(got)
+            };
+        any |= drain_policies(&mut mcap, &mut last_policy)?;
         while let Some(s) = traj.receive().map_err(bus::ipc("trajectory receive"))? {
             any = true;
+            if last_policy.is_none_or(|v| s.user_header().policy_version > v) {
+                drain_policies(&mut mcap, &mut last_policy)?;
+            }
             mcap.write(
                 topic::TRAJECTORY,
                 &record::encode_trajectory(s.user_header(), s.payload()),
