@@ -6,6 +6,7 @@
 # round, engine and binary's commit, go to results/bench/sim.jsonl (replaced).
 # Gymnasium comes from PyPI into a throwaway venv outside the project ($VENV, made here).
 #   usage: deploy/bench/compare_sim.sh [path/to/darl] [rounds] [path/to/baseline-darl]
+#   env: TASKS (default "hopper walker2d halfcheetah ant"), OUT (default results/bench/sim.jsonl)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 DARL=${1:-target/release/darl}
@@ -18,10 +19,10 @@ if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import gymnasium, muj
 fi
 commit() { "$1" --version | sed 's/.*(\(.*\))/\1/'; }
 mkdir -p results/bench
-out=results/bench/sim.jsonl
+out=${OUT:-results/bench/sim.jsonl}
 : > "$out"
 for r in $(seq 1 "$ROUNDS"); do
-  for task in hopper walker2d halfcheetah ant; do
+  for task in ${TASKS:-hopper walker2d halfcheetah ant}; do
     echo "{\"round\":$r,\"engine\":\"gymnasium\",\"result\":$("$VENV/bin/python" deploy/bench/gymnasium_sim.py --steps 20000 --tasks "$task" 2>/dev/null | tail -n 1)}" >> "$out"
     echo "{\"round\":$r,\"engine\":\"darl\",\"commit\":\"$(commit "$DARL")\",\"result\":$("$DARL" bench sim --task "$task" --envs 20 --steps 200000 | tail -n 1)}" >> "$out"
     if [ -n "$BASE" ]; then

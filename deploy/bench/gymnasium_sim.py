@@ -14,11 +14,12 @@ import time
 import gymnasium as gym
 import numpy as np
 
-TASKS = {"hopper": "Hopper-v4", "walker2d": "Walker2d-v4", "halfcheetah": "HalfCheetah-v4", "ant": "Ant-v4"}
+TASKS = {"hopper": "Hopper-v4", "walker2d": "Walker2d-v4", "halfcheetah": "HalfCheetah-v4", "ant": "Ant-v4",
+         "humanoid": "Humanoid-v4"}
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--steps", type=int, default=20000)
-ap.add_argument("--tasks", default=",".join(TASKS))
+ap.add_argument("--tasks", default="hopper,walker2d,halfcheetah,ant")
 args = ap.parse_args()
 
 for task in args.tasks.split(","):

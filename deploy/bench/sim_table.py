@@ -6,7 +6,7 @@ import json
 import statistics
 import sys
 
-TARGET = {"hopper": "3x", "walker2d": "3x", "halfcheetah": "3x", "ant": "1.5x"}
+TARGET = {"hopper": "3x", "walker2d": "3x", "halfcheetah": "3x", "ant": "1.5x", "humanoid": "1x"}
 rows = collections.defaultdict(dict)
 commits = {}
 for line in open(sys.argv[1] if len(sys.argv) > 1 else "results/bench/sim.jsonl"):

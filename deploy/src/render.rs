@@ -80,16 +80,16 @@ pub fn render(
 fn torso_position(env: &darl_sim::Env) -> [f32; 3] {
     let q = env.qpos();
     match env.task().robot {
-        Robot::Ant => [q[0], q[1], q[2]],
+        Robot::Ant | Robot::Humanoid => [q[0], q[1], q[2]],
         _ => [q[0], 0.0, q[1]],
     }
 }
 
 /// World (x, y, z) to the panel plane: seen from the side, heights true to scale; the
-/// Ant's depth (y) shifts it sideways so that legs behind the torso stay visible.
+/// 3D robots' depth (y) shifts them sideways so that limbs behind the torso stay visible.
 fn project(task: Task, p: [f32; 3]) -> (f32, f32) {
     match task.robot {
-        Robot::Ant => (p[0] + 0.5 * p[1], p[2]),
+        Robot::Ant | Robot::Humanoid => (p[0] + 0.5 * p[1], p[2]),
         _ => (p[0], p[2]),
     }
 }
@@ -113,6 +113,7 @@ fn draw(task: Task, seed: u64, policy: &PolicySpec, frames: &[&Frame], out: &Pat
         Robot::Hopper | Robot::Walker2d => 1.7,
         Robot::HalfCheetah => 1.1,
         Robot::Ant => 1.3,
+        Robot::Humanoid => 2.0,
     };
     let (w, h) = (PANEL.0 as f32, PANEL.1 as f32);
     let z_bottom = -0.25;

@@ -25,6 +25,16 @@ pub(crate) fn inertia_perpendicular(mass: f32, len: f32, r: f32) -> f32 {
     i_cyl + 2.0 * i_hemi
 }
 
+/// Moment of inertia of a solid capsule of `mass` about its long axis: the cylinder's
+/// `m r²/2` plus the two hemispheres' (one sphere's) `2/5 m r²` (MuJoCo's formula).
+pub(crate) fn inertia_axial(mass: f32, len: f32, r: f32) -> f32 {
+    let v_cyl = PI * r * r * len;
+    let v_sph = 4.0 / 3.0 * PI * r * r * r;
+    let m_cyl = mass * v_cyl / (v_cyl + v_sph);
+    let m_sph = mass - m_cyl;
+    m_cyl * r * r / 2.0 + 0.4 * m_sph * r * r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,7 @@
 //! One locomotion env: a task, its dynamics, an episode clock and a seeded RNG.
 
 use crate::ant::AntRobot;
+use crate::humanoid::HumanoidRobot;
 use crate::planar::{PlanarModel, PlanarRobot};
 use crate::task::{MAX_EPISODE_STEPS, Robot, Task, Variant};
 use crate::{DynamicsParams, SimError, models};
@@ -14,11 +15,13 @@ use serde::{Deserialize, Serialize};
 /// `reward = forward + healthy - ctrl_cost - energy_cost`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct RewardTerms {
-    /// Forward velocity of the torso frame along x, `Δx / dt`.
+    /// Forward velocity along x, `w Δx / dt`: of the torso frame (Humanoid: of the
+    /// centre of mass, `w` = 1.25; else `w` = 1).
     pub forward: f32,
-    /// Alive bonus (1 per step; 0 for HalfCheetah).
+    /// Alive bonus (1 per step; 5 for Humanoid; 0 for HalfCheetah).
     pub healthy: f32,
-    /// `w ‖a‖²` with the task's v4 weight, on the clipped action.
+    /// `w ‖ctrl‖²` with the task's v4 weight, on the clipped action's control
+    /// (`ctrl = Task::ctrl_range × action`).
     pub ctrl_cost: f32,
     /// `3 ‖a‖²` for the energy-limited tasks, else 0.
     pub energy_cost: f32,
@@ -118,7 +121,7 @@ impl EnvBuilder {
             Robot::Hopper => Some(models::hopper()),
             Robot::Walker2d => Some(models::walker2d()),
             Robot::HalfCheetah => Some(models::halfcheetah()),
-            Robot::Ant => None,
+            Robot::Ant | Robot::Humanoid => None,
         };
         Ok(Env {
             task: self.task,
@@ -140,6 +143,7 @@ impl EnvBuilder {
 enum Body {
     Planar(Box<PlanarRobot>),
     Ant(Box<AntRobot>),
+    Humanoid(Box<HumanoidRobot>),
 }
 
 impl Body {
@@ -147,12 +151,22 @@ impl Body {
         match self {
             Body::Planar(r) => &r.qpos,
             Body::Ant(r) => &r.qpos,
+            Body::Humanoid(r) => &r.qpos,
         }
     }
     fn qvel(&self) -> &[f32] {
         match self {
             Body::Planar(r) => &r.qvel,
             Body::Ant(r) => &r.qvel,
+            Body::Humanoid(r) => &r.qvel,
+        }
+    }
+    /// The x whose rate the forward reward pays: the torso frame's, or (Humanoid)
+    /// the centre of mass's.
+    fn forward_x(&self) -> f32 {
+        match self {
+            Body::Humanoid(r) => r.center_of_mass().x,
+            _ => self.qpos()[0],
         }
     }
 }
@@ -160,7 +174,7 @@ impl Body {
 /// A locomotion env with Gymnasium MuJoCo v4 semantics.
 ///
 /// Actions outside `[-1, 1]` are clipped (the control cost is computed on the clipped
-/// action); NaN or infinite actions are refused with [`SimError::NonFiniteAction`] and
+/// action; Humanoid's are then scaled to its ±0.4 ctrlrange, [`Task::ctrl_range`]); NaN or infinite actions are refused with [`SimError::NonFiniteAction`] and
 /// leave the state untouched.
 pub struct Env {
     task: Task,
@@ -290,9 +304,11 @@ impl Env {
         let (pos_noise, vel_noise, uniform_vel) = match self.task.robot {
             Robot::Hopper | Robot::Walker2d => (5e-3, 5e-3, true),
             Robot::HalfCheetah | Robot::Ant => (0.1, 0.1, false),
+            Robot::Humanoid => (1e-2, 1e-2, true),
         };
         let (nq, nv) = match (&self.planar, self.task.robot) {
             (Some(m), _) => (3 + m.n_hinges(), 3 + m.n_hinges()),
+            (None, Robot::Humanoid) => (24, 23),
             (None, _) => (15, 14),
         };
         let k = self.reset_noise;
@@ -310,6 +326,9 @@ impl Env {
             .collect();
         self.body = Some(match &self.planar {
             Some(m) => Body::Planar(Box::new(PlanarRobot::build(m, &self.dynamics, &dq, &v))),
+            None if self.task.robot == Robot::Humanoid => {
+                Body::Humanoid(Box::new(HumanoidRobot::build(&self.dynamics, &dq, &v)))
+            }
             None => Body::Ant(Box::new(AntRobot::build(
                 &self.dynamics,
                 self.task.variant == Variant::Disabled,
@@ -357,7 +376,7 @@ impl Env {
             *c = a.clamp(-1.0, 1.0);
         }
         self.episode_actions.extend_from_slice(action);
-        let x_before = body.qpos()[0];
+        let x_before = body.forward_x();
         match body {
             Body::Planar(r) => {
                 r.set_controls(&self.action);
@@ -368,17 +387,23 @@ impl Env {
                 r.set_controls(&self.action);
                 r.step();
             }
+            Body::Humanoid(r) => {
+                r.set_controls(&self.action);
+                r.step();
+            }
         }
         self.t += 1;
 
         let (qpos, qvel) = (body.qpos(), body.qvel());
         let nonfinite = qpos.iter().chain(qvel).any(|v| !v.is_finite());
-        let sq: f32 = self.action.iter().map(|a| a * a).sum();
+        let range = self.task.ctrl_range();
+        let sq: f32 = self.action.iter().map(|a| (range * a) * (range * a)).sum();
         let terms = if nonfinite {
             RewardTerms::default()
         } else {
             RewardTerms {
-                forward: (qpos[0] - x_before) / self.task.control_dt(),
+                forward: self.task.forward_reward_weight() * (body.forward_x() - x_before)
+                    / self.task.control_dt(),
                 healthy: self.task.healthy_reward(),
                 ctrl_cost: self.task.ctrl_cost_weight() * sq,
                 energy_cost: self.task.energy_penalty() * sq,
@@ -409,26 +434,43 @@ impl Env {
             Robot::Walker2d => qpos[1] > 0.8 && qpos[1] < 2.0 && qpos[2] > -1.0 && qpos[2] < 1.0,
             Robot::HalfCheetah => true,
             Robot::Ant => (0.2..=1.0).contains(&qpos[2]),
+            Robot::Humanoid => qpos[2] > 1.0 && qpos[2] < 2.0,
         }
     }
 
-    /// Observation: qpos without x (Ant: without x, y), then qvel (clipped to ±10 for
-    /// Hopper and Walker2d). Non-finite entries are written as 0.
+    /// Observation: qpos without x (Ant, Humanoid: without x, y), then qvel (clipped
+    /// to ±10 for Hopper and Walker2d), then Humanoid's cinert, cvel, qfrc_actuator and
+    /// cfrc_ext. Non-finite entries are written as 0.
     fn write_obs(&self, obs: &mut [f32]) {
         let Some(body) = &self.body else { return };
         let (qpos, qvel) = (body.qpos(), body.qvel());
-        let skip = if self.task.robot == Robot::Ant { 2 } else { 1 };
+        let skip = if matches!(self.task.robot, Robot::Ant | Robot::Humanoid) {
+            2
+        } else {
+            1
+        };
         let clip = matches!(self.task.robot, Robot::Hopper | Robot::Walker2d);
         let npos = qpos.len() - skip;
         obs[..npos].copy_from_slice(&qpos[skip..]);
-        for (o, v) in obs[npos..].iter_mut().zip(qvel) {
+        let (vel, extra) = obs[npos..].split_at_mut(qvel.len());
+        for (o, v) in vel.iter_mut().zip(qvel) {
             *o = if clip { v.clamp(-10.0, 10.0) } else { *v };
+        }
+        if let Body::Humanoid(r) = body {
+            r.write_extra_obs(extra);
         }
         for o in obs.iter_mut() {
             if !o.is_finite() {
                 *o = 0.0;
             }
         }
+    }
+
+    /// The x coordinate whose rate the forward reward pays: the torso frame's, or
+    /// Humanoid's centre of mass (Gymnasium's `x_position` info); NaN before the
+    /// first reset.
+    pub fn forward_x(&self) -> f32 {
+        self.body.as_ref().map_or(f32::NAN, |b| b.forward_x())
     }
 
     /// MuJoCo generalized positions of the current state (empty before the first reset).
@@ -445,6 +487,7 @@ impl Env {
     pub fn actuator_gears(&self) -> Vec<f32> {
         match (&self.planar, &self.body) {
             (_, Some(Body::Ant(r))) => r.actuator_gears().to_vec(),
+            (_, Some(Body::Humanoid(r))) => r.actuator_gears(),
             (Some(m), _) => m.links[1..]
                 .iter()
                 .filter_map(|l| l.hinge.as_ref().map(|h| h.gear))
@@ -463,6 +506,7 @@ impl Env {
                 .map(|(a, b, rad)| ([a[0], 0.0, a[1]], [b[0], 0.0, b[1]], rad))
                 .collect(),
             Some(Body::Ant(r)) => r.capsules(),
+            Some(Body::Humanoid(r)) => r.capsules(),
             None => Vec::new(),
         }
     }

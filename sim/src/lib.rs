@@ -1,7 +1,7 @@
 //! Locomotion robots on rapier with Gymnasium MuJoCo v4 semantics.
 //!
-//! - [`Task`]: `hopper`, `walker2d`, `halfcheetah`, `ant`, their `energylim-` variants
-//!   and `disable-ant`.
+//! - [`Task`]: `hopper`, `walker2d`, `halfcheetah`, `ant`, `humanoid`, the first four's
+//!   `energylim-` variants and `disable-ant`.
 //! - [`EnvBuilder`] / [`Env`]: one env with given [`DynamicsParams`]; `reset(seed)` and
 //!   `step(action)` that tells terminated from truncated.
 //! - [`TransferTask`]: the paper's 20 envs with dynamics `1.5^U(-ξ, ξ) × original`.
@@ -13,6 +13,7 @@ mod capsule;
 mod dynamics;
 mod env;
 mod error;
+mod humanoid;
 mod models;
 mod planar;
 mod task;

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
-/// The four robots.
+/// The five robots.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Robot {
@@ -17,6 +17,8 @@ pub enum Robot {
     HalfCheetah,
     /// Four-legged ant (rapier3d).
     Ant,
+    /// Humanoid (rapier3d), 17 actuators.
+    Humanoid,
 }
 
 /// Variations of a robot's task.
@@ -49,11 +51,12 @@ pub const MAX_EPISODE_STEPS: u32 = 1000;
 
 impl Task {
     /// Every task name `Task::from_str` accepts.
-    pub const ALL_NAMES: [&'static str; 9] = [
+    pub const ALL_NAMES: [&'static str; 10] = [
         "hopper",
         "walker2d",
         "halfcheetah",
         "ant",
+        "humanoid",
         "energylim-hopper",
         "energylim-walker2d",
         "energylim-halfcheetah",
@@ -69,21 +72,34 @@ impl Task {
         }
     }
 
-    /// Observation size: qpos without the x (and, for Ant, y) root coordinate, plus qvel.
+    /// Observation size: qpos without the x (and, for Ant and Humanoid, y) root
+    /// coordinate, plus qvel; Humanoid adds cinert, cvel, qfrc_actuator and cfrc_ext.
     pub const fn obs_dim(&self) -> usize {
         match self.robot {
             Robot::Hopper => 11,
             Robot::Walker2d | Robot::HalfCheetah => 17,
             Robot::Ant => 27,
+            Robot::Humanoid => 376,
         }
     }
 
-    /// Action size; actions live in `[-1, 1]^act_dim`.
+    /// Action size; actions live in `[-1, 1]^act_dim` (see [`Task::ctrl_range`]).
     pub const fn act_dim(&self) -> usize {
         match self.robot {
             Robot::Hopper => 3,
             Robot::Walker2d | Robot::HalfCheetah => 6,
             Robot::Ant => 8,
+            Robot::Humanoid => 17,
+        }
+    }
+
+    /// The model's control per unit of action: MuJoCo's `ctrl = ctrl_range × action`.
+    /// 1 except Humanoid, whose motors' ctrlrange is ±0.4: its actions are rescaled
+    /// to [-1, 1] like every other robot's (Gymnasium's `RescaleAction`).
+    pub const fn ctrl_range(&self) -> f32 {
+        match self.robot {
+            Robot::Humanoid => 0.4,
+            _ => 1.0,
         }
     }
 
@@ -92,14 +108,23 @@ impl Task {
         match self.robot {
             Robot::Hopper | Robot::Walker2d => 0.008,
             Robot::HalfCheetah | Robot::Ant => 0.05,
+            Robot::Humanoid => 0.015,
         }
     }
 
-    /// Weight of the `‖a‖²` control cost of the v4 task.
+    /// Weight of the forward velocity in the reward (Humanoid: 1.25, on its centre of mass).
+    pub const fn forward_reward_weight(&self) -> f32 {
+        match self.robot {
+            Robot::Humanoid => 1.25,
+            _ => 1.0,
+        }
+    }
+
+    /// Weight of the `‖ctrl‖²` control cost of the v4 task.
     pub const fn ctrl_cost_weight(&self) -> f32 {
         match self.robot {
             Robot::Hopper | Robot::Walker2d => 1e-3,
-            Robot::HalfCheetah => 0.1,
+            Robot::HalfCheetah | Robot::Humanoid => 0.1,
             Robot::Ant => 0.5,
         }
     }
@@ -108,6 +133,7 @@ impl Task {
     pub const fn healthy_reward(&self) -> f32 {
         match self.robot {
             Robot::HalfCheetah => 0.0,
+            Robot::Humanoid => 5.0,
             _ => 1.0,
         }
     }
@@ -135,16 +161,19 @@ impl Task {
 
     /// The canonical name.
     pub fn name(&self) -> &'static str {
-        let base = match self.robot {
-            Robot::Hopper => 0,
-            Robot::Walker2d => 1,
-            Robot::HalfCheetah => 2,
-            Robot::Ant => 3,
-        };
-        match self.variant {
-            Variant::Default => Self::ALL_NAMES[base],
-            Variant::EnergyLimited => Self::ALL_NAMES[base + 4],
-            Variant::Disabled => Self::ALL_NAMES[8],
+        match (self.variant, self.robot) {
+            (Variant::Default, Robot::Hopper) => "hopper",
+            (Variant::Default, Robot::Walker2d) => "walker2d",
+            (Variant::Default, Robot::HalfCheetah) => "halfcheetah",
+            (Variant::Default, Robot::Ant) => "ant",
+            (Variant::Default, Robot::Humanoid) => "humanoid",
+            (Variant::EnergyLimited, Robot::Hopper) => "energylim-hopper",
+            (Variant::EnergyLimited, Robot::Walker2d) => "energylim-walker2d",
+            (Variant::EnergyLimited, Robot::HalfCheetah) => "energylim-halfcheetah",
+            (Variant::EnergyLimited, Robot::Ant) => "energylim-ant",
+            // Not constructible (from_str refuses them); named for completeness.
+            (Variant::EnergyLimited, Robot::Humanoid) => "energylim-humanoid",
+            (Variant::Disabled, _) => "disable-ant",
         }
     }
 }
@@ -166,9 +195,15 @@ impl FromStr for Task {
             "walker2d" | "walker" => Robot::Walker2d,
             "halfcheetah" | "cheetah" => Robot::HalfCheetah,
             "ant" => Robot::Ant,
+            "humanoid" => Robot::Humanoid,
             _ => return Err(SimError::UnknownTask(s.to_string())),
         };
-        if variant == Variant::Disabled && robot != Robot::Ant {
+        let exists = match variant {
+            Variant::Default => true,
+            Variant::EnergyLimited => robot != Robot::Humanoid,
+            Variant::Disabled => robot == Robot::Ant,
+        };
+        if !exists {
             return Err(SimError::UnknownTask(s.to_string()));
         }
         Ok(Self { robot, variant })
@@ -208,19 +243,20 @@ mod tests {
 
     #[test]
     fn unknown_names_are_refused() {
-        assert!("humanoid".parse::<Task>().is_err());
+        assert!("humanoid2".parse::<Task>().is_err());
         assert!("disable-hopper".parse::<Task>().is_err());
+        assert!("energylim-humanoid".parse::<Task>().is_err());
     }
 
     #[test]
     fn dims_follow_gymnasium_v4() {
-        let dims: Vec<_> = ["hopper", "walker2d", "halfcheetah", "ant"]
+        let dims: Vec<_> = ["hopper", "walker2d", "halfcheetah", "ant", "humanoid"]
             .iter()
             .map(|n| {
                 let t: Task = n.parse().expect("known");
                 (t.obs_dim(), t.act_dim())
             })
             .collect();
-        assert_eq!(dims, vec![(11, 3), (17, 6), (17, 6), (27, 8)]);
+        assert_eq!(dims, vec![(11, 3), (17, 6), (17, 6), (27, 8), (376, 17)]);
     }
 }

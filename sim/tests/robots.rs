@@ -47,10 +47,10 @@ fn observation_and_action_sizes_per_task() {
             obs.iter().all(|v| v.is_finite()),
             "{name}: reset obs not written"
         );
-        let nq = if t.robot == Robot::Ant {
-            15
-        } else {
-            3 + t.act_dim()
+        let nq = match t.robot {
+            Robot::Ant => 15,
+            Robot::Humanoid => 24,
+            _ => 3 + t.act_dim(),
         };
         assert_eq!(e.qpos().len(), nq, "{name}");
         assert_eq!(e.actuator_gears().len(), t.act_dim(), "{name}");
@@ -135,6 +135,7 @@ fn reward_equals_its_decomposition() {
         "walker2d",
         "halfcheetah",
         "ant",
+        "humanoid",
         "energylim-hopper",
         "energylim-ant",
     ] {
@@ -148,12 +149,15 @@ fn reward_equals_its_decomposition() {
             let a: Vec<f32> = (0..t.act_dim())
                 .map(|_| rng.random_range(-1.5..1.5))
                 .collect();
-            let x0 = e.qpos()[0];
+            let x0 = e.forward_x();
             let out = e.step(&a, &mut obs).expect("step");
-            let sq: f32 = a.iter().map(|v| v.clamp(-1.0, 1.0).powi(2)).sum();
+            // The cost is on the model's control: Humanoid's ctrl is 0.4 × action.
+            let range = t.ctrl_range();
+            let sq: f32 = a.iter().map(|v| (range * v.clamp(-1.0, 1.0)).powi(2)).sum();
             let terms = out.terms;
+            let w = t.forward_reward_weight();
             assert!(
-                ((e.qpos()[0] - x0) / t.control_dt() - terms.forward).abs() < 1e-3,
+                (w * (e.forward_x() - x0) / t.control_dt() - terms.forward).abs() < 1e-3,
                 "{name}"
             );
             assert_eq!(terms.healthy, t.healthy_reward());
@@ -199,7 +203,7 @@ fn trajectory(name: &str, seed: u64, steps: usize) -> Vec<u32> {
 
 #[test]
 fn same_seed_gives_bit_identical_trajectories() {
-    for name in ["hopper", "walker2d", "halfcheetah", "ant"] {
+    for name in ["hopper", "walker2d", "halfcheetah", "ant", "humanoid"] {
         let (a, b) = (trajectory(name, 9, 300), trajectory(name, 9, 300));
         assert!(a == b, "{name}: trajectories differ");
         assert!(trajectory(name, 10, 300) != a, "{name}: seed has no effect");
@@ -256,6 +260,26 @@ fn halfcheetah_100k_random_steps_without_nan_and_never_terminates() {
 #[test]
 fn ant_100k_random_steps_without_nan() {
     random_steps_stay_finite("ant");
+}
+#[test]
+fn humanoid_100k_random_steps_without_nan() {
+    random_steps_stay_finite("humanoid");
+}
+
+#[test]
+fn humanoid_terminates_outside_its_healthy_height() {
+    // Gymnasium v4: healthy while 1.0 < torso z < 2.0; the reward pays 5 on every
+    // step, the terminating one included.
+    let t = task("humanoid");
+    let mut e = env("humanoid", DynamicsParams::default());
+    let mut obs = vec![0.0; t.obs_dim()];
+    e.reset(3, &mut obs).expect("reset");
+    assert!((obs[0] - 1.4).abs() < 0.011, "torso z {}", obs[0]);
+    let (steps, last) = run_constant(&mut e, 3, &[0.0; 17]);
+    assert!(last.terminated && !last.truncated);
+    assert!(e.qpos()[2] <= 1.0, "ended at torso z {}", e.qpos()[2]);
+    assert_eq!(last.terms.healthy, 5.0);
+    assert!((10..200).contains(&steps), "fell after {steps} steps");
 }
 
 #[test]

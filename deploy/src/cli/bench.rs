@@ -40,7 +40,7 @@ pub enum BenchCommand {
     /// the 20-env transfer task, and where their time goes (sim, bus, reward query,
     /// PPO update) as fractions.
     Pipeline {
-        /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+        /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
         #[arg(long, default_value = "hopper")]
         task: Task,
         /// Actor processes.
@@ -69,7 +69,7 @@ pub enum BenchCommand {
     /// A reward server with a synthetic ensemble, driven by concurrent clients; last
     /// line JSON with p50_ms, p99_ms, pairs_per_sec, gflops and gemm_gflops.
     Reward {
-        /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+        /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
         #[arg(long, default_value = "hopper")]
         task: Task,
         /// Ensemble members.
@@ -90,7 +90,7 @@ pub enum BenchCommand {
     },
     /// Single-threaded vector-env steps/s with random actions, resets included.
     Sim {
-        /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+        /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
         #[arg(long, default_value = "hopper")]
         task: Task,
         /// Envs in the vector env.

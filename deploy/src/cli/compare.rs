@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Arguments of `darl compare`.
 #[derive(Debug, clap::Args)]
 pub struct CompareArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long)]
     pub task: Task,
     /// Transfer setting: none, gravity, dof_damping or gravity+dof_damping.

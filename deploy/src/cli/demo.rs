@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Arguments of `darl demo`.
 #[derive(Debug, clap::Args)]
 pub struct DemoArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long, default_value = "hopper")]
     pub task: Task,
     /// Random seed.

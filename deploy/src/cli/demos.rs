@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Arguments of `darl demos`.
 #[derive(Debug, clap::Args)]
 pub struct DemosArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long)]
     pub task: Task,
     /// Policy file (default data/experts/<task>/policy.bin).

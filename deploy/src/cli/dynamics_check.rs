@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Arguments of `darl dynamics-check`.
 #[derive(Debug, clap::Args)]
 pub struct DynamicsCheckArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long, default_value = "halfcheetah")]
     pub task: Task,
     /// A run folder whose checkpoints hold the policies (e.g. a gravity transfer run).

@@ -16,7 +16,7 @@ pub enum EnsembleCommand {
     },
     /// Write a valid ensemble with random DARL-shaped members (for tests and benches).
     Synth {
-        /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+        /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
         #[arg(long)]
         task: Task,
         /// Ensemble members.

@@ -8,7 +8,7 @@ use darl_sim::Task;
 /// Arguments of `darl eval-policy`.
 #[derive(Debug, clap::Args)]
 pub struct EvalPolicyArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long)]
     pub task: Task,
     /// zero, random or a policy file.

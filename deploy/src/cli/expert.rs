@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// Arguments of `darl expert`.
 #[derive(Debug, clap::Args)]
 pub struct ExpertArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long)]
     pub task: Task,
     /// PPO rounds (default by scale; `--iterations` is its old name).

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Arguments of `darl learn`.
 #[derive(Debug, clap::Args)]
 pub struct LearnArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long)]
     pub task: Task,
     /// darl, gail, gail-b, gail-dac, gail-e, vail, airl-sa, airl-so.

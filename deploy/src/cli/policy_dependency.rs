@@ -8,7 +8,7 @@ use std::path::PathBuf;
 /// Arguments of `darl policy-dependency`.
 #[derive(Debug, clap::Args)]
 pub struct PolicyDependencyArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long, default_value = "halfcheetah")]
     pub task: Task,
     /// Iterations of each run.

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// Arguments of `darl render`.
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long, default_value = "hopper")]
     pub task: Task,
     /// Random seed.

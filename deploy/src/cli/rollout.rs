@@ -8,7 +8,7 @@ use darl_sim::{DampingScale, DynamicsParams, Task};
 /// Arguments of `darl rollout`.
 #[derive(Debug, clap::Args)]
 pub struct RolloutArgs {
-    /// Robot task: hopper, halfcheetah, walker2d, ant (or an energylim- variant).
+    /// Robot task: hopper, halfcheetah, walker2d, ant, humanoid (or an energylim- variant of the first four).
     #[arg(long, default_value = "hopper")]
     pub task: Task,
     /// zero, random or a policy file.
