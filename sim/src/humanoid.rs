@@ -398,15 +398,16 @@ pub(crate) fn collides(a: usize, b: usize) -> bool {
     wa != wb && parent(wa) != wb && parent(wb) != wa
 }
 
-/// One hinge as built: the multibody dof, its link and that link's rapier body,
-/// gear and spring stiffness.
+/// One hinge as built: the multibody dof, its link, the rapier bodies it joins,
+/// its axis in the child's frame and its gear.
 #[derive(Debug, Clone, Copy)]
 struct Dof {
     index: usize,
     link: usize,
     child: RigidBodyHandle,
+    parent: RigidBodyHandle,
+    axis: Vector,
     gear: f32,
-    stiffness: f32,
 }
 
 /// A MuJoCo body as placed on a rapier body: the rapier body, the MuJoCo frame in it,
@@ -574,8 +575,9 @@ impl HumanoidRobot {
                     index: 0,
                     link: 0,
                     child,
+                    parent: prev,
+                    axis,
                     gear: h.gear,
-                    stiffness: h.stiffness,
                 });
                 joint_defs.push(*h);
                 prev = child;
@@ -612,6 +614,11 @@ impl HumanoidRobot {
             let h = &joint_defs[j];
             mb.damping_mut()[dofs[j].index] = h.damping * params.damping_scale.get(actuator);
             mb.armature_mut()[dofs[j].index] = h.armature;
+            // The spring toward 0 (springref), on the revolute's angular axis.
+            mb.link_mut(dofs[j].link)
+                .expect("link")
+                .joint
+                .set_spring(3, h.stiffness, 0.0);
         }
 
         // Initial state: rest pose moved by dq (knees inside their range).
@@ -683,26 +690,17 @@ impl HumanoidRobot {
         self.read_state();
     }
 
-    /// Actuator torque plus the joint spring `-k q` (explicit; damping is the
-    /// multibody's implicit one) as a force on the hinge's own dof: a velocity motor
-    /// that can never reach its target, so it always pushes with its force bound.
-    /// Unlike equal and opposite body torques (the Ant's way) it acts in joint space
-    /// like MuJoCo's qfrc_actuator; with body torques rapier drifted the free-flying
-    /// robot's momentum about twice as much (measured at full torque).
+    /// The actuator torques as equal and opposite world torques on each hinge's two
+    /// bodies about its current axis (the joint springs are rapier's implicit ones).
     fn apply_torques(&mut self) {
-        let mb = self
-            .world
-            .multibody_joints
-            .get_multibody_mut(self.root.multibody)
-            .expect("live");
+        for (_, rb) in self.world.bodies.iter_mut() {
+            rb.reset_torques(false);
+        }
         for (j, d) in self.dofs.iter().enumerate() {
-            let joint = &mut mb.link_mut(d.link).expect("link").joint;
-            let q = joint.coords()[3];
-            let tau = self.qfrc_actuator[j] - d.stiffness * q;
-            let data = &mut joint.data;
-            data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
-            data.set_motor(JointAxis::AngX, 0.0, tau.signum() * 1.0e6, 0.0, 1.0);
-            data.set_motor_max_force(JointAxis::AngX, tau.abs());
+            let axis = *self.world.bodies[d.child].rotation() * d.axis;
+            let t = axis * self.qfrc_actuator[j];
+            self.world.bodies[d.child].add_torque(t, false);
+            self.world.bodies[d.parent].add_torque(-t, false);
         }
     }
 
