@@ -211,13 +211,17 @@ fn same_seed_gives_bit_identical_trajectories() {
 }
 
 fn random_steps_stay_finite(name: &str) {
+    random_steps_stay_finite_for(name, 100_000);
+}
+
+fn random_steps_stay_finite_for(name: &str, steps: usize) {
     let t = task(name);
     let mut venv = VecEnv::from_params(t, &vec![DynamicsParams::default(); 20]).expect("venv");
     venv.reset(1).expect("reset");
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let mut actions = vec![0.0; 20 * t.act_dim()];
     let (mut terminated, mut truncated) = (0, 0);
-    for _ in 0..100_000 / 20 {
+    for _ in 0..steps / 20 {
         actions
             .iter_mut()
             .for_each(|a| *a = rng.random_range(-1.0..1.0));
@@ -262,8 +266,9 @@ fn ant_100k_random_steps_without_nan() {
     random_steps_stay_finite("ant");
 }
 #[test]
-fn humanoid_100k_random_steps_without_nan() {
-    random_steps_stay_finite("humanoid");
+fn humanoid_20k_random_steps_without_nan() {
+    // 20k: the Humanoid steps at a twentieth of the Hopper's rate (about 850 episodes).
+    random_steps_stay_finite_for("humanoid", 20_000);
 }
 
 #[test]
