@@ -251,6 +251,41 @@ fn a_killed_actor_is_restarted_and_no_round_is_lost_or_doubled() {
 }
 
 #[test]
+fn an_actor_restarted_after_the_binary_was_replaced_runs_the_parents_build() {
+    // A rebuild under a long run replaces the binary's file: the supervisor must
+    // restart a role from its own (now unlinked) binary, not fail on the path or
+    // start whatever the path now holds (here a script that would exit 3).
+    let tmp = TempDir::new("e2e-replaced-binary");
+    let dir = tmp.path().to_path_buf();
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).expect("bin dir");
+    let exe = bin.join("darl");
+    std::fs::copy(env!("CARGO_BIN_EXE_darl"), &exe).expect("copy darl");
+    let out = dir.join("run");
+    let child = Command::new(&exe)
+        .args(["run", topology(&dir, 30, 2).to_str().expect("utf8")])
+        .args(["--out", out.to_str().expect("utf8"), "--quiet"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("darl runs");
+    wait_for_rounds(&out, 3);
+    let impostor = bin.join("darl.new");
+    std::fs::write(&impostor, "#!/bin/sh\nexit 3\n").expect("script");
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&impostor, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    std::fs::rename(&impostor, &exe).expect("replace the binary");
+    kill9(pids(&out)["actors"][0].as_u64().expect("actor pid"));
+    let summary = finish(child);
+    assert!(
+        summary["actor_restarts"].as_u64().expect("restarts") >= 1,
+        "{summary}"
+    );
+    assert_eq!(summary["rounds"], 30);
+    assert_eq!(summary["audit"]["ok"], true, "{summary}");
+}
+
+#[test]
 fn two_runs_in_parallel_do_not_interfere() {
     let tmp = TempDir::new("e2e-parallel");
     let dir = tmp.path().to_path_buf();

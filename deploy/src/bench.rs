@@ -322,7 +322,7 @@ pub fn reward(
     let gemm_before = gemm_rate(threads);
     let ready = root.join("ready");
     let iox_root = root.join("iox");
-    let mut server = std::process::Command::new(std::env::current_exe()?)
+    let mut server = std::process::Command::new(crate::launch::this_binary()?)
         .args(["serve", "--ensemble"])
         .arg(&file)
         .args(["--prefix", &id, "--root"])
@@ -594,7 +594,7 @@ pub fn pipeline_remote(
     crate::launch::run(&topo, &one, crate::launch::RunOptions::default())?;
     let one_host = bus_figures(&one, rounds, samples, t0.elapsed().as_secs_f64())?;
 
-    let exe = std::env::current_exe()?;
+    let exe = crate::launch::binary_path()?;
     // Each namespace mounts its own /tmp: nothing the runs use may live there.
     for p in [&out, &exe, &bridge] {
         anyhow::ensure!(

@@ -39,7 +39,7 @@ pub fn bridge_binary() -> Result<PathBuf> {
     if let Some(p) = std::env::var_os(BRIDGE_ENV) {
         return Ok(PathBuf::from(p));
     }
-    let exe = super::this_binary()?;
+    let exe = super::binary_path()?;
     let p = exe.with_file_name("darl-bridge");
     anyhow::ensure!(
         p.exists(),

@@ -103,8 +103,28 @@ pub struct RunSummary {
 /// The role processes are this same binary (`darl learner`, `darl actor`, `darl
 /// recorder`), so a run needs nothing but `darl` (the `darl-learner`, `darl-actor`
 /// and `darl-recorder` binaries are the same entry points for operators).
-fn this_binary() -> Result<PathBuf> {
+///
+/// On Linux that is `/proc/<pid>/exe`, this process's own binary even after its file
+/// is replaced (a rebuild under a long campaign): a role started or restarted later
+/// runs the same build as its parent, instead of failing on a deleted path or
+/// starting whatever the path holds by then.
+pub(crate) fn this_binary() -> Result<PathBuf> {
+    let own = PathBuf::from(format!("/proc/{}/exe", std::process::id()));
+    if own.exists() {
+        return Ok(own);
+    }
     std::env::current_exe().context("locating the darl binary")
+}
+
+/// Where this binary was started from (its folder holds `darl-bridge`); the path as
+/// given, without Linux's ` (deleted)` mark of a replaced file.
+pub(crate) fn binary_path() -> Result<PathBuf> {
+    let exe = std::env::current_exe().context("locating the darl binary")?;
+    let s = exe.to_string_lossy();
+    Ok(match s.strip_suffix(" (deleted)") {
+        Some(p) => PathBuf::from(p),
+        None => exe,
+    })
 }
 
 /// A random number (run secrets of benchmarks), from the OS's hash seed.
