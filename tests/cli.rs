@@ -110,6 +110,34 @@ fn bad_arguments_fail_with_a_message() {
 }
 
 #[test]
+fn an_expert_run_resumes_for_more_rounds() {
+    let tmp = TempDir::new("expert-resume");
+    let run = tmp.path().join("run");
+    let run = run.to_str().expect("utf8");
+    let base = [
+        "expert", "--task", "hopper", "--scale", "tiny", "--seed", "2", "--quiet",
+    ];
+    let (ok, _, err) = darl(&[&base[..], &["--rounds", "3", "--out", run]].concat());
+    assert!(ok, "{err}");
+    // Refused: no --rounds, another task.
+    let (ok, _, err) = darl(&[&base[..], &["--resume", "--out", run]].concat());
+    assert!(!ok && err.contains("--rounds"), "{err}");
+    let (ok, _, err) = darl(&[
+        "expert", "--task", "walker2d", "--scale", "tiny", "--resume", "--rounds", "5", "--out",
+        run,
+    ]);
+    assert!(!ok && err.contains("trains hopper"), "{err}");
+    let (ok, out, err) = darl(&[&base[..], &["--resume", "--rounds", "5", "--out", run]].concat());
+    assert!(ok, "{err}");
+    assert_eq!(last_json(&out)["env_steps"], 5_000);
+    let rounds: Vec<u64> = common::metrics(std::path::Path::new(run))
+        .iter()
+        .map(|m| m["iteration"].as_u64().expect("iteration"))
+        .collect();
+    assert_eq!(rounds, vec![1, 2, 3, 4, 5], "each round once");
+}
+
+#[test]
 fn expert_then_demos_then_eval_policy_and_rollout_with_the_file() {
     let tmp = TempDir::new("expert");
     let dir = tmp.path().to_path_buf();

@@ -160,22 +160,17 @@ impl Scale {
 /// The bus path of `darl expert`: learner + actors + recorder through `darl run`,
 /// checkpoints every `eval_every` rounds; afterwards each checkpoint's policy is
 /// evaluated and the best becomes `policy.bin` (as the in-process trainer does).
+/// `resume`: continue the run in `out` from its newest checkpoint.
 pub fn run_bus(
     topo: &crate::launch::Topology,
     eval_episodes: usize,
     out: &Path,
     progress: bool,
     command: &str,
+    resume: bool,
 ) -> Result<ExpertSummary> {
     let t0 = std::time::Instant::now();
-    let summary = crate::launch::run(
-        topo,
-        out,
-        crate::launch::RunOptions {
-            progress,
-            resume: false,
-        },
-    )?;
+    let summary = crate::launch::run(topo, out, crate::launch::RunOptions { progress, resume })?;
     if let Some(a) = &summary.audit {
         anyhow::ensure!(
             a.ok,

@@ -1,7 +1,7 @@
 //! `darl expert`.
 
 use super::print_json;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use darl_learner::expert::ExpertConfig;
 use darl_sim::Task;
 use std::path::PathBuf;
@@ -36,6 +36,10 @@ pub struct ExpertArgs {
     /// Initial log-std of the policy (lower it for costly actions, e.g. energylim- tasks).
     #[arg(long, allow_hyphen_values = true)]
     pub init_log_std: Option<f32>,
+    /// Continue the run in --out from its newest checkpoint up to --rounds (more than
+    /// it had); every other setting is the run's own (its topology.toml).
+    #[arg(long)]
+    pub resume: bool,
 }
 
 impl ExpertArgs {
@@ -51,8 +55,32 @@ impl ExpertArgs {
             actors,
             in_process,
             quiet,
+            resume,
         } = self;
         let out = out.unwrap_or_else(|| crate::expert::default_out(task.name(), seed));
+        if resume {
+            anyhow::ensure!(
+                !in_process,
+                "--resume continues a run over the bus, not --in-process"
+            );
+            let mut topo = crate::launch::Topology::load(&out.join("topology.toml"))
+                .with_context(|| format!("--resume: {} holds no run to continue", out.display()))?;
+            anyhow::ensure!(
+                topo.task == task,
+                "--resume: the run in {} trains {}, not {task}",
+                out.display(),
+                topo.task
+            );
+            topo.rounds = rounds.context("--resume needs --rounds: how far to continue")?;
+            return print_json(&crate::expert::run_bus(
+                &topo,
+                5,
+                &out,
+                !quiet,
+                command_line,
+                true,
+            )?);
+        }
         let (envs, steps, default_rounds) = scale.shape(actors.max(1));
         let rounds = rounds.unwrap_or(default_rounds);
         if in_process {
@@ -74,6 +102,7 @@ impl ExpertArgs {
                 &out,
                 !quiet,
                 command_line,
+                false,
             )?)
         }
     }
