@@ -98,7 +98,7 @@ impl Task {
     /// to [-1, 1] like every other robot's (Gymnasium's `RescaleAction`).
     pub const fn ctrl_range(&self) -> f32 {
         match self.robot {
-            Robot::Humanoid => 0.4,
+            Robot::Humanoid => crate::humanoid::CTRL_RANGE,
             _ => 1.0,
         }
     }
