@@ -101,7 +101,7 @@ fn render_writes_a_png() {
 
 #[test]
 fn bad_arguments_fail_with_a_message() {
-    let (ok, _, err) = darl(&["rollout", "--task", "humanoid"]);
+    let (ok, _, err) = darl(&["rollout", "--task", "cartpole"]);
     assert!(!ok);
     assert!(err.contains("unknown task"), "{err}");
     let (ok, _, err) = darl(&["rollout", "--gravity-scale=-1"]);
