@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from darl_reward import DarlRewardVecWrapper, DarlRewardWrapper, RewardClient, RewardError
-from darl_reward.wrappers import MUJOCO_TO_RAPIER
+from darl_reward.wrappers import MUJOCO_ACTIONS_TO_RAPIER, MUJOCO_TO_RAPIER
 
 
 class Toy(gym.Env):
@@ -93,3 +93,23 @@ def test_obs_fn_maps_the_states_the_reward_sees(server):
         _, r, _, _, _ = env.step(a)
         assert r == float(want[0])
     assert shift is not None
+
+
+def test_humanoids_actions_are_rescaled_into_ours():
+    f = MUJOCO_ACTIONS_TO_RAPIER["humanoid"]
+    a = np.array([[0.4, -0.2, 0.0]], np.float32)
+    assert f(a).tolist() == [[1.0, -0.5, 0.0]]
+    assert all(MUJOCO_ACTIONS_TO_RAPIER[t] is None for t in ["hopper", "walker2d", "halfcheetah", "ant"])
+    assert MUJOCO_TO_RAPIER["humanoid"] is None
+
+
+def test_act_fn_maps_the_actions_the_reward_sees(server):
+    with RewardClient(prefix=server.prefix, root=server.root) as c:
+        env = DarlRewardWrapper(Toy(), c, act_fn=lambda a: a * 2.0)
+        obs, _ = env.reset(seed=4)
+        a = np.full(3, 0.2, np.float32)
+        want, _ = c.rewards(np.asarray(obs, np.float32)[None], (a * 2.0)[None])
+        plain, _ = c.rewards(np.asarray(obs, np.float32)[None], a[None])
+        _, r, _, _, _ = env.step(a)
+        assert r == float(want[0])
+        assert want[0] != plain[0], "the toy reward depends on the action"

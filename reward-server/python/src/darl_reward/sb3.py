@@ -14,7 +14,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from .client import RewardClient
 from .errors import RewardError
-from .wrappers import ObsFn
+from .wrappers import ActFn, ObsFn, _mapped
 
 if TYPE_CHECKING:
     from stable_baselines3.common.callbacks import BaseCallback
@@ -22,12 +22,19 @@ if TYPE_CHECKING:
 
 class _Pairs(VecEnvWrapper):
     """What both wrappers share: each env's state (through ``obs_fn``) before the
-    step, and the actions given to it."""
+    step, and the actions given to it (through ``act_fn``)."""
 
-    def __init__(self, venv: VecEnv, client: Optional[RewardClient], obs_fn: Optional[ObsFn]):
+    def __init__(
+        self,
+        venv: VecEnv,
+        client: Optional[RewardClient],
+        obs_fn: Optional[ObsFn],
+        act_fn: Optional[ActFn] = None,
+    ):
         super().__init__(venv)
         self.client = client
         self.obs_fn = obs_fn
+        self.act_fn = act_fn
         shape = venv.observation_space.shape
         if shape is None or len(shape) != 1:
             raise RewardError(f"the observation space must be a 1-D Box, not {venv.observation_space}")
@@ -45,7 +52,8 @@ class _Pairs(VecEnvWrapper):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+        a = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+        self._actions = _mapped(a, self.act_fn)
         self.venv.step_async(actions)
 
 
@@ -56,8 +64,14 @@ class DarlRewardSb3VecWrapper(_Pairs):
     normalized further up). SB3 resets a finished env within the same step, so every step has a
     pair: the state before it is known, even when the episode ends there."""
 
-    def __init__(self, venv: VecEnv, client: RewardClient, obs_fn: Optional[ObsFn] = None):
-        super().__init__(venv, client, obs_fn)
+    def __init__(
+        self,
+        venv: VecEnv,
+        client: RewardClient,
+        obs_fn: Optional[ObsFn] = None,
+        act_fn: Optional[ActFn] = None,
+    ):
+        super().__init__(venv, client, obs_fn, act_fn)
         self.client: RewardClient = client
 
     def step_wait(self) -> Any:
@@ -95,9 +109,13 @@ class DarlRewardRollout(_Pairs):
     """
 
     def __init__(
-        self, venv: VecEnv, client: Optional[RewardClient], obs_fn: Optional[ObsFn] = None
+        self,
+        venv: VecEnv,
+        client: Optional[RewardClient],
+        obs_fn: Optional[ObsFn] = None,
+        act_fn: Optional[ActFn] = None,
     ):
-        super().__init__(venv, client, obs_fn)
+        super().__init__(venv, client, obs_fn, act_fn)
         n = self.num_envs
         self._pairs: List[tuple] = []  # per step: (states [n, od], actions [n, ad], true [n], dones [n])
         self.queries = 0

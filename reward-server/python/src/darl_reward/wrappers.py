@@ -5,7 +5,9 @@ action as the agent gave it (the ensemble clips actions to [-1, 1] itself, as th
 env does). The env's own reward goes to ``info["true_reward"]``, so that the true
 return can still be logged. ``obs_fn`` maps the env's observations ``[n, obs_dim]``
 into the reward's state space where the two differ (MuJoCo's HalfCheetah: add 0.7
-to ``z``, see :data:`MUJOCO_TO_RAPIER`).
+to ``z``, see :data:`MUJOCO_TO_RAPIER`); ``act_fn`` maps the actions ``[n, act_dim]``
+the same way (MuJoCo's Humanoid: divide by its ctrlrange 0.4, see
+:data:`MUJOCO_ACTIONS_TO_RAPIER`).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from .errors import RewardError
 
 
 ObsFn = Callable[[np.ndarray], np.ndarray]
+ActFn = Callable[[np.ndarray], np.ndarray]
 
 
 def _halfcheetah_z(obs: np.ndarray) -> np.ndarray:
@@ -36,7 +39,28 @@ MUJOCO_TO_RAPIER: Dict[str, Optional[ObsFn]] = {
     "walker2d": None,
     "halfcheetah": _halfcheetah_z,
     "ant": None,
+    "humanoid": None,
 }
+
+
+def _humanoid_actions(act: np.ndarray) -> np.ndarray:
+    return np.asarray(act, dtype=np.float32) / np.float32(0.4)
+
+
+#: ``act_fn`` for Gymnasium's MuJoCo robots, by task: DARL-rs's actions live in
+#: [-1, 1] for every robot, so the Humanoid's (MuJoCo's ctrl, in [-0.4, 0.4]) are
+#: divided by 0.4 (sim/docs/humanoid-v4.md §7).
+MUJOCO_ACTIONS_TO_RAPIER: Dict[str, Optional[ActFn]] = {
+    "hopper": None,
+    "walker2d": None,
+    "halfcheetah": None,
+    "ant": None,
+    "humanoid": _humanoid_actions,
+}
+
+
+def _mapped(x: np.ndarray, fn: Optional[Callable[[np.ndarray], np.ndarray]]) -> np.ndarray:
+    return x if fn is None else np.asarray(fn(x), dtype=np.float32)
 
 
 def _dims(space: gym.Space, what: str) -> int:
@@ -49,10 +73,17 @@ class DarlRewardWrapper(gym.Wrapper):
     """Replaces a ``gymnasium.Env``'s reward by the served ``r̂(s, a)``: one query
     per step. ``info["true_reward"]`` keeps the env's reward."""
 
-    def __init__(self, env: gym.Env, client: RewardClient, obs_fn: Optional[ObsFn] = None):
+    def __init__(
+        self,
+        env: gym.Env,
+        client: RewardClient,
+        obs_fn: Optional[ObsFn] = None,
+        act_fn: Optional[ActFn] = None,
+    ):
         super().__init__(env)
         self.client = client
         self.obs_fn = obs_fn
+        self.act_fn = act_fn
         self.obs_dim = _dims(env.observation_space, "observation")
         self.act_dim = _dims(env.action_space, "action")
         self._obs: Optional[np.ndarray] = None
@@ -70,7 +101,7 @@ class DarlRewardWrapper(gym.Wrapper):
         if self._obs is None:
             raise RewardError("step() before reset()")
         a = np.asarray(action, dtype=np.float32).reshape(1, self.act_dim)
-        rewards, _ = self.client.rewards(self._obs, a)
+        rewards, _ = self.client.rewards(self._obs, _mapped(a, self.act_fn))
         obs, true_reward, terminated, truncated, info = self.env.step(action)
         self._obs = self._state(obs)
         info = dict(info)
@@ -89,11 +120,16 @@ class DarlRewardVecWrapper(gym.vector.VectorWrapper):
     """
 
     def __init__(
-        self, env: gym.vector.VectorEnv, client: RewardClient, obs_fn: Optional[ObsFn] = None
+        self,
+        env: gym.vector.VectorEnv,
+        client: RewardClient,
+        obs_fn: Optional[ObsFn] = None,
+        act_fn: Optional[ActFn] = None,
     ):
         super().__init__(env)
         self.client = client
         self.obs_fn = obs_fn
+        self.act_fn = act_fn
         self.obs_dim = _dims(env.single_observation_space, "observation")
         self.act_dim = _dims(env.single_action_space, "action")
         mode = env.metadata.get("autoreset_mode", gym.vector.AutoresetMode.NEXT_STEP)
@@ -130,7 +166,7 @@ class DarlRewardVecWrapper(gym.vector.VectorWrapper):
         live = ~self._resetting
         served = np.zeros(self.num_envs, dtype=np.float32)
         if live.any():
-            r, _ = self.client.rewards(self._obs[live], acts[live])
+            r, _ = self.client.rewards(self._obs[live], _mapped(acts[live], self.act_fn))
             served[live] = r
         obs, true_rewards, terminations, truncations, infos = self.env.step(actions)
         self._obs = self._states(obs)
