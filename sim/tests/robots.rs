@@ -284,7 +284,9 @@ fn humanoid_terminates_outside_its_healthy_height() {
     assert!(last.terminated && !last.truncated);
     assert!(e.qpos()[2] <= 1.0, "ended at torso z {}", e.qpos()[2]);
     assert_eq!(last.terms.healthy, 5.0);
-    assert!((10..200).contains(&steps), "fell after {steps} steps");
+    // MuJoCo's unactuated Humanoid-v4 falls after 40.2 steps (10 seeds,
+    // results/bench/sim_humanoid.jsonl); ours after 39.7.
+    assert!((30..=50).contains(&steps), "fell after {steps} steps");
 }
 
 #[test]
