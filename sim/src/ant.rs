@@ -213,31 +213,11 @@ impl AntRobot {
         }
 
         // Initial state: rest pose moved by dq, with the ankles inside their ranges.
-        let n = mb.ndofs();
-        let mut disp = vec![0.0; n];
-        disp[0] = dq[0];
-        disp[1] = dq[1];
-        disp[2] = dq[2];
-        let q = Rotation::from_xyzw(dq[4], dq[5], dq[6], 1.0 + dq[3]).normalize();
-        let scaled_axis = q.to_scaled_axis();
-        disp[3] = scaled_axis.x;
-        disp[4] = scaled_axis.y;
-        disp[5] = scaled_axis.z;
-        for j in 0..8 {
+        let hinges = (0..8).map(|j| {
             let rest = if j % 2 == 1 { ANKLE_INIT[j / 2] } else { 0.0 };
-            disp[dof[j]] = rest + dq[7 + j];
-        }
-        let mut vel = vec![0.0; n];
-        vel[..6].copy_from_slice(&v[..6]);
-        for j in 0..8 {
-            vel[dof[j]] = v[6 + j];
-        }
-        // The multibody root starts at the identity: take the torso's pose first.
-        mb.forward_kinematics(&world.bodies, true);
-        mb.apply_displacements(&disp);
-        mb.generalized_velocity_mut().copy_from_slice(&vel);
-        mb.forward_kinematics(&world.bodies, false);
-        mb.update_rigid_bodies(&mut world.bodies, true);
+            (dof[j], rest + dq[7 + j], v[6 + j])
+        });
+        crate::free_root::set_initial_state(mb, &mut world.bodies, &dq[..7], &v[..6], hinges);
 
         let mut robot = Self {
             world,

@@ -622,28 +622,12 @@ impl HumanoidRobot {
         }
 
         // Initial state: rest pose moved by dq (knees inside their range).
-        let nd = mb.ndofs();
-        let mut disp = vec![0.0; nd];
-        disp[..3].copy_from_slice(&dq[..3]);
-        let q = Rotation::from_xyzw(dq[4], dq[5], dq[6], 1.0 + dq[3]).normalize();
-        let scaled_axis = q.to_scaled_axis();
-        disp[3] = scaled_axis.x;
-        disp[4] = scaled_axis.y;
-        disp[5] = scaled_axis.z;
-        for (j, d) in dofs.iter().enumerate() {
+        let hinges = dofs.iter().enumerate().map(|(j, d)| {
             let rest = if j == 6 || j == 10 { KNEE_INIT } else { 0.0 };
-            disp[d.index] = rest + dq[7 + j];
-        }
-        let mut vel = vec![0.0; nd];
-        vel[..6].copy_from_slice(&v[..6]);
-        for (j, d) in dofs.iter().enumerate() {
-            vel[d.index] = v[6 + j];
-        }
-        mb.forward_kinematics(&world.bodies, true);
-        mb.apply_displacements(&disp);
-        mb.generalized_velocity_mut().copy_from_slice(&vel);
-        mb.forward_kinematics(&world.bodies, false);
-        mb.update_rigid_bodies(&mut world.bodies, true);
+            (d.index, rest + dq[7 + j], v[6 + j])
+        });
+        crate::free_root::set_initial_state(mb, &mut world.bodies, &dq[..7], &v[..6], hinges);
+        let nd = mb.ndofs();
         // Rapier derives the links' velocities from the generalized ones only inside a
         // step: set them now, so that the first observation has the reset velocities.
         let gv = mb.generalized_velocity().clone_owned();

@@ -13,6 +13,7 @@ mod capsule;
 mod dynamics;
 mod env;
 mod error;
+mod free_root;
 mod humanoid;
 mod models;
 mod planar;
