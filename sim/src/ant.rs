@@ -273,24 +273,7 @@ impl AntRobot {
 
     fn read_state(&mut self) {
         let torso = &self.world.bodies[self.bodies[0]];
-        let origin = torso.translation();
-        let rot = *torso.rotation();
-        let w = torso.angvel();
-        let v = torso.linvel() + w.cross(origin - torso.center_of_mass());
-        let w_body = rot.inverse() * w;
-        self.qpos[0] = origin.x;
-        self.qpos[1] = origin.y;
-        self.qpos[2] = origin.z;
-        self.qpos[3] = rot.w;
-        self.qpos[4] = rot.x;
-        self.qpos[5] = rot.y;
-        self.qpos[6] = rot.z;
-        self.qvel[0] = v.x;
-        self.qvel[1] = v.y;
-        self.qvel[2] = v.z;
-        self.qvel[3] = w_body.x;
-        self.qvel[4] = w_body.y;
-        self.qvel[5] = w_body.z;
+        crate::free_root::read_root_state(torso, &mut self.qpos, &mut self.qvel);
         let l = self
             .world
             .multibody_joints

@@ -1,6 +1,6 @@
-//! The initial state of a 3D robot on a free-floating multibody root (the Ant, the
-//! Humanoid): MuJoCo's qpos and qvel offsets written into rapier's generalized
-//! coordinates.
+//! The state of a 3D robot on a free-floating multibody root (the Ant, the
+//! Humanoid) in MuJoCo's terms: the initial offsets written into rapier's
+//! generalized coordinates, and the free joint's qpos and qvel read back.
 
 use rapier3d::prelude::*;
 
@@ -35,4 +35,16 @@ pub(crate) fn set_initial_state(
     mb.generalized_velocity_mut().copy_from_slice(&vel);
     mb.forward_kinematics(bodies, false);
     mb.update_rigid_bodies(bodies, true);
+}
+
+/// Writes MuJoCo's free-joint state of `torso` (its frame origin): qpos `[x, y, z, qw,
+/// qx, qy, qz]` and qvel `[v (world, at the origin), ω (body frame)]`.
+pub(crate) fn read_root_state(torso: &RigidBody, qpos: &mut [f32], qvel: &mut [f32]) {
+    let origin = torso.translation();
+    let rot = *torso.rotation();
+    let w = torso.angvel();
+    let v = torso.linvel() + w.cross(origin - torso.center_of_mass());
+    let w_body = rot.inverse() * w;
+    qpos[..7].copy_from_slice(&[origin.x, origin.y, origin.z, rot.w, rot.x, rot.y, rot.z]);
+    qvel[..6].copy_from_slice(&[v.x, v.y, v.z, w_body.x, w_body.y, w_body.z]);
 }

@@ -690,15 +690,7 @@ impl HumanoidRobot {
 
     fn read_state(&mut self) {
         let torso = &self.world.bodies[self.parts[0].body];
-        let origin = torso.translation();
-        let rot = *torso.rotation();
-        let w = torso.angvel();
-        let v = torso.velocity_at_point(origin);
-        let w_body = rot.inverse() * w;
-        self.qpos[..3].copy_from_slice(&[origin.x, origin.y, origin.z]);
-        self.qpos[3..7].copy_from_slice(&[rot.w, rot.x, rot.y, rot.z]);
-        self.qvel[..3].copy_from_slice(&[v.x, v.y, v.z]);
-        self.qvel[3..6].copy_from_slice(&[w_body.x, w_body.y, w_body.z]);
+        crate::free_root::read_root_state(torso, &mut self.qpos, &mut self.qvel);
         let mb = self
             .world
             .multibody_joints

@@ -44,7 +44,7 @@ class _Pairs(VecEnvWrapper):
 
     def _states(self, obs: Any) -> np.ndarray:
         o = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
-        return o if self.obs_fn is None else np.asarray(self.obs_fn(o), dtype=np.float32)
+        return _mapped(o, self.obs_fn)
 
     def reset(self) -> Any:
         obs = self.venv.reset()

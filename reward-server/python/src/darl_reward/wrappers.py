@@ -90,7 +90,7 @@ class DarlRewardWrapper(gym.Wrapper):
 
     def _state(self, obs: Any) -> np.ndarray:
         o = np.asarray(obs, dtype=np.float32).reshape(1, self.obs_dim)
-        return o if self.obs_fn is None else np.asarray(self.obs_fn(o), dtype=np.float32)
+        return _mapped(o, self.obs_fn)
 
     def reset(self, **kwargs: Any) -> Tuple[Any, Dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
@@ -142,7 +142,7 @@ class DarlRewardVecWrapper(gym.vector.VectorWrapper):
 
     def _states(self, obs: Any) -> np.ndarray:
         o = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.obs_dim)
-        return o if self.obs_fn is None else np.asarray(self.obs_fn(o), dtype=np.float32)
+        return _mapped(o, self.obs_fn)
 
     def reset(self, **kwargs: Any) -> Tuple[Any, Dict[str, Any]]:
         # Read before resetting: Gymnasium's vector envs pop it from the options.
