@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Whether two builds simulate the same robots bit for bit: expert episodes (`darl demos`,
 # 2 episodes, seed 3) and random-action rollouts in a perturbed env (gravity x1.7) of the
-# four robots with each binary, the demo files and rollout summaries compared byte for
+# five robots with each binary (TASKS overrides the list), the demo files and rollout summaries compared byte for
 # byte. For changes to the physics code (vendor/rapier*) that must not change a result.
 # Usage: deploy/bench/same_physics.sh <darl-before> <darl-after>
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 work=$(mktemp -d /tmp/same-physics.XXXX)
 trap 'rm -rf "$work"' EXIT
-tasks="hopper walker2d halfcheetah ant"
+tasks=${TASKS:-"hopper walker2d halfcheetah ant humanoid"}
 for side in a b; do
   bin=$1; [ "$side" = b ] && bin=$2
   mkdir -p "$work/$side"

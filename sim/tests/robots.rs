@@ -444,3 +444,44 @@ fn reset_noise_scales_the_start_and_zero_gives_the_exact_initial_state() {
         assert!(EnvBuilder::new(task).reset_noise(bad).build().is_err());
     }
 }
+
+#[test]
+fn joint_limits_hold_under_full_torque_both_ways() {
+    // HalfCheetah's hinge ranges (half_cheetah.xml, radians), qpos[3..9]. Full torque one
+    // way, then the other, drives every joint into a limit; the soft limit overshoots by
+    // up to 0.1 rad here but must hold, and every joint must reach its range's end (limits engaged).
+    let ranges = [
+        [-0.52, 1.05],
+        [-0.785, 0.785],
+        [-0.4, 0.785],
+        [-1.0, 0.7],
+        [-1.2, 0.87],
+        [-0.5, 0.5],
+    ];
+    let mut e = env("halfcheetah", DynamicsParams::default());
+    let mut obs = vec![0.0; 17];
+    e.reset(5, &mut obs).expect("reset");
+    let (mut lo, mut hi) = ([f32::MAX; 6], [f32::MIN; 6]);
+    for t in 0..400 {
+        let a = if (t / 100) % 2 == 0 { 1.0 } else { -1.0 };
+        e.step(&[a; 6], &mut obs).expect("step");
+        for (j, q) in e.qpos()[3..9].iter().enumerate() {
+            lo[j] = lo[j].min(*q);
+            hi[j] = hi[j].max(*q);
+        }
+    }
+    for (j, r) in ranges.iter().enumerate() {
+        assert!(
+            lo[j] > r[0] - 0.15 && hi[j] < r[1] + 0.15,
+            "joint {j}: reached [{}, {}], range {r:?}",
+            lo[j],
+            hi[j]
+        );
+        assert!(
+            lo[j] < r[0] + 0.1 || hi[j] > r[1] - 0.1,
+            "joint {j}: [{}, {}] never reached an end of {r:?}",
+            lo[j],
+            hi[j]
+        );
+    }
+}
