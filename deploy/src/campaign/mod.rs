@@ -277,6 +277,14 @@ pub fn run(campaign: &Campaign, only: &[String], progress: bool, command: &str) 
     let max_seeds = chosen.iter().map(|c| c.seeds).max().unwrap_or(0);
     let p = plan::Plan::of(&campaign.all_configs(command))?;
     eprint!("{}", p.text());
+    if crate::COMMIT.ends_with("-dirty") {
+        tracing::warn!(
+            commit = crate::COMMIT,
+            "this binary was built from uncommitted code: its runs will name {} and no \
+             commit reproduces them; build from a commit for results you keep",
+            crate::COMMIT
+        );
+    }
     let mut failed = Vec::new();
     for n in 1..=max_seeds {
         for c in chosen.iter().filter(|c| c.seeds >= n) {
