@@ -38,9 +38,15 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from darl_reward import RewardClient
 from darl_reward.sb3 import DarlRewardRollout
-from darl_reward.wrappers import MUJOCO_TO_RAPIER
+from darl_reward.wrappers import MUJOCO_ACTIONS_TO_RAPIER, MUJOCO_TO_RAPIER
 
-GYM = {"hopper": "Hopper-v4", "halfcheetah": "HalfCheetah-v4", "walker2d": "Walker2d-v4", "ant": "Ant-v4"}
+GYM = {
+    "hopper": "Hopper-v4",
+    "halfcheetah": "HalfCheetah-v4",
+    "walker2d": "Walker2d-v4",
+    "ant": "Ant-v4",
+    "humanoid": "Humanoid-v4",
+}
 WINDOW_STEPS = 10_000
 
 
@@ -118,7 +124,10 @@ def main() -> None:
                     raise SystemExit(f"darl serve did not start: see {a.out}.serve.log")
                 time.sleep(0.05)
             client = RewardClient(prefix=prefix, root=root, timeout=60)
-        served = DarlRewardRollout(venv, client, obs_fn=MUJOCO_TO_RAPIER[a.task])
+        # The Humanoid's actions are MuJoCo's ctrl in [-0.4, 0.4]; ours are in [-1, 1].
+        served = DarlRewardRollout(
+            venv, client, obs_fn=MUJOCO_TO_RAPIER[a.task], act_fn=MUJOCO_ACTIONS_TO_RAPIER[a.task]
+        )
         venv = VecNormalize(served, norm_obs=True, norm_reward=False)
         model = PPO("MlpPolicy", venv, seed=a.seed, n_steps=2048 // a.envs, verbose=0, device="cpu")
         t0 = time.monotonic()
