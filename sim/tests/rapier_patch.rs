@@ -18,33 +18,26 @@ fn world() -> (PhysicsWorld, RigidBodyHandle, MultibodyJointHandle) {
         RigidBodyBuilder::dynamic().translation(Vector::new(0.0, 0.0, 1.0)),
         ColliderBuilder::ball(0.2),
     );
-    let (thigh, _) = w.insert(
-        RigidBodyBuilder::dynamic().translation(Vector::new(0.3, 0.0, 1.0)),
-        ColliderBuilder::capsule_x(0.15, 0.05),
-    );
-    let (shin, _) = w.insert(
-        RigidBodyBuilder::dynamic().translation(Vector::new(0.6, 0.0, 1.0)),
-        ColliderBuilder::capsule_x(0.15, 0.05),
-    );
-    w.insert_multibody_joint(
-        torso,
-        thigh,
+    // The leg's two segments: capsules along x, each hinged about y to the previous part.
+    let segment = |w: &mut PhysicsWorld, x: f32| {
+        w.insert(
+            RigidBodyBuilder::dynamic().translation(Vector::new(x, 0.0, 1.0)),
+            ColliderBuilder::capsule_x(0.15, 0.05),
+        )
+        .0
+    };
+    let hinge = |limits: [f32; 2]| {
         RevoluteJointBuilder::new(Vector::Y)
             .local_anchor1(Vector::new(0.15, 0.0, 0.0))
             .local_anchor2(Vector::new(-0.15, 0.0, 0.0))
-            .limits([-0.5, 0.5])
-            .contacts_enabled(false),
-    );
+            .limits(limits)
+            .contacts_enabled(false)
+    };
+    let thigh = segment(&mut w, 0.3);
+    let shin = segment(&mut w, 0.6);
+    w.insert_multibody_joint(torso, thigh, hinge([-0.5, 0.5]));
     let knee = w
-        .insert_multibody_joint(
-            thigh,
-            shin,
-            RevoluteJointBuilder::new(Vector::Y)
-                .local_anchor1(Vector::new(0.15, 0.0, 0.0))
-                .local_anchor2(Vector::new(-0.15, 0.0, 0.0))
-                .limits([-1.0, 0.2])
-                .contacts_enabled(false),
-        )
+        .insert_multibody_joint(thigh, shin, hinge([-1.0, 0.2]))
         .expect("a valid chain");
     (w, torso, knee)
 }
