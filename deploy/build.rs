@@ -6,23 +6,29 @@
 
 use std::process::Command;
 
-/// What decides the binary: the workspace's crates, the patched dependencies, the lock
-/// file (results/, runs/ and docs are written by experiments and never build into it).
-const CODE: &[&str] = &[
-    "protocol",
-    "sim",
-    "nn",
-    "reward",
-    "actor",
-    "learner",
-    "recorder",
-    "reward-server",
-    "bridge",
-    "deploy",
-    "vendor",
-    "Cargo.toml",
-    "Cargo.lock",
-];
+/// What decides the binary besides the workspace's crates (read from its Cargo.toml):
+/// the patched dependencies and the manifests (results/, runs/ and docs are written by
+/// experiments and never build into it).
+const CODE: &[&str] = &["vendor", "Cargo.toml", "Cargo.lock"];
+
+/// The `members` of the workspace manifest `text`: the quoted names of the array on the
+/// line that starts with `members = [` (not `default-members`).
+fn members(text: &str) -> Vec<String> {
+    let key = "members = [";
+    let Some((start, _)) = text
+        .match_indices(key)
+        .find(|(i, _)| *i == 0 || text.as_bytes()[i - 1] == b'\n')
+    else {
+        return Vec::new();
+    };
+    let rest = &text[start + key.len()..];
+    let list = &rest[..rest.find(']').unwrap_or(rest.len())];
+    list.split('"')
+        .skip(1)
+        .step_by(2)
+        .map(str::to_string)
+        .collect()
+}
 
 fn git(args: &[&str]) -> Option<String> {
     let out = Command::new("git").args(args).output().ok()?;
@@ -37,8 +43,21 @@ fn main() {
         return;
     };
     let commit = git(&["rev-parse", "--short", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    // Tracked files changed against HEAD, or new files not ignored, under CODE.
-    let paths: Vec<String> = CODE.iter().map(|p| format!("{top}/{p}")).collect();
+    // Tracked files changed against HEAD, or new files not ignored, under the crates and CODE.
+    let manifest = std::fs::read_to_string(format!("{top}/Cargo.toml")).unwrap_or_default();
+    let crates = members(&manifest);
+    if crates.is_empty() {
+        println!(
+            "cargo:warning=no workspace members found in {top}/Cargo.toml: \
+             uncommitted changes in the crates will not mark the build dirty"
+        );
+    }
+    let paths: Vec<String> = crates
+        .iter()
+        .map(String::as_str)
+        .chain(CODE.iter().copied())
+        .map(|p| format!("{top}/{p}"))
+        .collect();
     let mut status = vec!["status", "--porcelain", "--"];
     status.extend(paths.iter().map(String::as_str));
     let dirty = git(&status).is_some_and(|s| !s.is_empty());
