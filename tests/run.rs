@@ -160,6 +160,58 @@ fn a_resumed_run_matches_an_uninterrupted_one() {
     );
 }
 
+/// Reward learning resumes exactly too: DARL (g_steps 5) stopped at round 6, in the
+/// middle of its second iteration, and continued to round 10 ends with the same
+/// members, policy and rounds as a run never stopped.
+#[test]
+fn a_resumed_reward_learning_run_matches_an_uninterrupted_one() {
+    let tmp = TempDir::new("e2e-learn-resume");
+    let dir = tmp.path().to_path_buf();
+    let demos = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/experts/hopper/demos.bin");
+    let extra = format!(
+        "checkpoint_every = 3\nalgo = \"darl\"\ndemos = \"{}\"\n",
+        demos.display()
+    );
+    let whole = finish(start(
+        &topology_with(&dir, 10, 5, &extra),
+        &dir.join("whole"),
+    ));
+    assert_eq!(whole["rounds"], 10, "{whole}");
+    let part = dir.join("part");
+    finish(start(&topology_with(&dir, 6, 5, &extra), &part));
+    let resumed = finish(start_with(
+        &topology_with(&dir, 10, 5, &extra),
+        &part,
+        &["--resume"],
+    ));
+    assert_eq!(resumed["resumed_from"], 6, "{resumed}");
+    assert_eq!(resumed["audit"]["ok"], true, "{resumed}");
+    // The files name their own command line (bus prefix, --resume-round): compare
+    // what they hold, not their bytes.
+    let members = |run: &Path| {
+        darl_reward::Ensemble::load(&run.join("reward.ensemble"))
+            .expect("ensemble")
+            .with_provenance(Vec::new())
+    };
+    let (a, b) = (members(&dir.join("whole")), members(&part));
+    assert_eq!(a.len(), 2, "one member per iteration");
+    assert!(a == b, "the resumed run's members differ");
+    let agent = |run: &Path| {
+        darl_learner::PolicyFile::load(&run.join("policy.bin"))
+            .expect("policy")
+            .agent
+    };
+    assert!(
+        agent(&dir.join("whole")) == agent(&part),
+        "the resumed run's policy differs"
+    );
+    assert_eq!(
+        common::fingerprint(&common::metrics(&dir.join("whole"))),
+        common::fingerprint(&common::metrics(&part)),
+        "resumed rounds differ from the uninterrupted run"
+    );
+}
+
 #[test]
 fn a_killed_learner_ends_the_run_naming_its_last_checkpoint() {
     let tmp = TempDir::new("e2e-learner-kill");

@@ -608,8 +608,11 @@ fn ensure_learned(
         cfg.demos.clone(),
         cfg.overrides_for(algo),
     )?;
-    let s = crate::learn::run(&topo, &dir, progress)
-        .with_context(|| format!("learning the {algo} reward, seed {seed}"))?;
+    let s = afresh_on_stale_checkpoint(
+        &dir,
+        &format!("learning the {algo} reward, seed {seed}"),
+        || crate::learn::run(&topo, &dir, progress),
+    )?;
     if cfg.prune {
         prune_run_files(&dir, s.audit_ok)?;
     }
@@ -637,23 +640,10 @@ fn transfer(
     tc.samples_per_round = cfg.scale.samples_per_round();
     tc.window_steps = tc.samples_per_round as u64;
     let dir = cfg.runs_dir.join(format!("{method}-s{seed}"));
-    let report = match crate::transfer::run(&tc, &dir, progress) {
-        Ok(r) => r,
-        // A checkpoint that no longer loads (say, made by an older binary) must not
-        // stop a campaign: the run starts over, and says so. An interruption is not
-        // such a failure: it ends the campaign and keeps the checkpoints.
-        Err(e) if dir.join("checkpoints").exists() && !crate::launch::Interrupted::is_in(&e) => {
-            eprintln!(
-                "transfer run {method}, seed {seed}: could not go on from its checkpoint ({e:#}); \
-                 starting it afresh"
-            );
-            std::fs::remove_dir_all(dir.join("checkpoints"))
-                .with_context(|| format!("deleting {}", dir.join("checkpoints").display()))?;
+    let report =
+        afresh_on_stale_checkpoint(&dir, &format!("transfer run {method}, seed {seed}"), || {
             crate::transfer::run(&tc, &dir, progress)
-                .with_context(|| format!("transfer run {method}, seed {seed}"))?
-        }
-        Err(e) => return Err(e.context(format!("transfer run {method}, seed {seed}"))),
-    };
+        })?;
     if cfg.prune {
         prune_run_files(&dir, report.audit_ok)?;
     }
@@ -663,6 +653,27 @@ fn transfer(
     };
     crate::write_json(&cfg.run_json(method, seed), &run)?;
     Ok(run.report)
+}
+
+/// `run()` of the run folder `dir`, which goes on from its checkpoints if it has
+/// any. A checkpoint that no longer loads (say, made by an older binary) must not
+/// stop a campaign: the run starts over, and says so. An interruption is not such a
+/// failure: it ends the campaign and keeps the checkpoints.
+fn afresh_on_stale_checkpoint<T>(
+    dir: &Path,
+    what: &str,
+    mut run: impl FnMut() -> Result<T>,
+) -> Result<T> {
+    match run() {
+        Ok(r) => Ok(r),
+        Err(e) if dir.join("checkpoints").exists() && !crate::launch::Interrupted::is_in(&e) => {
+            eprintln!("{what}: could not go on from its checkpoint ({e:#}); starting it afresh");
+            std::fs::remove_dir_all(dir.join("checkpoints"))
+                .with_context(|| format!("deleting {}", dir.join("checkpoints").display()))?;
+            run().with_context(|| what.to_string())
+        }
+        Err(e) => Err(e.context(what.to_string())),
+    }
 }
 
 fn transferred_policy(

@@ -33,8 +33,12 @@ pub struct LearnSummary {
     pub members: usize,
     /// Whether the recording passed its audit.
     pub audit_ok: Option<bool>,
-    /// Wall-clock seconds.
+    /// Wall-clock seconds of this invocation.
     pub seconds: f64,
+    /// The checkpoint round this invocation went on from, when it resumed an
+    /// interrupted run (`seconds` then covers only the rounds after it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resumed_from: Option<u32>,
     /// Commit of the binary that made it.
     pub commit: &'static str,
 }
@@ -71,7 +75,11 @@ pub fn topology(
 }
 
 /// Runs it into `out`; writes `learn.json` there last (a run folder with it and
-/// `reward.ensemble` is a finished reward-learning run).
+/// `reward.ensemble` is a finished reward-learning run). An interrupted run of the
+/// same topology goes on from its newest complete checkpoint (the learner's file
+/// holds the reward learner: discriminator, encoders, transition net, memory buffer,
+/// members so far and its random state), with the same result as a run never
+/// interrupted.
 pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> {
     let t0 = std::time::Instant::now();
     let _lock = crate::launch::RunLock::acquire(out)?;
@@ -79,14 +87,8 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
     // Never leave a previous run's ensemble looking like this run's result.
     let _ = std::fs::remove_file(&ens_path);
     let _ = std::fs::remove_file(out.join("learn.json"));
-    let summary = crate::launch::run_locked(
-        topo,
-        out,
-        RunOptions {
-            progress,
-            resume: false,
-        },
-    )?;
+    let resume = crate::launch::resumable(topo, out);
+    let summary = crate::launch::run_locked(topo, out, RunOptions { progress, resume })?;
     let ens = darl_reward::Ensemble::load_for(
         &ens_path,
         topo.task.name(),
@@ -151,6 +153,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         members: ens.len(),
         audit_ok: summary.audit.as_ref().map(|a| a.ok),
         seconds: t0.elapsed().as_secs_f64(),
+        resumed_from: summary.resumed_from,
         commit: crate::COMMIT,
     };
     crate::write_json(&out.join("learn.json"), &s)?;

@@ -5,8 +5,9 @@
 //! A campaign is a list of [`Comparison`]s, each a set of `darl compare` runs
 //! (robots × transfer settings × methods × seeds at one `B`). All comparisons of a
 //! robot share its learned rewards (`<runs>/<task>-learn`): one reward per (robot,
-//! method, seed) serves every setting and every `B`. Everything resumes at the run:
-//! rerunning makes only what is missing ([`plan`] lists it).
+//! method, seed) serves every setting and every `B`. Everything resumes: rerunning
+//! makes only what is missing ([`plan`] lists it), and an interrupted run goes on
+//! from its newest checkpoint.
 
 pub mod paper;
 pub mod plan;

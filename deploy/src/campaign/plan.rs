@@ -99,6 +99,11 @@ impl History {
                 ) else {
                     continue;
                 };
+                // A resumed run's seconds cover the rounds after its checkpoint only.
+                let s = match (v["resumed_from"].as_f64(), v["rounds"].as_f64()) {
+                    (Some(from), Some(rounds)) if from < rounds => s * rounds / (rounds - from),
+                    _ => s,
+                };
                 // The same run is in its folder and copied into the result folder.
                 if seen_learn.insert((v["ensemble"].to_string(), s.to_bits())) {
                     h.learn

@@ -230,15 +230,69 @@ fn start(topo: &Topology, out: &Path, opts: RunOptions, host: Option<&str>) -> R
             "the checkpoint is at round {r}, the topology ends at {}: nothing to resume",
             topo.rounds
         );
+        eprintln!(
+            "{}: going on from its checkpoint at round {r} of {}",
+            out.display(),
+            topo.rounds
+        );
         Some(r)
     } else {
         None
     };
+    record_part(out, resume_round)?;
     std::fs::write(out.join("topology.toml"), toml::to_string(topo)?)?;
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
     rt.block_on(supervise::supervise(topo, out, opts, resume_round, host))
+}
+
+/// A run folder's `parts.jsonl`: one line per invocation that made rounds of it, its
+/// first round and the commit of the binary, so that a run resumed by another build
+/// says so. A fresh run starts the file over; a resumed one keeps the lines of the
+/// parts before its checkpoint and warns when their commit differs from its own.
+fn record_part(out: &Path, resume_round: Option<u32>) -> Result<()> {
+    #[derive(Serialize, serde::Deserialize)]
+    struct Part {
+        from_round: u32,
+        commit: String,
+    }
+    let path = out.join("parts.jsonl");
+    let mut parts: Vec<Part> = match resume_round {
+        None => Vec::new(),
+        Some(r) => std::fs::read_to_string(&path)
+            .unwrap_or_default()
+            .lines()
+            .filter_map(|l| serde_json::from_str::<Part>(l).ok())
+            .filter(|p| p.from_round < r)
+            .collect(),
+    };
+    if let Some(r) = resume_round {
+        let others: Vec<&str> = parts
+            .iter()
+            .map(|p| p.commit.as_str())
+            .filter(|c| *c != crate::COMMIT)
+            .collect();
+        if !others.is_empty() {
+            eprintln!(
+                "warning: {}: its rounds before {r} were made by {}, the rest will be by {} \
+                 (parts.jsonl keeps the record)",
+                out.display(),
+                others.join(", "),
+                crate::COMMIT
+            );
+        }
+    }
+    parts.push(Part {
+        from_round: resume_round.unwrap_or(0),
+        commit: crate::COMMIT.into(),
+    });
+    let mut text = String::new();
+    for p in &parts {
+        text.push_str(&serde_json::to_string(p)?);
+        text.push('\n');
+    }
+    std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))
 }
 
 #[cfg(test)]
@@ -263,5 +317,41 @@ mod tests {
         );
         let other = anyhow::anyhow!("checkpoint 40: bad magic").context("transfer run darl");
         assert!(!Interrupted::is_in(&other));
+    }
+
+    #[test]
+    fn parts_keep_the_commits_of_the_rounds_before_the_checkpoint() {
+        let dir = std::env::temp_dir().join(format!("darl-parts-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let read = || std::fs::read_to_string(dir.join("parts.jsonl")).expect("parts");
+        let me = crate::COMMIT;
+        // An older build made rounds 0-9 and 10-19; the run goes on from round 15.
+        std::fs::write(
+            dir.join("parts.jsonl"),
+            "{\"from_round\":0,\"commit\":\"aaa\"}\n{\"from_round\":10,\"commit\":\"bbb\"}\n",
+        )
+        .expect("write");
+        super::record_part(&dir, Some(15)).expect("resumed");
+        assert_eq!(
+            read(),
+            format!(
+                "{{\"from_round\":0,\"commit\":\"aaa\"}}\n{{\"from_round\":10,\"commit\":\"bbb\"}}\n{{\"from_round\":15,\"commit\":\"{me}\"}}\n"
+            )
+        );
+        // From round 10 the part of bbb is redone, so its line goes.
+        super::record_part(&dir, Some(10)).expect("resumed");
+        assert_eq!(
+            read(),
+            format!(
+                "{{\"from_round\":0,\"commit\":\"aaa\"}}\n{{\"from_round\":10,\"commit\":\"{me}\"}}\n"
+            )
+        );
+        // A fresh run starts the record over.
+        super::record_part(&dir, None).expect("fresh");
+        assert_eq!(
+            read(),
+            format!("{{\"from_round\":0,\"commit\":\"{me}\"}}\n")
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
