@@ -46,6 +46,9 @@ pub struct ActorArgs {
     /// Write checkpoints after every round divisible by this (0: never).
     #[arg(long, default_value_t = 0)]
     pub checkpoint_every: u32,
+    /// Keep only the newest this many checkpoint files of this actor (0: all).
+    #[arg(long, default_value_t = 0)]
+    pub keep_checkpoints: u32,
     /// Checkpoint folder (the run folder's checkpoints/).
     #[arg(long, default_value = "checkpoints")]
     pub checkpoint_dir: PathBuf,
@@ -68,6 +71,7 @@ impl ActorArgs {
             .flag("perturb", self.perturb)
             .flag("send-timeout", self.send_timeout)
             .flag("checkpoint-every", self.checkpoint_every)
+            .flag("keep-checkpoints", self.keep_checkpoints)
             .path("checkpoint-dir", &self.checkpoint_dir)
             .opt("resume-round", self.resume_round);
         v
@@ -89,6 +93,7 @@ pub fn main(a: ActorArgs) -> ExitCode {
         perturb: a.perturb,
         send_timeout: Duration::from_secs_f64(a.send_timeout.max(0.0)),
         checkpoint_every: a.checkpoint_every,
+        keep_checkpoints: a.keep_checkpoints,
         checkpoint_dir: a.checkpoint_dir,
         resume_round: a.resume_round,
     };
@@ -125,6 +130,7 @@ mod tests {
             perturb: "gravity".parse().expect("perturb"),
             send_timeout: 2.5,
             checkpoint_every: 4,
+            keep_checkpoints: 3,
             checkpoint_dir: "/tmp/ck".into(),
             resume_round: Some(8),
         };

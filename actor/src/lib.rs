@@ -39,6 +39,8 @@ pub struct ActorConfig {
     pub send_timeout: Duration,
     /// Write this actor's part of a checkpoint after every round divisible by it (0: never).
     pub checkpoint_every: u32,
+    /// Checkpoint files of this actor kept, the newest (0: all).
+    pub keep_checkpoints: u32,
     /// Where checkpoints go (the run folder's `checkpoints/`).
     pub checkpoint_dir: PathBuf,
     /// Continue from this actor's checkpoint of that round.
@@ -258,6 +260,11 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
                 collector: collector.snapshot()?,
             }
             .save(&cfg.checkpoint_dir)?;
+            darl_learner::checkpoint::prune_actor(
+                &cfg.checkpoint_dir,
+                cfg.actor_id,
+                cfg.keep_checkpoints,
+            )?;
         }
     }
 }

@@ -183,8 +183,10 @@ pub fn run_bus(
     let dir = darl_learner::checkpoint::dir(out);
     let params = vec![darl_sim::DynamicsParams::default()];
     let mut evals: Vec<(u32, f64, darl_learner::Agent)> = Vec::new();
-    for r in
-        (1..=topo.rounds).filter(|r| topo.checkpoint_every > 0 && r % topo.checkpoint_every == 0)
+    // The checkpoints there are: all of them, as `darl expert` keeps them.
+    for r in darl_learner::checkpoint::learner_rounds(&dir)
+        .into_iter()
+        .filter(|&r| r <= topo.rounds)
     {
         let c = darl_learner::checkpoint::LearnerCheckpoint::load(&dir, r)?;
         let agent = darl_learner::Ppo::from_state(c.ppo).agent;

@@ -125,6 +125,11 @@ impl ActorCheckpoint {
 
 /// The rounds with a learner file in `dir`, ascending (none when `dir` is missing).
 pub fn learner_rounds(dir: &Path) -> Vec<u32> {
+    rounds_of(dir, "learner-")
+}
+
+/// The rounds of the files `<prefix><round>.ckpt` in `dir`, ascending.
+fn rounds_of(dir: &Path, prefix: &str) -> Vec<u32> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Vec::new();
     };
@@ -132,7 +137,7 @@ pub fn learner_rounds(dir: &Path) -> Vec<u32> {
         .flatten()
         .filter_map(|e| {
             let name = e.file_name().into_string().ok()?;
-            name.strip_prefix("learner-")?
+            name.strip_prefix(prefix)?
                 .strip_suffix(".ckpt")?
                 .parse::<u32>()
                 .ok()
@@ -142,10 +147,78 @@ pub fn learner_rounds(dir: &Path) -> Vec<u32> {
     rounds
 }
 
+/// The fewest checkpoint files per process that still hold the newest complete
+/// round: a process is at most one checkpoint ahead of the others (an actor cannot
+/// collect past the next policy, the learner cannot finish a round without the
+/// actors' chunks), so each one's newest two always share a round.
+pub const SAFE_KEEP: u32 = 2;
+
+/// Deletes the learner's files in `dir` but its newest `keep` (0: keeps all).
+pub fn prune_learner(dir: &Path, keep: u32) -> Result<(), LearnerError> {
+    prune(dir, "learner-", keep, &|r| learner_path(dir, r))
+}
+
+/// Deletes actor `id`'s files in `dir` but its newest `keep` (0: keeps all).
+pub fn prune_actor(dir: &Path, id: u32, keep: u32) -> Result<(), LearnerError> {
+    prune(dir, &format!("actor-{id}-"), keep, &|r| {
+        actor_path(dir, id, r)
+    })
+}
+
+fn prune(
+    dir: &Path,
+    prefix: &str,
+    keep: u32,
+    path: &dyn Fn(u32) -> PathBuf,
+) -> Result<(), LearnerError> {
+    if keep == 0 {
+        return Ok(());
+    }
+    let rounds = rounds_of(dir, prefix);
+    let old = rounds.len().saturating_sub(keep as usize);
+    for r in &rounds[..old] {
+        let p = path(*r);
+        std::fs::remove_file(&p).map_err(|e| LearnerError::Io { path: p, source: e })?;
+    }
+    Ok(())
+}
+
 /// The newest round with a learner file and all `n_actors` actor files in `dir`.
 pub fn latest_complete(dir: &Path, n_actors: usize) -> Option<u32> {
     learner_rounds(dir)
         .into_iter()
         .filter(|&r| (0..n_actors as u32).all(|i| actor_path(dir, i, r).exists()))
         .max()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pruning_keeps_each_process_newest_two_and_so_the_newest_complete_round() {
+        let dir = std::env::temp_dir().join(format!("darl-ckpt-prune-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let touch = |p: PathBuf| std::fs::write(p, b"x").expect("touch");
+        // The learner reached round 30; actor 1 was killed before writing its 30.
+        for r in [10, 20, 30] {
+            touch(learner_path(&dir, r));
+            touch(actor_path(&dir, 0, r));
+            touch(actor_path(&dir, 10, r));
+        }
+        for r in [10, 20] {
+            touch(actor_path(&dir, 1, r));
+        }
+        prune_actor(&dir, 10, 0).expect("0 keeps all");
+        prune_learner(&dir, SAFE_KEEP).expect("prune learner");
+        prune_actor(&dir, 0, SAFE_KEEP).expect("prune actor 0");
+        prune_actor(&dir, 1, SAFE_KEEP).expect("prune actor 1");
+        assert_eq!(learner_rounds(&dir), vec![20, 30]);
+        assert_eq!(rounds_of(&dir, "actor-0-"), vec![20, 30]);
+        assert_eq!(rounds_of(&dir, "actor-1-"), vec![10, 20]);
+        // Actor 10's files are not actor 1's.
+        assert_eq!(rounds_of(&dir, "actor-10-"), vec![10, 20, 30]);
+        assert_eq!(latest_complete(&dir, 2), Some(20));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

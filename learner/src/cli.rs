@@ -44,6 +44,9 @@ pub struct LearnerArgs {
     /// Checkpoint every this many rounds (0: never).
     #[arg(long, default_value_t = 0)]
     pub checkpoint_every: u32,
+    /// Keep only the newest this many checkpoint files (0: all).
+    #[arg(long, default_value_t = 0)]
+    pub keep_checkpoints: u32,
     /// Initial log-std of the policy (default: PPO's).
     #[arg(long, allow_hyphen_values = true)]
     pub init_log_std: Option<f32>,
@@ -83,6 +86,7 @@ impl LearnerArgs {
             .path("root", &self.root)
             .path("out", &self.out)
             .flag("checkpoint-every", self.checkpoint_every)
+            .flag("keep-checkpoints", self.keep_checkpoints)
             .opt("init-log-std", self.init_log_std)
             .opt("algo", self.algo)
             .opt_path("demos", self.demos.as_deref())
@@ -151,6 +155,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         root: a.root,
         ppo: ppo_cfg,
         checkpoint_every: a.checkpoint_every,
+        keep_checkpoints: a.keep_checkpoints,
         checkpoint_dir: ckpt_dir,
         resume,
         reward_service: a.reward_service.clone(),
@@ -274,6 +279,7 @@ mod tests {
             root: "/tmp/bus root".into(),
             out: "/tmp/out".into(),
             checkpoint_every: 4,
+            keep_checkpoints: 3,
             init_log_std: Some(-0.5),
             algo: Some(crate::Algo::GailE),
             demos: Some("/tmp/demos.bin".into()),

@@ -42,6 +42,8 @@ pub struct WorkerConfig {
     pub ppo: PpoConfig,
     /// Checkpoint every this many rounds (0: never).
     pub checkpoint_every: u32,
+    /// Checkpoint files kept, the newest (0: all).
+    pub keep_checkpoints: u32,
     /// Where checkpoints go.
     pub checkpoint_dir: PathBuf,
     /// Continue from this checkpoint instead of starting fresh.
@@ -367,6 +369,7 @@ pub fn run(
                 returns: episode_returns.clone(),
             };
             let p = c.save(&cfg.checkpoint_dir)?;
+            crate::checkpoint::prune_learner(&cfg.checkpoint_dir, cfg.keep_checkpoints)?;
             tracing::info!(round, path = %p.display(), "checkpoint written");
         }
         on_round(&log);

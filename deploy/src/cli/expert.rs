@@ -72,6 +72,7 @@ impl ExpertArgs {
                 topo.task
             );
             topo.rounds = rounds.context("--resume needs --rounds: how far to continue")?;
+            topo.keep_checkpoints = 0;
             return print_json(&crate::expert::run_bus(
                 &topo,
                 5,
@@ -96,6 +97,8 @@ impl ExpertArgs {
             topo.seed = seed;
             topo.init_log_std = init_log_std;
             topo.checkpoint_every = (rounds / 10).max(1);
+            // Every checkpoint's policy is evaluated at the end: keep them all.
+            topo.keep_checkpoints = 0;
             print_json(&crate::expert::run_bus(
                 &topo,
                 5,

@@ -40,6 +40,7 @@ impl Roles<'_> {
             root: self.bus.root.clone(),
             out: self.out.to_path_buf(),
             checkpoint_every: t.checkpoint_every,
+            keep_checkpoints: t.keep_checkpoints,
             init_log_std: t.init_log_std,
             algo: t.algo.filter(|_| learns),
             demos: t.demos.clone().filter(|_| learns),
@@ -72,6 +73,7 @@ impl Roles<'_> {
             perturb: t.perturb,
             send_timeout: DEFAULT_SEND_TIMEOUT_S,
             checkpoint_every: t.checkpoint_every,
+            keep_checkpoints: t.keep_checkpoints,
             checkpoint_dir: darl_learner::checkpoint::dir(self.out),
             resume_round: self.resume.filter(|_| !fresh),
         };

@@ -36,6 +36,13 @@ pub struct Topology {
     /// Checkpoint every this many rounds (0: never).
     #[serde(default = "default_checkpoint_every")]
     pub checkpoint_every: u32,
+    /// Checkpoint files each process keeps, its newest (0: all; `darl expert` keeps
+    /// all to pick its best policy). Two always hold the newest complete round.
+    #[serde(
+        default = "default_keep_checkpoints",
+        skip_serializing_if = "is_default_keep_checkpoints"
+    )]
+    pub keep_checkpoints: u32,
     /// An actor silent for this many seconds is killed and restarted.
     #[serde(default = "default_heartbeat_timeout")]
     pub heartbeat_timeout_s: f64,
@@ -117,6 +124,14 @@ fn default_restarts() -> u32 {
 fn default_checkpoint_every() -> u32 {
     10
 }
+fn default_keep_checkpoints() -> u32 {
+    darl_learner::checkpoint::SAFE_KEEP
+}
+// Left out of a written topology at its default, so that runs begun before the field
+// existed still match their topology.toml and resume.
+fn is_default_keep_checkpoints(k: &u32) -> bool {
+    *k == default_keep_checkpoints()
+}
 fn default_heartbeat_timeout() -> f64 {
     60.0
 }
@@ -143,6 +158,7 @@ impl Topology {
             perturb: Perturb::NONE,
             max_restarts: default_restarts(),
             checkpoint_every: default_checkpoint_every(),
+            keep_checkpoints: default_keep_checkpoints(),
             heartbeat_timeout_s: default_heartbeat_timeout(),
             record: true,
             init_log_std: None,
