@@ -37,6 +37,41 @@ pub struct LearnerCheckpoint {
     pub returns: crate::returns::EpisodeReturns,
 }
 
+/// [`LearnerCheckpoint`] as written: the same fields in the same order (so the same
+/// bytes), with the reward learner borrowed, because a copy of its memory buffer
+/// would double the learner's memory at every checkpoint.
+#[derive(Debug, Serialize)]
+pub struct LearnerCheckpointRef<'a> {
+    /// Task name.
+    pub task: &'a str,
+    /// Last completed round.
+    pub round: u32,
+    /// Env steps consumed up to and including `round`.
+    pub env_steps: u64,
+    /// Actors of the run.
+    pub n_actors: usize,
+    /// Envs each actor steps.
+    pub envs_per_actor: usize,
+    /// Steps per env per round.
+    pub steps: usize,
+    /// PPO state after the update of `round`.
+    pub ppo: &'a PpoState,
+    /// The reward learner after `round` (reward-learning runs).
+    pub reward: Option<&'a crate::reward_learner::RewardLearner>,
+    /// The episodes in progress after `round`.
+    pub returns: &'a crate::returns::EpisodeReturns,
+}
+
+impl LearnerCheckpointRef<'_> {
+    /// Writes it into `dir`, where [`LearnerCheckpoint::load`] reads it.
+    pub fn save(&self, dir: &Path) -> Result<PathBuf, LearnerError> {
+        ensure_dir(dir)?;
+        let p = learner_path(dir, self.round);
+        write_file(&p, FileKind::Checkpoint, self)?;
+        Ok(p)
+    }
+}
+
 /// One actor's part of a checkpoint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ActorCheckpoint {

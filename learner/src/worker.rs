@@ -3,7 +3,7 @@
 //! duplicates too), and hands the assembled round to the same [`Ppo`] the
 //! in-process path uses.
 
-use crate::checkpoint::LearnerCheckpoint;
+use crate::checkpoint::{LearnerCheckpoint, LearnerCheckpointRef};
 use crate::error::LearnerError;
 use crate::ppo::{Ppo, PpoConfig, PpoStats};
 use crate::returns::{EpisodeReturns, RoundReturns};
@@ -357,16 +357,16 @@ pub fn run(
         heartbeat.beat(env_steps, version);
         bus::publish_json(&metrics_pub, role::LEARNER, &log)?;
         if cfg.checkpoint_every > 0 && round % cfg.checkpoint_every == 0 {
-            let c = LearnerCheckpoint {
-                task: task.name().into(),
+            let c = LearnerCheckpointRef {
+                task: task.name(),
                 round,
                 env_steps,
                 n_actors: cfg.n_actors,
                 envs_per_actor: cfg.envs_per_actor,
                 steps: cfg.steps,
-                ppo: ppo.state(),
-                reward: reward.as_deref().cloned(),
-                returns: episode_returns.clone(),
+                ppo: &ppo.state(),
+                reward: reward.as_deref(),
+                returns: &episode_returns,
             };
             let p = c.save(&cfg.checkpoint_dir)?;
             crate::checkpoint::prune_learner(&cfg.checkpoint_dir, cfg.keep_checkpoints)?;

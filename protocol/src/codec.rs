@@ -12,6 +12,7 @@
 //! ```
 
 use serde::{Serialize, de::DeserializeOwned};
+use std::io::{Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
@@ -110,69 +111,158 @@ fn config() -> bincode::config::Configuration {
 pub fn encode<T: Serialize>(kind: FileKind, value: &T) -> Result<Vec<u8>, String> {
     let body = bincode::serde::encode_to_vec(value, config()).map_err(|e| e.to_string())?;
     let mut out = Vec::with_capacity(HEADER_LEN + body.len());
-    out.extend_from_slice(MAGIC);
-    out.extend_from_slice(&kind.tag());
-    out.extend_from_slice(&kind.version().to_le_bytes());
-    out.extend_from_slice(&(body.len() as u64).to_le_bytes());
-    out.extend_from_slice(&crc32fast::hash(&body).to_le_bytes());
+    out.extend_from_slice(&header(kind, body.len() as u64, crc32fast::hash(&body)));
     out.extend_from_slice(&body);
     Ok(out)
 }
 
-/// Writes `value` to `path` atomically (temporary file, then rename).
+/// Writes `value` to `path` atomically (temporary file, then rename), streaming the
+/// body: a checkpoint holding a reward learner's memory buffer can be gigabytes, and
+/// neither it nor a copy of it is built in memory.
 pub fn write_file<T: Serialize>(path: &Path, kind: FileKind, value: &T) -> Result<(), CodecError> {
-    let bytes = encode(kind, value).map_err(|why| CodecError::Body {
-        path: path.into(),
-        why,
-    })?;
     let tmp = path.with_extension("tmp");
+    let written = write_streamed(&tmp, kind, value).and_then(|()| {
+        std::fs::rename(&tmp, path).map_err(|source| CodecError::Io {
+            path: path.into(),
+            source,
+        })
+    });
+    // On failure (a full disk, say) remove the temporary file: nothing half-written
+    // is left beside the real one.
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
+}
+
+/// Counts and checksums what passes through to the file.
+struct Summing<W> {
+    inner: W,
+    crc: crc32fast::Hasher,
+    len: u64,
+}
+
+impl<W: Write> Write for Summing<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.crc.update(&buf[..n]);
+        self.len += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+/// Header placeholder, the body through [`Summing`] (below the buffer, so it sees
+/// large writes), then the real header over the placeholder.
+fn write_streamed<T: Serialize>(path: &Path, kind: FileKind, value: &T) -> Result<(), CodecError> {
     let io = |source| CodecError::Io {
         path: path.into(),
         source,
     };
-    // On failure (a full disk, say) remove the temporary file: nothing half-written
-    // is left beside the real one.
-    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    written.map_err(io)
+    let mut file = std::fs::File::create(path).map_err(io)?;
+    file.write_all(&[0; HEADER_LEN]).map_err(io)?;
+    let mut out = std::io::BufWriter::with_capacity(
+        STREAM_BUFFER,
+        Summing {
+            inner: file,
+            crc: crc32fast::Hasher::new(),
+            len: 0,
+        },
+    );
+    bincode::serde::encode_into_std_write(value, &mut out, config()).map_err(|e| match e {
+        bincode::error::EncodeError::Io { inner, .. } => io(inner),
+        e => CodecError::Body {
+            path: path.into(),
+            why: e.to_string(),
+        },
+    })?;
+    let summed = out.into_inner().map_err(|e| io(e.into_error()))?;
+    let mut file = summed.inner;
+    file.seek(SeekFrom::Start(0)).map_err(io)?;
+    file.write_all(&header(kind, summed.len, summed.crc.finalize()))
+        .map_err(io)
 }
 
-/// Reads and checks a file of `kind` from `path`.
+/// Reads and checks a file of `kind` from `path`, streaming: the checksum is checked
+/// in a first pass over the file, and only a body that passes is decoded, straight
+/// from the file (no copy of a gigabyte checkpoint in memory beside what it holds).
 pub fn read_file<T: DeserializeOwned>(path: &Path, kind: FileKind) -> Result<T, CodecError> {
-    let bytes = std::fs::read(path).map_err(|source| CodecError::Io {
+    let io = |source| CodecError::Io {
         path: path.into(),
         source,
-    })?;
-    decode(path, kind, &bytes)
+    };
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let file_len = file.metadata().map_err(io)?.len();
+    let mut head = [0u8; HEADER_LEN];
+    if file_len < HEADER_LEN as u64 {
+        return Err(CodecError::BadHeader {
+            path: path.into(),
+            expected: kind,
+            why: "shorter than the header".into(),
+        });
+    }
+    file.read_exact(&mut head).map_err(io)?;
+    let (len, crc) = check_header(path, kind, &head)?;
+    if file_len - HEADER_LEN as u64 != len {
+        return Err(CodecError::Checksum { path: path.into() });
+    }
+    let mut hasher = crc32fast::Hasher::new();
+    let mut buf = vec![0u8; STREAM_BUFFER];
+    loop {
+        let n = file.read(&mut buf).map_err(io)?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buf[..n]);
+    }
+    if hasher.finalize() != crc {
+        return Err(CodecError::Checksum { path: path.into() });
+    }
+    file.seek(SeekFrom::Start(HEADER_LEN as u64)).map_err(io)?;
+    let mut body = std::io::BufReader::with_capacity(STREAM_BUFFER, file.take(len));
+    bincode::serde::decode_from_std_read(&mut body, config()).map_err(|e| CodecError::Body {
+        path: path.into(),
+        why: e.to_string(),
+    })
 }
 
-/// Checks and decodes bytes of `kind`; `path` only labels errors.
-pub fn decode<T: DeserializeOwned>(
-    path: &Path,
-    kind: FileKind,
-    bytes: &[u8],
-) -> Result<T, CodecError> {
+/// Bytes per read or write of a streamed file.
+const STREAM_BUFFER: usize = 1 << 20;
+
+/// The header of a body of `len` bytes with checksum `crc`.
+fn header(kind: FileKind, len: u64, crc: u32) -> [u8; HEADER_LEN] {
+    let mut h = [0u8; HEADER_LEN];
+    h[0..4].copy_from_slice(MAGIC);
+    h[4..8].copy_from_slice(&kind.tag());
+    h[8..12].copy_from_slice(&kind.version().to_le_bytes());
+    h[12..20].copy_from_slice(&len.to_le_bytes());
+    h[20..24].copy_from_slice(&crc.to_le_bytes());
+    h
+}
+
+/// Checks magic, kind and version of a header; its body length and checksum.
+fn check_header(path: &Path, kind: FileKind, head: &[u8]) -> Result<(u64, u32), CodecError> {
     let bad = |why: &str| CodecError::BadHeader {
         path: path.into(),
         expected: kind,
         why: why.into(),
     };
-    if bytes.len() < HEADER_LEN {
+    if head.len() < HEADER_LEN {
         return Err(bad("shorter than the header"));
     }
-    if &bytes[0..4] != MAGIC {
+    if &head[0..4] != MAGIC {
         return Err(bad("wrong magic"));
     }
-    if bytes[4..8] != kind.tag() {
+    if head[4..8] != kind.tag() {
         return Err(bad(&format!(
             "it is a {:?} file",
-            String::from_utf8_lossy(&bytes[4..8])
+            String::from_utf8_lossy(&head[4..8])
         )));
     }
-    let u32_at =
-        |o: usize| u32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
+    let u32_at = |o: usize| u32::from_le_bytes([head[o], head[o + 1], head[o + 2], head[o + 3]]);
     let version = u32_at(8);
     if version != kind.version() {
         return Err(CodecError::Version {
@@ -182,10 +272,19 @@ pub fn decode<T: DeserializeOwned>(
         });
     }
     let mut len_bytes = [0u8; 8];
-    len_bytes.copy_from_slice(&bytes[12..20]);
-    let len = u64::from_le_bytes(len_bytes) as usize;
+    len_bytes.copy_from_slice(&head[12..20]);
+    Ok((u64::from_le_bytes(len_bytes), u32_at(20)))
+}
+
+/// Checks and decodes bytes of `kind`; `path` only labels errors.
+pub fn decode<T: DeserializeOwned>(
+    path: &Path,
+    kind: FileKind,
+    bytes: &[u8],
+) -> Result<T, CodecError> {
+    let (len, crc) = check_header(path, kind, bytes)?;
     let body = &bytes[HEADER_LEN..];
-    if body.len() != len || crc32fast::hash(body) != u32_at(20) {
+    if body.len() as u64 != len || crc32fast::hash(body) != crc {
         return Err(CodecError::Checksum { path: path.into() });
     }
     let (value, _) =
@@ -240,5 +339,50 @@ mod tests {
             decode::<Thing>(p, FileKind::Policy, b"nope"),
             Err(CodecError::BadHeader { .. })
         ));
+    }
+
+    #[test]
+    fn streamed_files_hold_the_bytes_of_encode_and_refuse_damage() {
+        let dir = std::env::temp_dir().join(format!("darl-codec-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("thing.bin");
+        // Larger than the stream buffer, so that the body crosses several writes.
+        let t = Thing {
+            name: "humanoid".into(),
+            xs: (0..700_000).map(|i| i as f32 * 0.5 - 3.0).collect(),
+        };
+        write_file(&path, FileKind::Checkpoint, &t).expect("write");
+        let bytes = std::fs::read(&path).expect("read");
+        assert_eq!(bytes, encode(FileKind::Checkpoint, &t).expect("encode"));
+        assert!(!path.with_extension("tmp").exists());
+        let back: Thing = read_file(&path, FileKind::Checkpoint).expect("read back");
+        assert_eq!(back, t);
+        let damaged = |edit: &dyn Fn(&mut Vec<u8>)| {
+            let mut b = bytes.clone();
+            edit(&mut b);
+            std::fs::write(&path, b).expect("write damaged");
+            read_file::<Thing>(&path, FileKind::Checkpoint)
+        };
+        assert!(matches!(
+            damaged(&|b| b[2_000_000] ^= 4),
+            Err(CodecError::Checksum { .. })
+        ));
+        assert!(matches!(
+            damaged(&|b| b.truncate(b.len() - 1)),
+            Err(CodecError::Checksum { .. })
+        ));
+        assert!(matches!(
+            damaged(&|b| b.truncate(10)),
+            Err(CodecError::BadHeader { .. })
+        ));
+        assert!(matches!(
+            damaged(&|b| b[8] = 9),
+            Err(CodecError::Version { found: 9, .. })
+        ));
+        assert!(matches!(
+            read_file::<Thing>(&dir.join("missing.bin"), FileKind::Checkpoint),
+            Err(CodecError::Io { .. })
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
