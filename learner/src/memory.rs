@@ -3,9 +3,17 @@
 
 use rand::Rng;
 use serde::{Deserialize, Serialize};
+use std::collections::{HashMap, VecDeque};
 
 /// A ring buffer of `(s, a, s')` rows, stored as the discriminator sees them
 /// (normalized states, clipped actions).
+///
+/// Most rows' `s'` is the `s` of a later row of the same batch (the env's next step),
+/// so it is stored once: such a row keeps the slot of that row, which is overwritten
+/// only after it (the ring overwrites oldest first and the holder is newer). The
+/// rest (the last step of each env in a batch, episode ends) keep their own copy.
+/// Every `s'` read back is bit for bit the one pushed, and the buffer takes about
+/// half the memory of three full arrays (the Humanoid's 5M rows: 7.7 GB, not 15).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
     obs_dim: usize,
@@ -15,10 +23,32 @@ pub struct Memory {
     obs: Vec<f32>,
     /// `[len, act_dim]`.
     act: Vec<f32>,
-    /// `[len, obs_dim]`.
-    next_obs: Vec<f32>,
+    /// `[len]` where each row's `s'` is: the slot of the row whose `s` it is, or
+    /// [`OWN`] plus the sequence number of its entry in `own`.
+    next: Vec<u64>,
+    /// `[entries, obs_dim]` the `s'` of rows that keep their own, oldest first.
+    own: VecDeque<f32>,
+    /// Sequence number of `own`'s first entry.
+    own_front: u64,
+    /// Entries ever added to `own`.
+    own_pushed: u64,
     /// Next row to overwrite once full.
     head: usize,
+}
+
+/// Marks a [`Memory::next`] entry as an own copy.
+const OWN: u64 = 1 << 63;
+
+/// FNV-1a over the bits of a row: only to find candidates, which are then compared.
+fn row_hash(row: &[f32]) -> u64 {
+    row.iter().fold(0xcbf2_9ce4_8422_2325, |h, x| {
+        (h ^ u64::from(x.to_bits())).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// Bitwise equality (so that -0.0 and 0.0, or two NaNs, are told apart as stored).
+fn same_bits(a: &[f32], b: &[f32]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 impl Memory {
@@ -30,41 +60,91 @@ impl Memory {
             capacity: capacity.max(1),
             obs: Vec::new(),
             act: Vec::new(),
-            next_obs: Vec::new(),
+            next: Vec::new(),
+            own: VecDeque::new(),
+            own_front: 0,
+            own_pushed: 0,
             head: 0,
         }
     }
 
     /// Rows held.
     pub fn len(&self) -> usize {
-        self.act.len() / self.act_dim.max(1)
+        self.next.len()
     }
 
     /// Whether it holds nothing.
     pub fn is_empty(&self) -> bool {
-        self.act.is_empty()
+        self.next.is_empty()
+    }
+
+    /// `s'` rows kept as their own copy (the rest point at a later row's `s`).
+    pub fn own_rows(&self) -> usize {
+        self.own.len() / self.obs_dim.max(1)
     }
 
     /// Appends rows (`[n, obs_dim]`, `[n, act_dim]`, `[n, obs_dim]`).
     pub fn push(&mut self, obs: &[f32], act: &[f32], next_obs: &[f32]) {
-        let (od, ad) = (self.obs_dim, self.act_dim);
-        for i in 0..act.len() / ad {
-            let (o, a, n) = (
-                &obs[i * od..(i + 1) * od],
-                &act[i * ad..(i + 1) * ad],
-                &next_obs[i * od..(i + 1) * od],
+        let (od, ad, cap) = (self.obs_dim, self.act_dim, self.capacity);
+        let n = act.len() / ad.max(1);
+        // The last row of the batch with each `s` (by hash; compared below).
+        let mut last_with: HashMap<u64, usize> = HashMap::with_capacity(n);
+        for k in 0..n {
+            last_with.insert(row_hash(&obs[k * od..(k + 1) * od]), k);
+        }
+        // Row k of this batch goes to slot (start + k) % cap.
+        let start = if self.len() < cap {
+            self.len()
+        } else {
+            self.head
+        };
+        for k in 0..n {
+            let (o, a, s1) = (
+                &obs[k * od..(k + 1) * od],
+                &act[k * ad..(k + 1) * ad],
+                &next_obs[k * od..(k + 1) * od],
             );
-            if self.len() < self.capacity {
+            let holder = last_with
+                .get(&row_hash(s1))
+                .copied()
+                .filter(|&h| h > k && same_bits(&obs[h * od..(h + 1) * od], s1));
+            let slot = (start + k) % cap;
+            if slot == self.len() {
                 self.obs.extend_from_slice(o);
                 self.act.extend_from_slice(a);
-                self.next_obs.extend_from_slice(n);
+                self.next.push(0);
             } else {
-                let h = self.head;
-                self.obs[h * od..(h + 1) * od].copy_from_slice(o);
-                self.act[h * ad..(h + 1) * ad].copy_from_slice(a);
-                self.next_obs[h * od..(h + 1) * od].copy_from_slice(n);
-                self.head = (h + 1) % self.capacity;
+                if self.next[slot] & OWN != 0 {
+                    // Oldest first: the overwritten row's copy is the front entry.
+                    debug_assert_eq!(self.next[slot] & !OWN, self.own_front);
+                    self.own.drain(..od);
+                    self.own_front += 1;
+                }
+                self.obs[slot * od..(slot + 1) * od].copy_from_slice(o);
+                self.act[slot * ad..(slot + 1) * ad].copy_from_slice(a);
+                self.head = (slot + 1) % cap;
             }
+            self.next[slot] = match holder {
+                Some(h) => ((start + h) % cap) as u64,
+                None => {
+                    self.own.extend(s1.iter().copied());
+                    self.own_pushed += 1;
+                    OWN | (self.own_pushed - 1)
+                }
+            };
+        }
+    }
+
+    /// Appends row `i`'s `s'` to `out`.
+    fn next_into(&self, i: usize, out: &mut Vec<f32>) {
+        let od = self.obs_dim;
+        let e = self.next[i];
+        if e & OWN == 0 {
+            let h = e as usize;
+            out.extend_from_slice(&self.obs[h * od..(h + 1) * od]);
+        } else {
+            let j = ((e & !OWN) - self.own_front) as usize;
+            out.extend(self.own.range(j * od..(j + 1) * od).copied());
         }
     }
 
@@ -89,7 +169,7 @@ impl Memory {
             let i = k % len;
             obs.extend_from_slice(&self.obs[i * od..(i + 1) * od]);
             act.extend_from_slice(&self.act[i * ad..(i + 1) * ad]);
-            next_obs.extend_from_slice(&self.next_obs[i * od..(i + 1) * od]);
+            self.next_into(i, next_obs);
         }
     }
 
@@ -110,7 +190,7 @@ impl Memory {
             let i = rng.random_range(0..len);
             obs.extend_from_slice(&self.obs[i * od..(i + 1) * od]);
             act.extend_from_slice(&self.act[i * ad..(i + 1) * ad]);
-            next_obs.extend_from_slice(&self.next_obs[i * od..(i + 1) * od]);
+            self.next_into(i, next_obs);
         }
     }
 }
@@ -158,6 +238,111 @@ mod tests {
         }
         for (x, y) in o.iter().zip(&n) {
             assert_eq!(*y, x + 0.5);
+        }
+    }
+
+    /// Time-major batches of `envs` envs × `steps` steps (`k = t * envs + e`) where
+    /// each `s'` is the env's next `s`, but at an episode end (every `ep`-th step of
+    /// env 0) and at the batch's last step.
+    fn trajectories(batch: usize, envs: usize, steps: usize, ep: usize) -> [Vec<f32>; 3] {
+        let od = 3;
+        let state = |e: usize, t: usize| -> Vec<f32> {
+            (0..od)
+                .map(|j| (batch * 1000 + e * 100 + t) as f32 + j as f32 * 0.25)
+                .collect()
+        };
+        let (mut o, mut a, mut n) = (Vec::new(), Vec::new(), Vec::new());
+        for t in 0..steps {
+            for e in 0..envs {
+                o.extend(state(e, t));
+                a.push((e * 7 + t) as f32);
+                if e == 0 && (t + 1) % ep == 0 {
+                    n.extend(vec![-1.0 - t as f32; od]); // a final state, seen nowhere else
+                } else {
+                    n.extend(state(e, t + 1)); // the last step's is the next batch's
+                }
+            }
+        }
+        [o, a, n]
+    }
+
+    /// The plain buffer this one must equal: three arrays, the oldest overwritten.
+    struct Plain {
+        rows: Vec<(Vec<f32>, Vec<f32>, Vec<f32>)>,
+        capacity: usize,
+        head: usize,
+    }
+
+    impl Plain {
+        fn push(&mut self, o: &[f32], a: &[f32], n: &[f32]) {
+            for k in 0..a.len() {
+                let row = (
+                    o[k * 3..k * 3 + 3].to_vec(),
+                    vec![a[k]],
+                    n[k * 3..k * 3 + 3].to_vec(),
+                );
+                if self.rows.len() < self.capacity {
+                    self.rows.push(row);
+                } else {
+                    self.rows[self.head] = row;
+                    self.head = (self.head + 1) % self.capacity;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn next_states_shared_with_later_rows_read_back_exactly_through_wrapping() {
+        // Capacity not a multiple of the batch, and smaller than one batch.
+        for capacity in [7, 50, 61, 1000] {
+            let mut m = Memory::new(3, 1, capacity);
+            let mut plain = Plain {
+                rows: Vec::new(),
+                capacity,
+                head: 0,
+            };
+            for batch in 0..9 {
+                let [o, a, n] = trajectories(batch, 4, 6, 4);
+                m.push(&o, &a, &n);
+                plain.push(&o, &a, &n);
+                assert_eq!(m.len(), plain.rows.len());
+                // Every row, oldest first, against the plain buffer's.
+                let (mut o2, mut a2, mut n2) = (Vec::new(), Vec::new(), Vec::new());
+                m.newest_into(m.len(), &mut o2, &mut a2, &mut n2);
+                let order = (0..plain.rows.len()).map(|k| {
+                    if plain.rows.len() < capacity {
+                        k
+                    } else {
+                        (plain.head + k) % capacity
+                    }
+                });
+                let (mut o3, mut a3, mut n3) = (Vec::new(), Vec::new(), Vec::new());
+                for i in order {
+                    o3.extend(&plain.rows[i].0);
+                    a3.extend(&plain.rows[i].1);
+                    n3.extend(&plain.rows[i].2);
+                }
+                assert_eq!(
+                    (&o2, &a2, &n2),
+                    (&o3, &a3, &n3),
+                    "capacity {capacity}, batch {batch}"
+                );
+            }
+            // Only episode ends and each env's last step of a batch keep a copy: per
+            // batch env 0's end at t = 3 and the 4 envs' steps at t = 5.
+            if capacity == 1000 {
+                assert_eq!(m.own_rows(), 9 * 5);
+            }
+            // Draws agree with the plain buffer's for the same generator.
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+            let (mut o2, mut _a, mut n2) = (Vec::new(), Vec::new(), Vec::new());
+            m.sample_into(100, &mut rng, &mut o2, &mut _a, &mut n2);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+            for k in 0..100 {
+                let i = rng.random_range(0..plain.rows.len());
+                assert_eq!(&o2[k * 3..k * 3 + 3], &plain.rows[i].0[..]);
+                assert_eq!(&n2[k * 3..k * 3 + 3], &plain.rows[i].2[..]);
+            }
         }
     }
 }

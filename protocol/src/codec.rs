@@ -47,7 +47,8 @@ impl FileKind {
         match self {
             // 2: learner checkpoints carry the episodes in progress.
             // 3: ensemble members in it carry their snapshot's anchors.
-            Self::Checkpoint => 3,
+            // 4: the memory buffer stores each s' once (a later row's s, or its own).
+            Self::Checkpoint => 4,
             // 2: members carry mean logits and memory-buffer means (anchors), the
             // normalized form its space and learner data.
             Self::Ensemble => 2,
