@@ -117,7 +117,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
     // As `--eta` did (clap's `requires = "algo"`) before it joined the overrides.
     anyhow::ensure!(
         a.algo.is_some() || a.overrides.is_empty(),
-        "--eta, --g-steps, --d-steps, --ensemble-space, --d-learner and --disc-data need --algo"
+        "--eta, --g-steps, --d-steps, --ensemble-space, --d-learner, --disc-data and --grad-penalty need --algo"
     );
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let metrics_path = a.out.join("metrics.jsonl");

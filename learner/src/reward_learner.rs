@@ -78,6 +78,10 @@ pub struct RewardConfig {
     /// Learner rows of each discriminator update when `g_steps > 1` (paper-silent).
     #[serde(default)]
     pub disc_data: DiscData,
+    /// DAC's gradient penalty λ on the discriminator's input (0: none, the paper's
+    /// description of its baselines; DAC's code: 10). GAIL family only.
+    #[serde(default)]
+    pub grad_penalty: f32,
 }
 
 /// Which learner rows a discriminator update of Algorithm 2 trains on (line "Update
@@ -140,6 +144,7 @@ impl RewardConfig {
             ensemble_space: NormSpace::default(),
             d_learner: LearnerData::default(),
             disc_data: DiscData::default(),
+            grad_penalty: 0.0,
         })
     }
 
@@ -180,6 +185,9 @@ impl RewardConfig {
         if self.d_learner != p.d_learner {
             t += &format!("-dl{}", self.d_learner);
         }
+        if self.grad_penalty != p.grad_penalty {
+            t += &format!("-gp{}", self.grad_penalty);
+        }
         Ok(t)
     }
 
@@ -197,6 +205,19 @@ impl RewardConfig {
         }
         if self.eta > 0.0 && self.algo != Algo::Darl {
             return bad("only darl uses eta");
+        }
+        if !(self.grad_penalty >= 0.0 && self.grad_penalty.is_finite()) {
+            return bad("grad_penalty must be a finite number >= 0");
+        }
+        if self.grad_penalty > 0.0
+            && !matches!(
+                self.algo,
+                Algo::Gail | Algo::GailB | Algo::GailDac | Algo::GailE
+            )
+        {
+            return bad(
+                "grad_penalty is for the plain discriminators of gail, gail-b, gail-dac and gail-e",
+            );
         }
         if self.disc_data == DiscData::Iteration
             && (self.algo.uses_replay() || matches!(self.algo, Algo::AirlSa | Algo::AirlSo))
@@ -236,6 +257,8 @@ pub struct RewardStats {
     pub members: usize,
     /// Transitions in the memory buffer.
     pub memory: usize,
+    /// Gradient penalty of the last minibatch (0 without one).
+    pub gp: f32,
 }
 
 /// Scratch buffers (not part of a checkpoint).
@@ -670,10 +693,12 @@ impl RewardLearner {
                 &s.mb.rows(),
                 &s.mb_is_expert,
                 eta,
+                self.config.grad_penalty,
                 &mut self.rng,
                 &mut s.model,
             )?;
             stats.bce = u.bce;
+            stats.gp = u.gp;
             stats.mi = u.mi;
             stats.acc_expert = u.acc_expert;
             stats.acc_learner = u.acc_learner;

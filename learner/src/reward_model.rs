@@ -50,6 +50,7 @@ pub(crate) struct StepStats {
     pub mi: f32,
     pub acc_expert: f32,
     pub acc_learner: f32,
+    pub gp: f32,
 }
 
 /// Scratch of every model kind.
@@ -178,6 +179,7 @@ impl Model {
         rows: &Rows<'_>,
         is_expert: &[bool],
         eta: f32,
+        grad_penalty: f32,
         rng: &mut impl Rng,
         c: &mut ModelCache,
     ) -> Result<StepStats, LearnerError> {
@@ -189,12 +191,14 @@ impl Model {
         };
         Ok(match self {
             Model::Disc(d) => {
-                let u = c.update.step(d, opt, q, &batch, eta, rng)?;
+                let weights = darl_reward::LossWeights { eta, grad_penalty };
+                let u = c.update.step(d, opt, q, &batch, weights, rng)?;
                 StepStats {
                     bce: u.bce,
                     mi: u.mi,
                     acc_expert: u.acc_expert,
                     acc_learner: u.acc_learner,
+                    gp: u.gp,
                 }
             }
             Model::Airl(a) => {
@@ -204,6 +208,7 @@ impl Model {
                     mi: 0.0,
                     acc_expert: u.acc_expert,
                     acc_learner: u.acc_learner,
+                    gp: 0.0,
                 }
             }
             Model::Vail(v) => {
@@ -214,6 +219,7 @@ impl Model {
                     mi: u.kl,
                     acc_expert: u.acc_expert,
                     acc_learner: u.acc_learner,
+                    gp: 0.0,
                 }
             }
         })

@@ -38,6 +38,11 @@ pub struct RewardOverrides {
     #[arg(long)]
     #[serde(default)]
     pub disc_data: Option<DiscData>,
+    /// DAC's gradient penalty λ on the discriminator's input (GAIL family; DAC's
+    /// code uses 10; default none, as the paper describes its baselines).
+    #[arg(long)]
+    #[serde(default)]
+    pub grad_penalty: Option<f32>,
 }
 
 impl RewardOverrides {
@@ -66,6 +71,9 @@ impl RewardOverrides {
         if let Some(d) = self.disc_data {
             rc.disc_data = d;
         }
+        if let Some(g) = self.grad_penalty {
+            rc.grad_penalty = g;
+        }
         rc.validate()
     }
 
@@ -77,7 +85,8 @@ impl RewardOverrides {
             .opt("d-steps", self.d_steps)
             .opt("ensemble-space", self.ensemble_space)
             .opt("d-learner", self.d_learner)
-            .opt("disc-data", self.disc_data);
+            .opt("disc-data", self.disc_data)
+            .opt("grad-penalty", self.grad_penalty);
         v
     }
 }
@@ -104,6 +113,7 @@ mod tests {
             ensemble_space: Some(NormSpace::Logit),
             d_learner: Some(LearnerData::Buffer),
             disc_data: Some(DiscData::Iteration),
+            grad_penalty: None,
         };
         assert_eq!(
             Cli::try_parse_from(o.argv().with_program("x"))
@@ -139,5 +149,26 @@ mod tests {
             ..Default::default()
         };
         assert!(bad.apply(&mut rc).is_err());
+        // The gradient penalty parses back too, and only the GAIL family takes it.
+        let gp = RewardOverrides {
+            grad_penalty: Some(10.0),
+            ..Default::default()
+        };
+        assert_eq!(
+            Cli::try_parse_from(gp.argv().with_program("x"))
+                .expect("parses")
+                .o,
+            gp
+        );
+        let task = Task::new(Robot::Hopper);
+        let mut dac = RewardConfig::paper(Algo::GailDac, task).expect("paper");
+        gp.apply(&mut dac).expect("gail-dac takes it");
+        assert_eq!(dac.grad_penalty, 10.0);
+        assert_eq!(dac.departures(task).expect("departures"), "-gp10");
+        let mut darl = RewardConfig::paper(Algo::Darl, task).expect("paper");
+        assert!(
+            gp.apply(&mut darl).is_err(),
+            "DARL's discriminator has encoders"
+        );
     }
 }

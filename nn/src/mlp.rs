@@ -218,6 +218,109 @@ impl Mlp {
             }
         }
     }
+
+    /// WGAN-GP's gradient penalty on the input, as DAC's discriminator uses it:
+    /// `P = λ/B · Σ_r (‖∇_x f(x_r)‖ − 1)²` over the rows of `x` (`[B, in]`), for a
+    /// network with one output and ReLU or linear layers only. Adds `dP/dθ` to
+    /// `grads` (flat, the parameters' layout) and returns `P`.
+    ///
+    /// Such a network is linear between the kinks of its ReLUs, so `∇_x f` is a
+    /// product of the weights with the ReLU masks `m_l` held fixed (their derivative
+    /// is zero almost everywhere, and so is every bias's part of `dP/dθ`). With
+    /// `δ_l` the pre-activation gradient of `f` at layer `l` (a backward pass from the
+    /// output) and `v_l` the forward image of `u = dP/d(∇_x f)` (`v_0 = u`,
+    /// `v_l = (v_{l−1} W_l) ⊙ m_l`), `dP/dW_l = v_{l−1}ᵀ δ_l`.
+    pub fn input_gradient_penalty(
+        &self,
+        x: &[f32],
+        batch: usize,
+        lambda: f32,
+        cache: &mut MlpCache,
+        grads: &mut [f32],
+    ) -> Result<f32, NnError> {
+        let n_layers = self.sizes.len() - 1;
+        if self.output_dim() != 1
+            || self
+                .activations
+                .iter()
+                .any(|a| !matches!(a, Activation::Relu | Activation::Linear))
+        {
+            return Err(NnError::Shape(format!(
+                "the gradient penalty needs one output and ReLU or linear layers, not {:?} → {}",
+                self.activations,
+                self.output_dim()
+            )));
+        }
+        if grads.len() != self.params.len() || x.len() != batch * self.input_dim() {
+            return Err(NnError::Shape(format!(
+                "gradient penalty: {} grads for {} params, {} inputs for {batch} rows of {}",
+                grads.len(),
+                self.params.len(),
+                x.len(),
+                self.input_dim()
+            )));
+        }
+        if batch == 0 {
+            return Ok(0.0);
+        }
+        self.forward(x, batch, cache);
+        // δ_l: backward from df/dout = 1; cache.grads[l] ends as layer l's
+        // pre-activation gradient, and `gx` as ∇_x f.
+        let mut gx = vec![0.0; batch * self.input_dim()];
+        let mut scratch = vec![0.0; self.params.len()];
+        self.backward(x, cache, &vec![1.0; batch], &mut scratch, Some(&mut gx));
+        // u = dP/d(∇_x f), row by row.
+        let din = self.input_dim();
+        let mut penalty = 0.0f64;
+        let mut u = vec![0.0f32; gx.len()];
+        for (ur, gr) in u.chunks_exact_mut(din).zip(gx.chunks_exact(din)) {
+            let norm = gr.iter().map(|g| (*g as f64).powi(2)).sum::<f64>().sqrt();
+            penalty += (norm - 1.0).powi(2);
+            if norm > 0.0 {
+                let k = (2.0 * lambda as f64 * (norm - 1.0) / (norm * batch as f64)) as f32;
+                ur.iter_mut().zip(gr).for_each(|(u, g)| *u = k * g);
+            }
+        }
+        // v_l forward through the masked weights; dW_l += v_{l−1}ᵀ δ_l.
+        let mut v = u;
+        for l in 0..n_layers {
+            let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+            let (w_off, b_off) = self.layer(l);
+            let delta = &cache.grads[l];
+            matmul(
+                &mut grads[w_off..b_off],
+                &v,
+                Trans::Yes,
+                delta,
+                Trans::No,
+                i,
+                batch,
+                o,
+                true,
+            );
+            if l + 1 < n_layers {
+                let mut next = vec![0.0; batch * o];
+                matmul(
+                    &mut next,
+                    &v,
+                    Trans::No,
+                    &self.params[w_off..b_off],
+                    Trans::No,
+                    batch,
+                    i,
+                    o,
+                    false,
+                );
+                if self.activations[l] == Activation::Relu {
+                    next.iter_mut()
+                        .zip(&cache.outs[l])
+                        .for_each(|(n, h)| *n = if *h > 0.0 { *n } else { 0.0 });
+                }
+                v = next;
+            }
+        }
+        Ok((lambda as f64 * penalty / batch as f64) as f32)
+    }
 }
 
 #[cfg(test)]
@@ -285,6 +388,70 @@ mod tests {
         check(&[Sigmoid, Linear]);
         check(&[Relu, Relu, Tanh]);
         check(&[Linear, Sigmoid]);
+    }
+
+    #[test]
+    fn input_gradient_penalty_matches_finite_differences() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (input, batch, lambda) = (4, 6, 10.0);
+        let mut net = Mlp::new(
+            input,
+            &[7, 5],
+            1,
+            &[Activation::Relu, Activation::Relu, Activation::Linear],
+            1.0,
+            &mut rng,
+        )
+        .expect("valid");
+        let x: Vec<f32> = (0..batch * input)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect();
+        // P from ∇_x f by the backward pass (checked against finite differences above),
+        // so that only the parameters are differenced here.
+        let penalty = |net: &Mlp| -> f64 {
+            let mut c = MlpCache::default();
+            net.forward(&x, batch, &mut c);
+            let mut gx = vec![0.0; x.len()];
+            let mut scratch = vec![0.0; net.n_params()];
+            net.backward(&x, &mut c, &vec![1.0; batch], &mut scratch, Some(&mut gx));
+            gx.chunks_exact(input)
+                .map(|g| {
+                    let n = g.iter().map(|v| (*v as f64).powi(2)).sum::<f64>().sqrt();
+                    (n - 1.0).powi(2)
+                })
+                .sum::<f64>()
+                * lambda as f64
+                / batch as f64
+        };
+        let mut grads = vec![0.0; net.n_params()];
+        let p = net
+            .input_gradient_penalty(&x, batch, lambda, &mut MlpCache::default(), &mut grads)
+            .expect("ReLU net");
+        assert!(
+            (p as f64 - penalty(&net)).abs() < 1e-3 * penalty(&net).max(1.0),
+            "{p}"
+        );
+        // Biases get no gradient; the weights' matches finite differences.
+        let mut params = net.params.clone();
+        assert_gradient("penalty", &mut params, &grads, 1e-3, 5e-3, |q| {
+            net.params.copy_from_slice(q);
+            penalty(&net)
+        });
+        // Refused: a tanh layer (not piecewise linear), two outputs.
+        let tanh = Mlp::new(
+            3,
+            &[4],
+            1,
+            &[Activation::Tanh, Activation::Linear],
+            1.0,
+            &mut rng,
+        )
+        .expect("valid");
+        let mut g = vec![0.0; tanh.n_params()];
+        assert!(
+            tanh.input_gradient_penalty(&[0.0; 3], 1, 1.0, &mut MlpCache::default(), &mut g)
+                .is_err()
+        );
     }
 
     #[test]

@@ -50,6 +50,6 @@ pub use loss::{GailBce, bce_with_logits, gail_bce, sigmoid, softplus, training_r
 pub use optimizer::DiscriminatorOptimizer;
 pub use params::ParamVector;
 pub use transition::{TransitionCache, TransitionConfig, TransitionNet, TransitionStats};
-pub use update::{DiscriminatorBatch, DiscriminatorUpdate, UpdateStats};
+pub use update::{DiscriminatorBatch, DiscriminatorUpdate, LossWeights, UpdateStats};
 pub use vail::{VailCache, VailConfig, VailDiscriminator, VailStats};
 pub use vclub::Vclub;

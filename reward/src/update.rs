@@ -32,6 +32,16 @@ impl DiscriminatorBatch<'_> {
     }
 }
 
+/// The weights of the loss terms beside the GAIL loss.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LossWeights {
+    /// DARL's MI-loss weight η (0: none).
+    pub eta: f32,
+    /// DAC's gradient penalty λ (0: none; see
+    /// [`DiscriminatorUpdate::add_gradient_penalty`]).
+    pub grad_penalty: f32,
+}
+
 /// What one update measured, before its step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UpdateStats {
@@ -49,6 +59,8 @@ pub struct UpdateStats {
     pub d_expert: f32,
     /// Mean `D` on the learner rows.
     pub d_learner: f32,
+    /// The gradient penalty added to `loss` (0 without one).
+    pub gp: f32,
 }
 
 /// Scratch and gradient of discriminator updates; the learner owns data and schedule.
@@ -60,6 +72,11 @@ pub struct UpdateStats {
 #[derive(Debug, Default, Clone)]
 pub struct DiscriminatorUpdate {
     cache: DiscriminatorCache,
+    /// The interpolated rows of the gradient penalty.
+    gp_cache: DiscriminatorCache,
+    gp_head: darl_nn::MlpCache,
+    gp_obs: Vec<f32>,
+    gp_act: Vec<f32>,
     vclub: Vclub,
     d_logits: Vec<f32>,
     d_z: Vec<f32>,
@@ -143,10 +160,61 @@ impl DiscriminatorUpdate {
             acc_learner: bce.acc_learner,
             d_expert: bce.d_expert,
             d_learner: bce.d_learner,
+            gp: 0.0,
         })
     }
 
-    /// One update: [`DiscriminatorUpdate::gradients`], then one optimizer step
+    /// Adds DAC's gradient penalty to the gradient of the last
+    /// [`DiscriminatorUpdate::gradients`] on the same `batch`, and returns its value:
+    /// WGAN-GP's `λ · E[(‖∇_x D(x̂)‖ − 1)²]` on the head's input (logit `D`), at
+    /// `x̂ = ε x_E + (1 − ε) x_π`, `ε ~ U(0, 1)` per pair, the i-th expert row of the
+    /// batch paired with its i-th learner row (as many pairs as the smaller class
+    /// has rows). The paper's GAIL-DAC has none (it describes GAIL-B with absorbing
+    /// states); DAC's code uses λ = 10. Only for discriminators without encoders.
+    pub fn add_gradient_penalty(
+        &mut self,
+        disc: &Discriminator,
+        batch: &DiscriminatorBatch<'_>,
+        lambda: f32,
+        rng: &mut impl Rng,
+    ) -> Result<f32, RewardError> {
+        if !(lambda >= 0.0 && lambda.is_finite()) || disc.has_encoders() {
+            return Err(RewardError::Config(format!(
+                "a gradient penalty needs λ ≥ 0 (got {lambda}) and a discriminator without encoders"
+            )));
+        }
+        if self.grads.len() != disc.n_params() {
+            return Err(RewardError::Config(
+                "add_gradient_penalty comes after gradients() on the same discriminator".into(),
+            ));
+        }
+        let (od, ad) = (disc.obs_dim(), disc.act_dim());
+        let rows = |expert: bool| (0..batch.len()).filter(move |&i| batch.is_expert[i] == expert);
+        self.gp_obs.clear();
+        self.gp_act.clear();
+        let mut n = 0;
+        for (e, l) in rows(true).zip(rows(false)) {
+            let eps: f32 = rng.random_range(0.0..1.0);
+            let mix = |x: &[f32], i: usize, j: usize, d: usize, out: &mut Vec<f32>| {
+                let (xe, xl) = (&x[i * d..(i + 1) * d], &x[j * d..(j + 1) * d]);
+                out.extend(xe.iter().zip(xl).map(|(a, b)| eps * a + (1.0 - eps) * b));
+            };
+            mix(batch.obs, e, l, od, &mut self.gp_obs);
+            mix(batch.act, e, l, ad, &mut self.gp_act);
+            n += 1;
+        }
+        if n == 0 || lambda == 0.0 {
+            return Ok(0.0);
+        }
+        let z = disc.encode(&self.gp_obs, &self.gp_act, n, &mut self.gp_cache)?;
+        let head = disc.head();
+        let (g_head, _) = self.grads.split_at_mut(head.n_params());
+        head.input_gradient_penalty(z, n, lambda, &mut self.gp_head, g_head)
+            .map_err(|e| RewardError::Config(e.to_string()))
+    }
+
+    /// One update: [`DiscriminatorUpdate::gradients`] (and, with a gradient penalty,
+    /// [`DiscriminatorUpdate::add_gradient_penalty`]), then one optimizer step
     /// (RMSProp in the paper) on `disc`. Returns the stats measured before the step.
     pub fn step(
         &mut self,
@@ -154,10 +222,14 @@ impl DiscriminatorUpdate {
         opt: &mut DiscriminatorOptimizer,
         q: Option<&TransitionNet>,
         batch: &DiscriminatorBatch<'_>,
-        eta: f32,
+        weights: LossWeights,
         rng: &mut impl Rng,
     ) -> Result<UpdateStats, RewardError> {
-        let stats = self.gradients(disc, q, batch, eta, rng)?;
+        let mut stats = self.gradients(disc, q, batch, weights.eta, rng)?;
+        if weights.grad_penalty > 0.0 {
+            stats.gp = self.add_gradient_penalty(disc, batch, weights.grad_penalty, rng)?;
+            stats.loss += stats.gp;
+        }
         opt.step(disc, &self.grads)?;
         Ok(stats)
     }
@@ -191,6 +263,54 @@ mod tests {
             head_hidden: vec![width, width],
             state_only: false,
         }
+    }
+
+    #[test]
+    fn gradient_penalty_adds_its_exact_gradient_to_the_plain_discriminators() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let (od, ad, b) = (3, 2, 8);
+        let mut d =
+            Discriminator::new(od, ad, &DiscriminatorConfig::plain(&[6, 5]), &mut rng).expect("ok");
+        let r = |n: usize, rng: &mut ChaCha8Rng| -> Vec<f32> {
+            (0..n).map(|_| rng.sample(StandardNormal)).collect()
+        };
+        let (obs, act) = (r(b * od, &mut rng), r(b * ad, &mut rng));
+        let is_expert = [true, false, true, true, false, false, true, false];
+        let batch = DiscriminatorBatch {
+            obs: &obs,
+            act: &act,
+            next_obs: None,
+            is_expert: &is_expert,
+        };
+        let lambda = 10.0;
+        let mut up = DiscriminatorUpdate::new();
+        // The same seed draws the same ε on every evaluation.
+        let loss = |d: &Discriminator, up: &mut DiscriminatorUpdate| {
+            let s = up
+                .gradients(d, None, &batch, 0.0, &mut ChaCha8Rng::seed_from_u64(5))
+                .expect("valid");
+            let gp = up
+                .add_gradient_penalty(d, &batch, lambda, &mut ChaCha8Rng::seed_from_u64(9))
+                .expect("plain discriminator");
+            assert!(gp > 0.0, "{gp}");
+            (s.loss + gp) as f64
+        };
+        loss(&d, &mut up);
+        let grads = up.grads().to_vec();
+        let mut flat = d.params_flat();
+        assert_gradient("bce + gp", &mut flat, &grads, 1e-3, 5e-3, |p| {
+            d.set_params_flat(p).expect("len");
+            loss(&d, &mut up)
+        });
+        // DARL's discriminator (encoders) is refused.
+        let darl = Discriminator::new(od, ad, &small_config(3, 2, 6), &mut rng).expect("ok");
+        let mut up = DiscriminatorUpdate::new();
+        up.gradients(&darl, None, &batch, 0.0, &mut rng)
+            .expect("valid");
+        assert!(
+            up.add_gradient_penalty(&darl, &batch, lambda, &mut rng)
+                .is_err()
+        );
     }
 
     #[test]
@@ -324,8 +444,18 @@ mod tests {
                 is_expert: &is_expert,
             };
             last = Some(
-                up.step(&mut d, &mut opt, Some(&q), &batch, eta, &mut rng)
-                    .expect("ok"),
+                up.step(
+                    &mut d,
+                    &mut opt,
+                    Some(&q),
+                    &batch,
+                    LossWeights {
+                        eta,
+                        grad_penalty: 0.0,
+                    },
+                    &mut rng,
+                )
+                .expect("ok"),
             );
         }
         let last = last.expect("trained");
