@@ -13,7 +13,7 @@ use std::collections::{HashMap, VecDeque};
 /// only after it (the ring overwrites oldest first and the holder is newer). The
 /// rest (the last step of each env in a batch, episode ends) keep their own copy.
 /// Every `s'` read back is bit for bit the one pushed, and the buffer takes about
-/// half the memory of three full arrays (the Humanoid's 5M rows: 7.7 GB, not 15).
+/// half the memory of three full arrays (by layout, the Humanoid's 5M rows: 7.9 GB, not 15.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Memory {
     obs_dim: usize,
