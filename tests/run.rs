@@ -212,6 +212,45 @@ fn a_resumed_reward_learning_run_matches_an_uninterrupted_one() {
     );
 }
 
+/// A fresh run in a folder with an older run's checkpoints starts by deleting them:
+/// they must not outrank its own files or be resumed as its own.
+#[test]
+fn a_fresh_run_clears_an_older_runs_checkpoints() {
+    let tmp = TempDir::new("e2e-fresh-clears");
+    let dir = tmp.path().to_path_buf();
+    let out = dir.join("run");
+    let stale = out.join("checkpoints");
+    std::fs::create_dir_all(&stale).expect("dir");
+    for f in [
+        "learner-000999.ckpt",
+        "actor-0-000999.ckpt",
+        "actor-1-000999.ckpt",
+    ] {
+        std::fs::write(stale.join(f), b"an older run's").expect("stale file");
+    }
+    let summary = finish(start(
+        &topology_with(&dir, 4, 0, "checkpoint_every = 2\n"),
+        &out,
+    ));
+    assert_eq!(summary["rounds"], 4);
+    let mut names: Vec<String> = std::fs::read_dir(&stale)
+        .expect("checkpoints")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "actor-0-000002.ckpt",
+            "actor-0-000004.ckpt",
+            "actor-1-000002.ckpt",
+            "actor-1-000004.ckpt",
+            "learner-000002.ckpt",
+            "learner-000004.ckpt"
+        ]
+    );
+}
+
 #[test]
 fn a_killed_learner_ends_the_run_naming_its_last_checkpoint() {
     let tmp = TempDir::new("e2e-learner-kill");

@@ -237,6 +237,16 @@ fn start(topo: &Topology, out: &Path, opts: RunOptions, host: Option<&str>) -> R
         );
         Some(r)
     } else {
+        // A fresh run owns the folder: an older run's checkpoints (another topology,
+        // say) must neither outrank this run's files when they are pruned nor be
+        // taken for this run's when it is resumed.
+        let dir = darl_learner::checkpoint::dir(out);
+        match std::fs::remove_dir_all(&dir) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(e).with_context(|| format!("deleting {}", dir.display()));
+            }
+            _ => {}
+        }
         None
     };
     record_part(out, resume_round)?;
