@@ -135,29 +135,42 @@ fn learner_and_two_actors_improve_the_true_return() {
     );
 }
 
-#[test]
-fn a_resumed_run_matches_an_uninterrupted_one() {
-    let tmp = TempDir::new("e2e-resume");
-    let dir = tmp.path().to_path_buf();
-    let every = "checkpoint_every = 2\n";
-    let whole = finish(start(&topology_with(&dir, 6, 3, every), &dir.join("whole")));
-    assert_eq!(whole["rounds"], 6);
-    // The same run stopped after round 4, then continued to 6 from its checkpoint.
+/// The run of `topology_with(dir, rounds, seed, extra)` made twice: whole, in
+/// `dir/whole`, and in `dir/part` stopped after round `stop` and resumed from its
+/// checkpoint there. Checks that the resume started at `stop`, passed its audit and
+/// logged the same rounds as the whole run; returns the two run folders.
+fn whole_and_resumed(
+    dir: &Path,
+    rounds: u32,
+    stop: u32,
+    seed: u64,
+    extra: &str,
+) -> (PathBuf, PathBuf) {
+    let whole = dir.join("whole");
+    let w = finish(start(&topology_with(dir, rounds, seed, extra), &whole));
+    assert_eq!(w["rounds"], rounds, "{w}");
     let part = dir.join("part");
-    finish(start(&topology_with(&dir, 4, 3, every), &part));
+    finish(start(&topology_with(dir, stop, seed, extra), &part));
     let resumed = finish(start_with(
-        &topology_with(&dir, 6, 3, every),
+        &topology_with(dir, rounds, seed, extra),
         &part,
         &["--resume"],
     ));
-    assert_eq!(resumed["resumed_from"], 4, "{resumed}");
-    assert_eq!(resumed["rounds"], 6);
+    assert_eq!(resumed["resumed_from"], stop, "{resumed}");
+    assert_eq!(resumed["rounds"], rounds);
     assert_eq!(resumed["audit"]["ok"], true, "{resumed}");
     assert_eq!(
-        common::fingerprint(&common::metrics(&dir.join("whole"))),
+        common::fingerprint(&common::metrics(&whole)),
         common::fingerprint(&common::metrics(&part)),
         "resumed rounds differ from the uninterrupted run"
     );
+    (whole, part)
+}
+
+#[test]
+fn a_resumed_run_matches_an_uninterrupted_one() {
+    let tmp = TempDir::new("e2e-resume");
+    whole_and_resumed(tmp.path(), 6, 4, 3, "checkpoint_every = 2\n");
 }
 
 /// Reward learning resumes exactly too: DARL (g_steps 5) stopped at round 6, in the
@@ -166,26 +179,12 @@ fn a_resumed_run_matches_an_uninterrupted_one() {
 #[test]
 fn a_resumed_reward_learning_run_matches_an_uninterrupted_one() {
     let tmp = TempDir::new("e2e-learn-resume");
-    let dir = tmp.path().to_path_buf();
     let demos = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/experts/hopper/demos.bin");
     let extra = format!(
         "checkpoint_every = 3\nalgo = \"darl\"\ndemos = \"{}\"\n",
         demos.display()
     );
-    let whole = finish(start(
-        &topology_with(&dir, 10, 5, &extra),
-        &dir.join("whole"),
-    ));
-    assert_eq!(whole["rounds"], 10, "{whole}");
-    let part = dir.join("part");
-    finish(start(&topology_with(&dir, 6, 5, &extra), &part));
-    let resumed = finish(start_with(
-        &topology_with(&dir, 10, 5, &extra),
-        &part,
-        &["--resume"],
-    ));
-    assert_eq!(resumed["resumed_from"], 6, "{resumed}");
-    assert_eq!(resumed["audit"]["ok"], true, "{resumed}");
+    let (whole, part) = whole_and_resumed(tmp.path(), 10, 6, 5, &extra);
     // The files name their own command line (bus prefix, --resume-round): compare
     // what they hold, not their bytes.
     let members = |run: &Path| {
@@ -193,7 +192,7 @@ fn a_resumed_reward_learning_run_matches_an_uninterrupted_one() {
             .expect("ensemble")
             .with_provenance(Vec::new())
     };
-    let (a, b) = (members(&dir.join("whole")), members(&part));
+    let (a, b) = (members(&whole), members(&part));
     assert_eq!(a.len(), 2, "one member per iteration");
     assert!(a == b, "the resumed run's members differ");
     let agent = |run: &Path| {
@@ -202,13 +201,8 @@ fn a_resumed_reward_learning_run_matches_an_uninterrupted_one() {
             .agent
     };
     assert!(
-        agent(&dir.join("whole")) == agent(&part),
+        agent(&whole) == agent(&part),
         "the resumed run's policy differs"
-    );
-    assert_eq!(
-        common::fingerprint(&common::metrics(&dir.join("whole"))),
-        common::fingerprint(&common::metrics(&part)),
-        "resumed rounds differ from the uninterrupted run"
     );
 }
 
