@@ -94,12 +94,25 @@ pub fn dir(run: &Path) -> PathBuf {
 
 /// Path of the learner's file for `round`.
 pub fn learner_path(dir: &Path, round: u32) -> PathBuf {
-    dir.join(format!("learner-{round:06}.ckpt"))
+    file(dir, LEARNER, round)
 }
 
 /// Path of actor `id`'s file for `round`.
 pub fn actor_path(dir: &Path, id: u32, round: u32) -> PathBuf {
-    dir.join(format!("actor-{id}-{round:06}.ckpt"))
+    file(dir, &actor_prefix(id), round)
+}
+
+/// The name prefix of the learner's files.
+const LEARNER: &str = "learner-";
+
+/// The name prefix of actor `id`'s files.
+fn actor_prefix(id: u32) -> String {
+    format!("actor-{id}-")
+}
+
+/// `<dir>/<prefix><round, 6 digits>.ckpt`, the one naming [`rounds_of`] parses back.
+fn file(dir: &Path, prefix: &str, round: u32) -> PathBuf {
+    dir.join(format!("{prefix}{round:06}.ckpt"))
 }
 
 fn ensure_dir(dir: &Path) -> Result<(), LearnerError> {
@@ -110,14 +123,6 @@ fn ensure_dir(dir: &Path) -> Result<(), LearnerError> {
 }
 
 impl LearnerCheckpoint {
-    /// Writes it into `dir`.
-    pub fn save(&self, dir: &Path) -> Result<PathBuf, LearnerError> {
-        ensure_dir(dir)?;
-        let p = learner_path(dir, self.round);
-        write_file(&p, FileKind::Checkpoint, self)?;
-        Ok(p)
-    }
-
     /// Reads round `round` from `dir`.
     pub fn load(dir: &Path, round: u32) -> Result<Self, LearnerError> {
         let p = learner_path(dir, round);
@@ -160,7 +165,7 @@ impl ActorCheckpoint {
 
 /// The rounds with a learner file in `dir`, ascending (none when `dir` is missing).
 pub fn learner_rounds(dir: &Path) -> Vec<u32> {
-    rounds_of(dir, "learner-")
+    rounds_of(dir, LEARNER)
 }
 
 /// The rounds of the files `<prefix><round>.ckpt` in `dir`, ascending.
@@ -190,29 +195,22 @@ pub const SAFE_KEEP: u32 = 2;
 
 /// Deletes the learner's files in `dir` but its newest `keep` (0: keeps all).
 pub fn prune_learner(dir: &Path, keep: u32) -> Result<(), LearnerError> {
-    prune(dir, "learner-", keep, &|r| learner_path(dir, r))
+    prune(dir, LEARNER, keep)
 }
 
 /// Deletes actor `id`'s files in `dir` but its newest `keep` (0: keeps all).
 pub fn prune_actor(dir: &Path, id: u32, keep: u32) -> Result<(), LearnerError> {
-    prune(dir, &format!("actor-{id}-"), keep, &|r| {
-        actor_path(dir, id, r)
-    })
+    prune(dir, &actor_prefix(id), keep)
 }
 
-fn prune(
-    dir: &Path,
-    prefix: &str,
-    keep: u32,
-    path: &dyn Fn(u32) -> PathBuf,
-) -> Result<(), LearnerError> {
+fn prune(dir: &Path, prefix: &str, keep: u32) -> Result<(), LearnerError> {
     if keep == 0 {
         return Ok(());
     }
     let rounds = rounds_of(dir, prefix);
     let old = rounds.len().saturating_sub(keep as usize);
     for r in &rounds[..old] {
-        let p = path(*r);
+        let p = file(dir, prefix, *r);
         std::fs::remove_file(&p).map_err(|e| LearnerError::Io { path: p, source: e })?;
     }
     Ok(())
@@ -249,10 +247,10 @@ mod tests {
         prune_actor(&dir, 0, SAFE_KEEP).expect("prune actor 0");
         prune_actor(&dir, 1, SAFE_KEEP).expect("prune actor 1");
         assert_eq!(learner_rounds(&dir), vec![20, 30]);
-        assert_eq!(rounds_of(&dir, "actor-0-"), vec![20, 30]);
-        assert_eq!(rounds_of(&dir, "actor-1-"), vec![10, 20]);
+        assert_eq!(rounds_of(&dir, &actor_prefix(0)), vec![20, 30]);
+        assert_eq!(rounds_of(&dir, &actor_prefix(1)), vec![10, 20]);
         // Actor 10's files are not actor 1's.
-        assert_eq!(rounds_of(&dir, "actor-10-"), vec![10, 20, 30]);
+        assert_eq!(rounds_of(&dir, &actor_prefix(10)), vec![10, 20, 30]);
         assert_eq!(latest_complete(&dir, 2), Some(20));
         let _ = std::fs::remove_dir_all(&dir);
     }
