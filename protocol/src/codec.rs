@@ -197,16 +197,11 @@ pub fn read_file<T: DeserializeOwned>(path: &Path, kind: FileKind) -> Result<T, 
     };
     let mut file = std::fs::File::open(path).map_err(io)?;
     let file_len = file.metadata().map_err(io)?.len();
+    // A file shorter than the header gets check_header's refusal of a short one.
     let mut head = [0u8; HEADER_LEN];
-    if file_len < HEADER_LEN as u64 {
-        return Err(CodecError::BadHeader {
-            path: path.into(),
-            expected: kind,
-            why: "shorter than the header".into(),
-        });
-    }
-    file.read_exact(&mut head).map_err(io)?;
-    let (len, crc) = check_header(path, kind, &head)?;
+    let head_len = file_len.min(HEADER_LEN as u64) as usize;
+    file.read_exact(&mut head[..head_len]).map_err(io)?;
+    let (len, crc) = check_header(path, kind, &head[..head_len])?;
     if file_len - HEADER_LEN as u64 != len {
         return Err(CodecError::Checksum { path: path.into() });
     }
