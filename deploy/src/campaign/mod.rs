@@ -79,6 +79,11 @@ pub struct Comparison {
     /// For `report = "scale"`: the comparison at the smaller `B` to set beside it.
     #[serde(default)]
     pub baseline: Option<String>,
+    /// For `report = "return-grid"`: the paper's figure whose claims it checks,
+    /// `fig3` (the default) or `humanoid` (the Humanoid figure and its consistency
+    /// table; its tasks must be `["humanoid"]`).
+    #[serde(default)]
+    pub figure: paper::Figure,
     /// `methods`, parsed (derived in [`Campaign::validate`]).
     #[serde(skip)]
     pub algos: Vec<Algo>,
@@ -177,6 +182,14 @@ impl Campaign {
                 ),
                 (_, Some(_)) => anyhow::bail!("{n}: baseline is for report = \"scale\" only"),
                 (_, None) => {}
+            }
+            match (c.report, c.figure) {
+                (_, paper::Figure::Fig3) => {}
+                (ReportKind::ReturnGrid, paper::Figure::Humanoid) => anyhow::ensure!(
+                    c.tasks.iter().all(|t| t.name() == "humanoid"),
+                    "{n}: figure = \"humanoid\" is the paper's Humanoid figure: tasks = [\"humanoid\"]"
+                ),
+                (_, f) => anyhow::bail!("{n}: figure = {f:?} is for report = \"return-grid\" only"),
             }
         }
         // Two comparisons with the same robot, setting and B would share one folder of
@@ -425,6 +438,27 @@ out = "res/scale"
             (
                 FILE.replace("baseline = \"table1\"\n", ""),
                 "needs baseline",
+            ),
+            (
+                FILE.replace(
+                    "out = \"res/table1\"",
+                    "out = \"res/table1\"\nfigure = \"humanoid\"",
+                ),
+                "is for report = \"return-grid\" only",
+            ),
+            (
+                FILE.replace(
+                    "report = \"rc-table\"",
+                    "report = \"return-grid\"\nfigure = \"humanoid\"",
+                ),
+                "tasks = [\"humanoid\"]",
+            ),
+            (
+                FILE.replace(
+                    "out = \"res/table1\"",
+                    "out = \"res/table1\"\nfigure = \"fig4\"",
+                ),
+                "unknown variant",
             ),
         ];
         for (text, want) in cases {

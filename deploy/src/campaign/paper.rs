@@ -69,14 +69,102 @@ pub fn table1_rc(task: &str, method: &str) -> Option<(f64, f64)> {
 /// least 92%").
 pub const TABLE1_DARL_MIN_RC: f64 = 0.92;
 
-/// Fig. 3's counts over its 16 tasks (Section 6.5): DARL has the highest return but
-/// for the oracle's in 15, in all 12 with a dynamics change, and is significantly
-/// above the transferred policy in 14.
-pub const FIG3_DARL_BEST: (usize, usize) = (15, 16);
-/// See [`FIG3_DARL_BEST`].
-pub const FIG3_DARL_BEST_UNDER_TRANSFER: (usize, usize) = (12, 12);
-/// See [`FIG3_DARL_BEST`].
-pub const FIG3_DARL_ABOVE_TRANSFERRED: (usize, usize) = (14, 16);
+/// Which of the paper's return figures a return grid stands beside.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Figure {
+    /// Fig. 3: the 16 tasks of Hopper, HalfCheetah, Walker2d and Ant.
+    #[default]
+    Fig3,
+    /// The Humanoid figure (`fig_hard_task_humanoid`) and its consistency table
+    /// (`tab_consistency_humanoid`): the four settings of Humanoid.
+    Humanoid,
+}
+
+/// One count of a figure's text, as `(holds, of)` with what it stands on (None
+/// where the text gives no count).
+pub type Count = (Option<(usize, usize)>, &'static str);
+
+/// What a figure's text claims, claim by claim (the order of the grid report's lines).
+#[derive(Debug, Clone, Copy)]
+pub struct FigureClaims {
+    /// DARL is the best learned reward.
+    pub best_learned: Count,
+    /// DARL has the highest return but for the oracle's (the transferred policy included).
+    pub best_all: Count,
+    /// The same, in the tasks with a dynamics change.
+    pub best_under_transfer: Count,
+    /// DARL is above the transferred policy.
+    pub above_transferred: Count,
+    /// DARL is above the transferred policy by more than two combined standard errors.
+    pub above_transferred_2se: Count,
+    /// DARL's RC is at least [`TABLE1_DARL_MIN_RC`] (the figure's consistency table).
+    pub darl_min_rc: Option<Count>,
+}
+
+const RIVALS: &str = "against more rivals than ours: f-IRL, MCE-IRL and IQ-Learn too";
+
+impl Figure {
+    /// The figure's claims (Section 6.5 for Fig. 3, Section 6.6 for Humanoid).
+    pub fn claims(self) -> FigureClaims {
+        match self {
+            // "DARL obtains the highest return (except for oracle) in 15 out of 16
+            // tasks ... the highest scores in all of the 12 tasks with dynamics
+            // transfer ... significantly superior to transferred_policy in 14/16".
+            Figure::Fig3 => FigureClaims {
+                best_learned: (
+                    Some((15, 16)),
+                    "stated for the next line's claim, against more rivals than ours: f-IRL, \
+                     MCE-IRL and IQ-Learn too",
+                ),
+                best_all: (Some((15, 16)), RIVALS),
+                best_under_transfer: (Some((12, 12)), RIVALS),
+                above_transferred: (None, "it counts the significant cases only: next line"),
+                above_transferred_2se: (
+                    Some((14, 16)),
+                    "by its significance test; two standard errors are our stand-in",
+                ),
+                darl_min_rc: None,
+            },
+            // "DARL achieves or exceeds the performance of existing AIL/IRL algorithms in
+            // all four scenarios ... where the dynamics are unchanged or only dof_damping
+            // is changed, DARL does not outperform the transferred_policy ... where both
+            // are changed, DARL surpasses transferred_policy but does not perform as well
+            // as f-IRL ... consistently high reward consistency (greater than 0.92)".
+            Figure::Humanoid => FigureClaims {
+                best_learned: (
+                    Some((4, 4)),
+                    "\"achieves or exceeds\": ties count there, and its rivals include f-IRL, \
+                     MCE-IRL and IQ-Learn",
+                ),
+                best_all: (
+                    Some((1, 4)),
+                    "the transferred policy leads in none and dof_damping, f-IRL in \
+                     gravity+dof_damping",
+                ),
+                best_under_transfer: (Some((1, 3)), "f-IRL leads in gravity+dof_damping"),
+                above_transferred: (
+                    Some((2, 4)),
+                    "not in none and dof_damping; the text implies gravity",
+                ),
+                above_transferred_2se: (None, "its figure marks significance, its text does not"),
+                darl_min_rc: Some((Some((4, 4)), "its Humanoid consistency table")),
+            },
+        }
+    }
+
+    /// The figure's consistency table: DARL's `(RC, standard error)` in `perturb`.
+    pub fn darl_rc(self, perturb: &str) -> Option<(f64, f64)> {
+        match (self, perturb) {
+            (Figure::Fig3, _) => None,
+            (Figure::Humanoid, "none") => Some((0.92, 0.01)),
+            (Figure::Humanoid, "dof_damping") => Some((0.93, 0.00)),
+            (Figure::Humanoid, "gravity") => Some((0.92, 0.01)),
+            (Figure::Humanoid, "gravity+dof_damping") => Some((0.92, 0.00)),
+            (Figure::Humanoid, _) => None,
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -89,5 +177,17 @@ mod tests {
         assert_eq!(table1_rc("walker2d", "airl-so"), Some((0.72, 0.06)));
         assert_eq!(table1_rc("hopper", "oracle"), None);
         assert_eq!(table1_rc("energylim-hopper", "darl"), None);
+    }
+
+    #[test]
+    fn the_humanoid_figure_has_its_own_counts_and_consistency_table() {
+        let h = Figure::Humanoid.claims();
+        assert_eq!(h.best_learned.0, Some((4, 4)));
+        assert_eq!(h.above_transferred.0, Some((2, 4)));
+        assert_eq!(h.darl_min_rc.map(|c| c.0), Some(Some((4, 4))));
+        assert_eq!(Figure::Fig3.claims().best_all.0, Some((15, 16)));
+        assert!(Figure::Fig3.claims().darl_min_rc.is_none());
+        assert_eq!(Figure::Humanoid.darl_rc("dof_damping"), Some((0.93, 0.00)));
+        assert_eq!(Figure::Fig3.darl_rc("gravity"), None);
     }
 }

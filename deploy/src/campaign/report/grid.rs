@@ -1,9 +1,9 @@
-//! The return grid (the paper's Fig. 3): per task, each method's final true return
-//! normalized over the methods shown (best 1, worst 0), as bars, and the counts of
-//! the paper's claims.
+//! The return grid (the paper's Fig. 3, or its Humanoid figure): per task, each
+//! method's final true return normalized over the methods shown (best 1, worst 0), as
+//! bars, each learned reward's RC, and the counts of the figure's claims.
 
 use super::{Cell, Claim, commits, footer, seeds_note, summary};
-use crate::campaign::paper;
+use crate::campaign::paper::{Count, Figure, FigureClaims, TABLE1_DARL_MIN_RC};
 use crate::campaign::{Campaign, Comparison};
 use crate::compare::{MethodSummary, ORACLE, TRANSFERRED};
 use crate::plot::{BarPanel, bar_grid};
@@ -23,6 +23,8 @@ pub struct ReturnGrid {
     pub samples_per_round: usize,
     /// Seeds asked for.
     pub seeds: u64,
+    /// The paper's figure it stands beside.
+    pub figure: Figure,
     /// Methods, in bar order (the learned rewards, the oracle, the transferred policy).
     pub methods: Vec<String>,
     /// One per robot and setting, robots in rows and settings in columns.
@@ -55,6 +57,8 @@ pub struct GridCell {
     pub method: String,
     /// Final true return over seeds.
     pub ret: Cell,
+    /// Reward consistency over seeds (None for the transferred policy).
+    pub rc: Option<Cell>,
     /// `ret` mapped so that the best method of the task is 1 and the worst 0.
     pub normalized: f64,
     /// Its standard error on the same scale.
@@ -93,6 +97,7 @@ pub(super) fn return_grid(
                             se: v.return_se,
                             seeds: v.seeds.len(),
                         },
+                        rc: Cell::rc(v),
                         normalized: if hi > lo {
                             (v.return_mean - lo) / span
                         } else {
@@ -104,12 +109,13 @@ pub(super) fn return_grid(
             });
         }
     }
-    let claims = grid_claims(&tasks, &methods, c.seeds);
+    let claims = grid_claims(&tasks, &methods, c.seeds, c.figure.claims());
     Ok(ReturnGrid {
         comparison: c.name.clone(),
         transfer_rounds: c.transfer_rounds,
         samples_per_round: campaign.scale.samples_per_round(),
         seeds: c.seeds,
+        figure: c.figure,
         methods,
         columns: c.perturbs.len(),
         tasks,
@@ -119,7 +125,12 @@ pub(super) fn return_grid(
     })
 }
 
-fn grid_claims(tasks: &[GridTask], methods: &[String], seeds: u64) -> Vec<Claim> {
+fn grid_claims(
+    tasks: &[GridTask],
+    methods: &[String],
+    seeds: u64,
+    paper: FigureClaims,
+) -> Vec<Claim> {
     let get = |t: &GridTask, m: &str| t.methods.iter().find(|c| c.method == m).cloned();
     // (holds, of, detail) per claim.
     let mut best_learned = (0, 0, Vec::new());
@@ -127,6 +138,7 @@ fn grid_claims(tasks: &[GridTask], methods: &[String], seeds: u64) -> Vec<Claim>
     let mut best_transfer = (0, 0, Vec::new());
     let mut above_tp = (0, 0, Vec::new());
     let mut above_tp_2se = (0, 0, Vec::new());
+    let mut darl_rc = (0, 0, Vec::new());
     let mut incomplete = Vec::new();
     for t in tasks {
         let name = format!("{} {}", t.task, t.perturb);
@@ -159,6 +171,14 @@ fn grid_claims(tasks: &[GridTask], methods: &[String], seeds: u64) -> Vec<Claim>
                 }
             }
         };
+        if let Some(rc) = &d.rc {
+            darl_rc.1 += 1;
+            if rc.mean >= TABLE1_DARL_MIN_RC {
+                darl_rc.0 += 1;
+            } else {
+                darl_rc.2.push(format!("{name}: {:.2}", rc.mean));
+            }
+        }
         tally(&mut best_learned, rivals(false));
         tally(&mut best_all, rivals(true));
         if t.perturb != "none" {
@@ -182,11 +202,7 @@ fn grid_claims(tasks: &[GridTask], methods: &[String], seeds: u64) -> Vec<Claim>
             }
         }
     }
-    let rivals_note = "against more rivals than ours: f-IRL, MCE-IRL and IQ-Learn too";
-    let claim = |claim: &str,
-                 paper: Option<(usize, usize)>,
-                 note: &str,
-                 acc: (usize, usize, Vec<String>)| Claim {
+    let claim = |claim: &str, (paper, note): Count, acc: (usize, usize, Vec<String>)| Claim {
         claim: claim.into(),
         paper,
         paper_note: note.into(),
@@ -198,42 +214,98 @@ fn grid_claims(tasks: &[GridTask], methods: &[String], seeds: u64) -> Vec<Claim>
         },
         incomplete: incomplete.clone(),
     };
-    vec![
+    let mut claims = vec![
         claim(
             "DARL is the best learned reward (final true return)",
-            Some(paper::FIG3_DARL_BEST),
-            "stated for the next line's claim, against more rivals than ours: f-IRL, MCE-IRL \
-             and IQ-Learn too",
+            paper.best_learned,
             best_learned,
         ),
         claim(
             "DARL has the highest return but for the oracle's (the transferred policy included)",
-            Some(paper::FIG3_DARL_BEST),
-            rivals_note,
+            paper.best_all,
             best_all,
         ),
         claim(
             "the same, in the tasks with a dynamics change",
-            Some(paper::FIG3_DARL_BEST_UNDER_TRANSFER),
-            rivals_note,
+            paper.best_under_transfer,
             best_transfer,
         ),
         claim(
             "DARL is above the transferred policy",
-            None,
-            "it counts the significant cases only: next line",
+            paper.above_transferred,
             above_tp,
         ),
         claim(
             "DARL is above the transferred policy by more than two combined standard errors",
-            Some(paper::FIG3_DARL_ABOVE_TRANSFERRED),
-            "by its significance test; two standard errors are our stand-in",
+            paper.above_transferred_2se,
             above_tp_2se,
         ),
-    ]
+    ];
+    if let Some(count) = paper.darl_min_rc {
+        claims.push(claim(
+            &format!("DARL's RC is at least {TABLE1_DARL_MIN_RC}"),
+            count,
+            darl_rc,
+        ));
+    }
+    claims
 }
 
 impl ReturnGrid {
+    /// The learned rewards' RC per task, and the figure's consistency table beside
+    /// DARL's where it has one.
+    fn rc_markdown(&self) -> String {
+        let learned: Vec<&String> = self
+            .methods
+            .iter()
+            .filter(|m| m.as_str() != ORACLE && m.as_str() != TRANSFERRED)
+            .collect();
+        let mut t = format!(
+            "\nReward consistency RC (Eq. 12) of the same runs, ± standard error over seeds{}:\n\n\
+             | task | {} |\n|---|{}\n",
+            if self.figure.darl_rc("none").is_some() {
+                "; the paper's DARL value (its consistency table) in brackets"
+            } else {
+                ""
+            },
+            learned
+                .iter()
+                .map(|m| m.as_str())
+                .collect::<Vec<_>>()
+                .join(" | "),
+            "---|".repeat(learned.len())
+        );
+        for g in &self.tasks {
+            let cells: Vec<String> = learned
+                .iter()
+                .map(|m| {
+                    let Some(rc) = g
+                        .methods
+                        .iter()
+                        .find(|c| &c.method == *m)
+                        .and_then(|c| c.rc.as_ref())
+                    else {
+                        return "–".into();
+                    };
+                    let mut s = rc.text(2);
+                    if rc.seeds as u64 != self.seeds {
+                        s += &seeds_note(rc.seeds);
+                    }
+                    match self
+                        .figure
+                        .darl_rc(&g.perturb)
+                        .filter(|_| m.as_str() == "darl")
+                    {
+                        Some((v, se)) => format!("{s} [{v:.2} ± {se:.2}]"),
+                        None => s,
+                    }
+                })
+                .collect();
+            t += &format!("| {} {} | {} |\n", g.task, g.perturb, cells.join(" | "));
+        }
+        t
+    }
+
     pub(super) fn draw(&self, path: &Path) -> Result<()> {
         let labels: Vec<&str> = self.methods.iter().map(String::as_str).collect();
         let panels: Vec<BarPanel> = self
@@ -280,8 +352,15 @@ impl ReturnGrid {
     }
 
     pub(super) fn markdown(&self) -> String {
+        let title = match self.figure {
+            Figure::Fig3 => "Final return in the transfer tasks (the paper's Fig. 3)",
+            Figure::Humanoid => {
+                "Final return and reward consistency in Humanoid (the paper's Humanoid \
+                 figure and its consistency table)"
+            }
+        };
         let mut t = format!(
-            "# Final return in the transfer tasks (the paper's Fig. 3)\n\n\
+            "# {title}\n\n\
              Comparison `{}`: the fresh policy's final deterministic true return in the 20 \
              perturbed envs after B = {} PPO rounds of {} samples, mean ± standard error over \
              seeds; in brackets, normalized over the methods shown (best 1, worst 0, as the \
@@ -314,6 +393,7 @@ impl ReturnGrid {
                 .collect();
             t += &format!("| {} {} | {} |\n", g.task, g.perturb, cells.join(" | "));
         }
+        t += &self.rc_markdown();
         t += "\nThe paper's counts, on our tasks:\n\n";
         for c in &self.claims {
             t += &c.line();
@@ -334,6 +414,12 @@ mod tests {
                 se: Some(se),
                 seeds: 3,
             },
+            rc: Some(Cell {
+                mean: 0.95,
+                se: Some(0.01),
+                seeds: 3,
+            })
+            .filter(|_| method != TRANSFERRED),
             normalized: 0.0,
             normalized_se: None,
         }
@@ -362,7 +448,8 @@ mod tests {
         let methods: Vec<String> = ["darl", "gail", ORACLE, TRANSFERRED]
             .map(String::from)
             .to_vec();
-        let c = grid_claims(&tasks, &methods, 3);
+        let c = grid_claims(&tasks, &methods, 3, Figure::Fig3.claims());
+        assert_eq!(c.len(), 5, "Fig. 3 has no RC claim");
         // The task without gail is not counted, and says so.
         assert!(
             c.iter()
@@ -380,6 +467,69 @@ mod tests {
             c[1].detail.contains("hopper none: transferred_policy 1100"),
             "{}",
             c[1].detail
+        );
+    }
+
+    #[test]
+    fn the_humanoid_grid_checks_its_own_figure_and_the_consistency_table() {
+        let task = |perturb: &str, darl_rc: f64| {
+            let mut darl = cell("darl", 3000.0, 10.0);
+            darl.rc = Some(Cell {
+                mean: darl_rc,
+                se: Some(0.01),
+                seeds: 3,
+            });
+            GridTask {
+                task: "humanoid".into(),
+                perturb: perturb.into(),
+                methods: vec![
+                    darl,
+                    cell("gail", 1000.0, 10.0),
+                    cell(ORACLE, 5000.0, 10.0),
+                    cell(TRANSFERRED, 4000.0, 10.0),
+                ],
+            }
+        };
+        let tasks = vec![task("none", 0.95), task("gravity", 0.80)];
+        let methods: Vec<String> = ["darl", "gail", ORACLE, TRANSFERRED]
+            .map(String::from)
+            .to_vec();
+        let claims = grid_claims(&tasks, &methods, 3, Figure::Humanoid.claims());
+        let rc = claims.last().expect("an RC claim");
+        assert_eq!((rc.paper, rc.ours), (Some((4, 4)), (1, 2)), "{rc:?}");
+        assert!(
+            rc.detail.contains("humanoid gravity: 0.80"),
+            "{}",
+            rc.detail
+        );
+        assert_eq!(claims[0].paper, Some((4, 4)));
+        assert_eq!(claims[3].paper, Some((2, 4)));
+        let grid = ReturnGrid {
+            comparison: "humanoid".into(),
+            transfer_rounds: 100,
+            samples_per_round: 10_000,
+            seeds: 3,
+            figure: Figure::Humanoid,
+            methods,
+            tasks,
+            columns: 4,
+            claims,
+            commits: vec![],
+            command: "cmd".into(),
+        };
+        let md = grid.markdown();
+        assert!(md.contains("the paper's Humanoid figure"), "{md}");
+        assert!(
+            md.contains("| humanoid none | 0.95 ± 0.01 [0.92 ± 0.01] | 0.95 ± 0.01 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| humanoid gravity | 0.80 ± 0.01 [0.92 ± 0.01] |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("DARL's RC is at least 0.92: the paper 4 of 4"),
+            "{md}"
         );
     }
 }
