@@ -25,7 +25,10 @@ error over seeds, the paper's MuJoCo value in brackets:
 
 {table}
 
-The learning runs' own final policies (true return in the original robot):
+The learning runs' own final policies (true return in the original robot; in
+parentheses as a fraction of our expert's, in brackets the paper's learned policy
+as a fraction of its expert's, from its table of the AIL policies, which has no
+GAIL-E):
 
 {learning}
 

@@ -64,6 +64,77 @@ pub fn table1_rc(task: &str, method: &str) -> Option<(f64, f64)> {
     METHODS.iter().position(|m| *m == method).map(|i| row[i])
 }
 
+/// The table "Return ± standard error of the learned policy via AIL in original
+/// environments" (MuJoCo v2, six seeds): the reward-learning run's own policy,
+/// `(return, standard error)` of `method` on `task`, and the paper's expert. GAIL-E
+/// is not in it.
+pub fn learner_return(task: &str, method: &str) -> Option<(f64, f64)> {
+    const METHODS: [&str; 7] = [
+        "darl", "gail-dac", "vail", "gail-b", "gail", "airl-so", "airl-sa",
+    ];
+    let row: [(f64, f64); 7] = match task {
+        "ant" => [
+            (3202.0, 16.0),
+            (2462.0, 230.0),
+            (3132.0, 133.0),
+            (2379.0, 200.0),
+            (3030.0, 44.0),
+            (2809.0, 20.0),
+            (3046.0, 54.0),
+        ],
+        "halfcheetah" => [
+            (4163.0, 203.0),
+            (3656.0, 542.0),
+            (4745.0, 188.0),
+            (4216.0, 341.0),
+            (4496.0, 116.0),
+            (3472.0, 300.0),
+            (4048.0, 81.0),
+        ],
+        "hopper" => [
+            (3057.0, 65.0),
+            (2882.0, 152.0),
+            (3109.0, 21.0),
+            (2767.0, 324.0),
+            (3052.0, 210.0),
+            (2186.0, 311.0),
+            (2602.0, 426.0),
+        ],
+        "walker2d" => [
+            (2566.0, 327.0),
+            (3151.0, 445.0),
+            (3948.0, 98.0),
+            (4133.0, 97.0),
+            (3365.0, 446.0),
+            (3010.0, 325.0),
+            (3200.0, 54.0),
+        ],
+        "humanoid" => [
+            (5620.0, 906.0),
+            (5907.0, 194.0),
+            (5770.0, 426.0),
+            (6009.0, 220.0),
+            (6203.0, 121.0),
+            (381.0, 34.0),
+            (374.0, 45.0),
+        ],
+        _ => return None,
+    };
+    METHODS.iter().position(|m| *m == method).map(|i| row[i])
+}
+
+/// The paper's expert return on `task` (the same table's last column).
+pub fn expert_return(task: &str) -> Option<f64> {
+    Some(match task {
+        "ant" => 2958.0,
+        "halfcheetah" => 3930.0,
+        "hopper" => 3316.0,
+        "walker2d" => 3272.0,
+        "humanoid" => 6624.0,
+        _ => return None,
+    })
+}
+
 /// Table 1's claim: DARL's RC is at least this on every robot (Section 6.4: "In
 /// all environments, DARL can guide the agent correctly with a probability of at
 /// least 92%").
@@ -177,6 +248,10 @@ mod tests {
         assert_eq!(table1_rc("walker2d", "airl-so"), Some((0.72, 0.06)));
         assert_eq!(table1_rc("hopper", "oracle"), None);
         assert_eq!(table1_rc("energylim-hopper", "darl"), None);
+        assert_eq!(learner_return("hopper", "gail"), Some((3052.0, 210.0)));
+        assert_eq!(learner_return("walker2d", "darl"), Some((2566.0, 327.0)));
+        assert_eq!(learner_return("hopper", "gail-e"), None);
+        assert_eq!(expert_return("humanoid"), Some(6624.0));
     }
 
     #[test]

@@ -297,7 +297,10 @@ impl RcTable {
         t += &format!(
             "\nThe reward-learning runs behind the rewards: their own final policy's \
              deterministic true return in the original robot (5 episodes), mean ± standard \
-             error over the seeds learned so far{}.\n\n| robot | expert | {} |\n|---|---|{}\n",
+             error over the seeds learned so far; in parentheses as a fraction of our \
+             expert's, in brackets the paper's learned policy as a fraction of its expert's \
+             (its table of the AIL policies in the original MuJoCo v2 robots, which has no \
+             GAIL-E){}.\n\n| robot | expert | {} |\n|---|---|{}\n",
             if ["gail", "gail-e"]
                 .iter()
                 .all(|m| self.methods.iter().any(|x| x == m))
@@ -314,12 +317,25 @@ impl RcTable {
             let cells: Vec<String> = l
                 .eval_return
                 .iter()
-                .map(|c| match c {
-                    Some(c) if c.seeds as u64 != self.seeds => {
-                        format!("{}{}", c.text(0), seeds_note(c.seeds))
+                .zip(&self.methods)
+                .map(|(c, m)| {
+                    let Some(c) = c else {
+                        return "–".into();
+                    };
+                    let mut s = c.text(0);
+                    if let Some(e) = l.expert_return.filter(|e| *e > 0.0) {
+                        s += &format!(" ({:.2})", c.mean / e);
                     }
-                    Some(c) => c.text(0),
-                    None => "–".into(),
+                    if let (Some((r, _)), Some(e)) = (
+                        paper::learner_return(&l.task, m),
+                        paper::expert_return(&l.task),
+                    ) {
+                        s += &format!(" [{:.2}]", r / e);
+                    }
+                    if c.seeds as u64 != self.seeds {
+                        s += &seeds_note(c.seeds);
+                    }
+                    s
                 })
                 .collect();
             t += &format!(
@@ -383,6 +399,41 @@ mod tests {
             c[1].detail.contains("hopper no (vail 0.96"),
             "{}",
             c[1].detail
+        );
+    }
+
+    #[test]
+    fn learner_returns_stand_beside_the_experts_ours_and_the_papers() {
+        let cell = |mean: f64| {
+            Some(Cell {
+                mean,
+                se: Some(100.0),
+                seeds: 3,
+            })
+        };
+        let t = RcTable {
+            comparison: "table1".into(),
+            perturbs: vec!["gravity".into()],
+            transfer_rounds: 200,
+            samples_per_round: 10_000,
+            seeds: 3,
+            methods: vec!["darl".into(), "gail-e".into()],
+            rows: vec![],
+            claims: vec![],
+            learning: vec![LearnRow {
+                task: "hopper".into(),
+                expert_return: Some(3247.0),
+                eval_return: vec![cell(1956.0), cell(689.0)],
+            }],
+            commits: vec![],
+            command: "cmd".into(),
+        };
+        // DARL: 1956 / 3247 = 0.60 here, 3057 / 3316 = 0.92 in the paper; GAIL-E is
+        // not in the paper's table.
+        let md = t.markdown();
+        assert!(
+            md.contains("| hopper | 3247 | 1956 ± 100 (0.60) [0.92] | 689 ± 100 (0.21) |"),
+            "{md}"
         );
     }
 }
