@@ -323,14 +323,16 @@ impl RcTable {
                         return "–".into();
                     };
                     let mut s = c.text(0);
+                    // Rounded first, so that −0.001 prints as 0.00 (+ 0.0 turns −0 into 0).
+                    let frac = |x: f64| (x * 100.0).round() / 100.0 + 0.0;
                     if let Some(e) = l.expert_return.filter(|e| *e > 0.0) {
-                        s += &format!(" ({:.2})", c.mean / e);
+                        s += &format!(" ({:.2})", frac(c.mean / e));
                     }
                     if let (Some((r, _)), Some(e)) = (
                         paper::learner_return(&l.task, m),
                         paper::expert_return(&l.task),
                     ) {
-                        s += &format!(" [{:.2}]", r / e);
+                        s += &format!(" [{:.2}]", frac(r / e));
                     }
                     if c.seeds as u64 != self.seeds {
                         s += &seeds_note(c.seeds);
@@ -423,16 +425,16 @@ mod tests {
             learning: vec![LearnRow {
                 task: "hopper".into(),
                 expert_return: Some(3247.0),
-                eval_return: vec![cell(1956.0), cell(689.0)],
+                eval_return: vec![cell(1956.0), cell(-5.0)],
             }],
             commits: vec![],
             command: "cmd".into(),
         };
         // DARL: 1956 / 3247 = 0.60 here, 3057 / 3316 = 0.92 in the paper; GAIL-E is
-        // not in the paper's table.
+        // not in the paper's table, and −5 / 3247 prints without a sign.
         let md = t.markdown();
         assert!(
-            md.contains("| hopper | 3247 | 1956 ± 100 (0.60) [0.92] | 689 ± 100 (0.21) |"),
+            md.contains("| hopper | 3247 | 1956 ± 100 (0.60) [0.92] | -5 ± 100 (0.00) |"),
             "{md}"
         );
     }
