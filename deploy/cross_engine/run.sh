@@ -6,7 +6,8 @@
 #   train   SB3 PPO on Hopper-v4 and HalfCheetah-v4 for $STEPS env steps (default 1M)
 #           on the DARL, GAIL-E and GAIL rewards of our paper-protocol comparisons
 #           (the reward each results/transfer/<task>-gravity seed used) and on the true
-#           reward, seeds 0..$SEEDS-1; a run whose JSON exists is skipped (resumes);
+#           reward, seeds 0..$SEEDS-1; a run whose JSON exists is skipped, one with a
+#           checkpoint goes on from it (test_resume.py first checks that this is exact);
 #   report  summary.md/json and learning_curves.png from the runs there are.
 # Usage: deploy/cross_engine/run.sh [path/to/darl] [layout|train|report|all]
 set -euo pipefail
@@ -27,6 +28,9 @@ fi
 "$VENV/bin/pip" install -q --disable-pip-version-check --force-reinstall --no-deps reward-server/python
 case $WHAT in layout|all) "$py" deploy/cross_engine/layout_check.py --darl "$DARL" --out $OUT ;; esac
 case $WHAT in train|all)
+  # A run cut off (a session's end) goes on from its checkpoint: check first, on a
+  # short oracle run, that going on gives exactly what an uninterrupted run gives.
+  "$py" deploy/cross_engine/test_resume.py
   mkdir -p $OUT/runs
   for seed in $(seq 0 $((SEEDS - 1))); do
     for task in hopper halfcheetah; do

@@ -14,14 +14,25 @@ finished-episode steps (a window closes only at the end of a rollout), the fract
 of consecutive windows where both returns move the same way; the
 final deterministic true return over 10 episodes. Writes <out>.json.
 
+Resumable: every --checkpoint-every env steps (at the start of a rollout, after PPO's
+update) the whole training state goes to <out>.ckpt: the policy and optimizer, SB3's
+counters and last observations, the torch, numpy and Python RNGs, VecNormalize's
+statistics, the reward wrapper's running return statistics and episode tallies, and
+each MuJoCo env's full MjData, time limit and RNG. A run that finds <out>.ckpt goes
+on from it and ends exactly as an uninterrupted run (test_resume.py checks it); the
+checkpoint is deleted when the run's JSON is written.
+
 Usage: python train.py --task hopper --reward runs/compare/hopper-learn/darl-i100-s0/reward.ensemble
          --seed 0 --steps 1000000 --darl target/release/darl --out results/cross-engine/runs/hopper-darl-s0
 """
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
+import pickle
+import random
 import signal
 import subprocess
 import sys
@@ -92,6 +103,92 @@ class Progress(BaseCallback):
         return True
 
 
+class Checkpoints(BaseCallback):
+    """At the start of each rollout past the next multiple of `every` env steps, the
+    training state into `path` (written beside it, then renamed); with `stop_at`, the
+    process then exits with status 75 once `stop_at` steps are reached, as a session's
+    end would stop it (for test_resume.py)."""
+
+    def __init__(self, path: str, every: int, state, stop_at: int | None = None):
+        super().__init__()
+        self.path, self.every, self.state, self.stop_at = path, every, state, stop_at
+        self.next = None
+
+    def _on_training_start(self) -> None:
+        self.next = (self.num_timesteps // self.every + 1) * self.every
+
+    def _on_rollout_start(self) -> None:
+        if self.num_timesteps < self.next:
+            return
+        self.next = (self.num_timesteps // self.every + 1) * self.every
+        tmp = self.path + ".tmp"
+        with open(tmp, "wb") as f:
+            pickle.dump(self.state(), f)
+        os.replace(tmp, self.path)
+        if self.stop_at is not None and self.num_timesteps >= self.stop_at:
+            raise SystemExit(75)
+
+    def _on_step(self) -> bool:
+        return True
+
+
+SERVED_STATE = ("_obs", "_actions", "_pairs", "queries", "episodes", "rounds", "_ret", "_ret_count",
+                "_ret_mean", "_ret_var", "steps", "_true_sum", "_hat_sum", "_len")
+
+
+def training_state(model, dummy, norm, served, seconds: float) -> dict:
+    """Everything a resumed run needs to go on exactly (see the module's docstring)."""
+    buf = io.BytesIO()
+    torch.save({"policy": model.policy.state_dict(), "optimizer": model.policy.optimizer.state_dict()}, buf)
+    envs = []
+    for e in dummy.envs:
+        envs.append({"data": pickle.dumps(e.unwrapped.data), "elapsed": e._elapsed_steps,
+                     "rng": e.unwrapped.np_random.bit_generator.state})
+    return {
+        "torch_nets": buf.getvalue(),
+        "num_timesteps": model.num_timesteps, "n_updates": model._n_updates, "episode_num": model._episode_num,
+        "last_obs": model._last_obs, "last_episode_starts": model._last_episode_starts,
+        "last_original_obs": model._last_original_obs,
+        "rng": {"torch": torch.get_rng_state(), "numpy": np.random.get_state(), "python": random.getstate()},
+        "norm": {k: getattr(norm, k) for k in ("obs_rms", "ret_rms", "returns", "old_obs", "old_reward")},
+        # darl_reward.sb3.DarlRewardRollout's mutable state (test_resume.py fails if one is missed).
+        "served": {k: getattr(served, k) for k in SERVED_STATE},
+        "dummy": {k: getattr(dummy, k) for k in ("buf_obs", "buf_dones", "buf_rews", "buf_infos", "reset_infos")},
+        "envs": envs,
+        "seconds": seconds,
+    }
+
+
+def restore(state: dict, model, dummy, norm, served) -> None:
+    """Puts `state` (from training_state) into a freshly built run."""
+    import mujoco
+
+    nets = torch.load(io.BytesIO(state["torch_nets"]), weights_only=False)
+    model.policy.load_state_dict(nets["policy"])
+    model.policy.optimizer.load_state_dict(nets["optimizer"])
+    model.num_timesteps, model._n_updates = state["num_timesteps"], state["n_updates"]
+    model._episode_num = state["episode_num"]
+    model._last_obs, model._last_episode_starts = state["last_obs"], state["last_episode_starts"]
+    model._last_original_obs = state["last_original_obs"]
+    # Reset once, so that every wrapper of every env is past its first reset, then
+    # overwrite what the reset changed.
+    dummy.reset()
+    for e, s in zip(dummy.envs, state["envs"]):
+        src = pickle.loads(s["data"])
+        mujoco.mj_copyData(e.unwrapped.data, e.unwrapped.model, src)
+        e._elapsed_steps = s["elapsed"]
+        e.unwrapped.np_random.bit_generator.state = s["rng"]
+    for k, v in state["dummy"].items():
+        setattr(dummy, k, v)
+    for k, v in state["norm"].items():
+        setattr(norm, k, v)
+    for k, v in state["served"].items():
+        setattr(served, k, v)
+    torch.set_rng_state(state["rng"]["torch"])
+    np.random.set_state(state["rng"]["numpy"])
+    random.setstate(state["rng"]["python"])
+
+
 def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--task", required=True, choices=sorted(GYM))
@@ -101,6 +198,9 @@ def main() -> None:
     p.add_argument("--envs", type=int, default=8)
     p.add_argument("--darl", default="target/release/darl")
     p.add_argument("--out", required=True, help="<out>.json")
+    p.add_argument("--checkpoint-every", type=int, default=100_000, help="env steps between checkpoints")
+    p.add_argument("--stop-at", type=int, default=None,
+                   help="for tests: exit (status 75) after the first checkpoint at or past this many env steps")
     a = p.parse_args()
     # One thread: these nets (64x64) gain nothing from a second one, and on a shared
     # machine torch's idle threads spin (a 4,096-step run took 55 s of CPU with the
@@ -111,7 +211,7 @@ def main() -> None:
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     tmp = tempfile.mkdtemp(prefix="darl-xe-")
     try:
-        venv = DummyVecEnv([lambda: gym.make(GYM[a.task])] * a.envs)
+        venv = dummy = DummyVecEnv([lambda: gym.make(GYM[a.task])] * a.envs)
         if learned:
             prefix, root, ready = "xe" + uuid.uuid4().hex[:10], os.path.join(tmp, "iox"), os.path.join(tmp, "ready")
             log = open(a.out + ".serve.log", "w")
@@ -128,13 +228,25 @@ def main() -> None:
         served = DarlRewardRollout(
             venv, client, obs_fn=MUJOCO_TO_RAPIER[a.task], act_fn=MUJOCO_ACTIONS_TO_RAPIER[a.task]
         )
-        venv = VecNormalize(served, norm_obs=True, norm_reward=False)
+        venv = norm = VecNormalize(served, norm_obs=True, norm_reward=False)
         model = PPO("MlpPolicy", venv, seed=a.seed, n_steps=2048 // a.envs, verbose=0, device="cpu")
+        ckpt, before, resumed_from = a.out + ".ckpt", 0.0, None
+        if os.path.exists(ckpt):
+            with open(ckpt, "rb") as f:
+                state = pickle.load(f)
+            restore(state, model, dummy, norm, served)
+            before, resumed_from = state["seconds"], model.num_timesteps
+            print(f"{a.out}: going on from its checkpoint at {resumed_from:,} env steps", file=sys.stderr, flush=True)
         t0 = time.monotonic()
         tag = f"{a.task} {'true' if not learned else os.path.basename(os.path.dirname(a.reward))} s{a.seed}"
         progress = Progress(tag, served, a.steps)
-        model.learn(total_timesteps=a.steps, callback=CallbackList([served.callback(), progress]))
-        seconds = time.monotonic() - t0
+        progress.next = (model.num_timesteps // progress.every + 1) * progress.every
+        saver = Checkpoints(ckpt, a.checkpoint_every,
+                            lambda: training_state(model, dummy, norm, served, before + time.monotonic() - t0),
+                            a.stop_at)
+        model.learn(total_timesteps=a.steps - model.num_timesteps, reset_num_timesteps=resumed_from is None,
+                    callback=CallbackList([served.callback(), progress, saver]))
+        seconds = before + time.monotonic() - t0
         # The final policy, deterministic, on MuJoCo's true reward.
         venv.training = False
         env = gym.make(GYM[a.task])
@@ -150,7 +262,7 @@ def main() -> None:
         ws = windows(served.rounds)
         report = {
             "task": a.task, "gymnasium": GYM[a.task], "reward": a.reward, "seed": a.seed,
-            "env_steps": a.steps, "envs": a.envs, "seconds": seconds,
+            "env_steps": a.steps, "envs": a.envs, "seconds": seconds, "resumed_from": resumed_from,
             "rc": rc(ws), "windows": [{"true_return": t, "learned_return": h} for t, h in ws],
             "episodes": served.episodes, "queries": served.queries,
             "final_return": float(np.mean(finals)), "final_return_se": float(np.std(finals) / np.sqrt(len(finals))),
@@ -158,6 +270,8 @@ def main() -> None:
         }
         with open(a.out + ".json", "w") as f:
             json.dump(report, f)
+        if os.path.exists(ckpt):
+            os.remove(ckpt)
         print(json.dumps({k: report[k] for k in ("task", "reward", "seed", "rc", "final_return", "seconds")}))
     finally:
         if client is not None:
