@@ -13,6 +13,7 @@ ROWS = [
     ("hopper", "the same members, D_learner_i over the memory buffer R", ROOT + "/remedies/buffer-s{seed}.json"),
     ("hopper", "the same members, Eq. 8-11 in logit space", ROOT + "/remedies/logit-s{seed}.json"),
     ("hopper", "DARL relearned at the η rule, η = 0.3143", ROOT + "/eta-rule/hopper-eta0.3143-s{seed}.json"),
+    ("hopper", "DARL relearned with g_steps 1 (GAIL-E's schedule, 1M env steps)", ROOT + "/gsteps1/hopper-g1-s{seed}.json"),
     ("walker2d", "Table 1's DARL (paper η 0.1)", TABLE1),
     ("walker2d", "DARL relearned at the η rule, η = 0.2925", ROOT + "/eta-rule/walker2d-eta0.2925-s{seed}.json"),
 ]

@@ -12,7 +12,7 @@ D=${1:-runs/bin/darl}
 W=runs/diagnosis/eta-rule
 R=results/diagnosis/hopper/eta-rule
 mkdir -p $W $R
-for te in hopper:0.3143 walker2d:0.2925; do
+for te in walker2d:0.2925 hopper:0.3143; do
   task=${te%%:*} eta=${te##*:}
   for s in 0 1 2; do
     run=$task-eta$eta-s$s
