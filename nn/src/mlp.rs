@@ -181,9 +181,22 @@ impl Mlp {
         grads: &mut [f32],
         grad_input: Option<&mut [f32]>,
     ) {
+        assert_eq!(grads.len(), self.params.len(), "Mlp::backward: grads shape");
+        self.backward_into(x, cache, grad_out, Some(grads), grad_input);
+    }
+
+    /// [`Mlp::backward`], the parameter gradients only when `grads` is given (the
+    /// gradient penalty needs the pre-activation gradients and `∇_x` alone).
+    fn backward_into(
+        &self,
+        x: &[f32],
+        cache: &mut MlpCache,
+        grad_out: &[f32],
+        mut grads: Option<&mut [f32]>,
+        grad_input: Option<&mut [f32]>,
+    ) {
         let batch = cache.batch;
         let n_layers = self.sizes.len() - 1;
-        assert_eq!(grads.len(), self.params.len(), "Mlp::backward: grads shape");
         assert_eq!(
             grad_out.len(),
             batch * self.output_dim(),
@@ -201,10 +214,12 @@ impl Mlp {
             self.activations[l].backward(&cache.outs[l], g);
             let input: &[f32] = if l == 0 { x } else { &cache.outs[l - 1] };
             // dW += inputᵀ g ; db += Σ_rows g.
-            let (gw, gb) = grads[w_off..b_off + o].split_at_mut(b_off - w_off);
-            matmul(gw, input, Trans::Yes, g, Trans::No, i, batch, o, true);
-            for row in g.chunks_exact(o) {
-                gb.iter_mut().zip(row).for_each(|(b, v)| *b += v);
+            if let Some(grads) = grads.as_deref_mut() {
+                let (gw, gb) = grads[w_off..b_off + o].split_at_mut(b_off - w_off);
+                matmul(gw, input, Trans::Yes, g, Trans::No, i, batch, o, true);
+                for row in g.chunks_exact(o) {
+                    gb.iter_mut().zip(row).for_each(|(b, v)| *b += v);
+                }
             }
             // dL/d(input) = g Wᵀ.
             let w = &self.params[w_off..b_off];
@@ -267,8 +282,7 @@ impl Mlp {
         // δ_l: backward from df/dout = 1; cache.grads[l] ends as layer l's
         // pre-activation gradient, and `gx` as ∇_x f.
         let mut gx = vec![0.0; batch * self.input_dim()];
-        let mut scratch = vec![0.0; self.params.len()];
-        self.backward(x, cache, &vec![1.0; batch], &mut scratch, Some(&mut gx));
+        self.backward_into(x, cache, &vec![1.0; batch], None, Some(&mut gx));
         // u = dP/d(∇_x f), row by row.
         let din = self.input_dim();
         let mut penalty = 0.0f64;
