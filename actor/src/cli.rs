@@ -105,7 +105,12 @@ pub fn main(a: ActorArgs) -> ExitCode {
         Err(e) => {
             // Not eprintln!: it panics when stderr (the role's log) cannot be written,
             // e.g. on a full disk, and the error would be lost in a panic.
-            let _ = writeln!(std::io::stderr(), "darl-actor {}: error: {e}", cfg.actor_id);
+            let _ = writeln!(
+                std::io::stderr(),
+                "darl-actor {}: error: {}",
+                cfg.actor_id,
+                darl_protocol::error_text(&e)
+            );
             ExitCode::FAILURE
         }
     }

@@ -23,7 +23,11 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            let _ = writeln!(std::io::stderr(), "darl-bridge: error: {e:#}");
+            let _ = writeln!(
+                std::io::stderr(),
+                "darl-bridge: error: {}",
+                darl_protocol::error_text(&e)
+            );
             ExitCode::FAILURE
         }
     }

@@ -119,7 +119,11 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // Not eprintln!: it panics when stderr cannot be written.
-            let _ = writeln!(std::io::stderr(), "darl: error: {e:#}");
+            let _ = writeln!(
+                std::io::stderr(),
+                "darl: error: {}",
+                darl_protocol::error_text(&*e)
+            );
             ExitCode::FAILURE
         }
     }

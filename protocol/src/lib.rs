@@ -14,3 +14,50 @@ pub mod record;
 
 pub use argv::Argv;
 pub use codec::{CodecError, FileKind, read_file, write_file};
+
+/// An error and its causes on one line, `outer: cause: root`, as every binary prints
+/// its final error: like anyhow's `{:#}`, but a cause whose text the line already
+/// ends with is not repeated (our errors that wrap an I/O error say `<path>: <error>`
+/// and also expose it as their source).
+pub fn error_text(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let c_text = c.to_string();
+        if !text.ends_with(&c_text) {
+            text.push_str(": ");
+            text.push_str(&c_text);
+        }
+        cause = c.source();
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug)]
+    struct Outer(std::io::Error);
+    impl std::fmt::Display for Outer {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "/some/file: {}", self.0)
+        }
+    }
+    impl std::error::Error for Outer {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.0)
+        }
+    }
+
+    #[test]
+    fn a_cause_already_in_the_message_is_not_repeated() {
+        let io = || std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        assert_eq!(error_text(&Outer(io())), "/some/file: no such file");
+        // A cause not in the message is appended, as anyhow's chain would.
+        let e = anyhow::Error::new(io()).context("serving x");
+        assert_eq!(error_text(&*e), "serving x: no such file");
+        let e = anyhow::Error::new(Outer(io())).context("serving x");
+        assert_eq!(error_text(&*e), "serving x: /some/file: no such file");
+    }
+}

@@ -62,7 +62,11 @@ pub fn main(a: RecorderArgs) -> ExitCode {
         Err(e) => {
             // Not eprintln!: it panics when stderr (the role's log) cannot be written,
             // e.g. on a full disk, and the error would be lost in a panic.
-            let _ = writeln!(std::io::stderr(), "darl-recorder: error: {e:#}");
+            let _ = writeln!(
+                std::io::stderr(),
+                "darl-recorder: error: {}",
+                darl_protocol::error_text(&*e)
+            );
             ExitCode::FAILURE
         }
     }

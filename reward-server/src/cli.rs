@@ -87,7 +87,11 @@ pub fn main(a: ServeArgs) -> ExitCode {
         Err(e) => {
             // Not eprintln!: it panics when stderr (the role's log) cannot be written,
             // e.g. on a full disk, and the error would be lost in a panic.
-            let _ = writeln!(std::io::stderr(), "darl-reward-server: error: {e:#}");
+            let _ = writeln!(
+                std::io::stderr(),
+                "darl-reward-server: error: {}",
+                darl_protocol::error_text(&*e)
+            );
             ExitCode::FAILURE
         }
     }

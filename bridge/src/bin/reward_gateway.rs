@@ -83,7 +83,11 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            let _ = writeln!(std::io::stderr(), "darl-reward-gateway: error: {e:#}");
+            let _ = writeln!(
+                std::io::stderr(),
+                "darl-reward-gateway: error: {}",
+                darl_protocol::error_text(&*e)
+            );
             ExitCode::FAILURE
         }
     }
