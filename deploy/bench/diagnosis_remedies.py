@@ -3,10 +3,13 @@
 Table 1's DARL transfer runs (gravity, B = 200) on Hopper and Walker2d beside the same
 runs on reformed ensembles (remedies.sh) and on DARL rewards learned at the η rule
 (eta_rule.sh), each as RC and final true return per seed, then mean ± standard error.
-Usage: python3 deploy/bench/diagnosis_remedies.py [results/diagnosis/hopper]"""
+With --write, the table replaces the block between the README's remedies markers.
+Usage: python3 deploy/bench/diagnosis_remedies.py [--write] [results/diagnosis/hopper]"""
 import json, os, statistics, sys
 
-ROOT = sys.argv[1] if len(sys.argv) > 1 else "results/diagnosis/hopper"
+WRITE = "--write" in sys.argv[1:]
+ARGS = [a for a in sys.argv[1:] if a != "--write"]
+ROOT = ARGS[0] if ARGS else "results/diagnosis/hopper"
 TABLE1 = "results/transfer/table1/{task}-gravity/runs/darl-s{seed}.json"
 ROWS = [
     ("hopper", "Table 1's DARL (paper η 0.2, D_learner_i over the member's batch)", TABLE1),
@@ -28,8 +31,8 @@ def mean_se(xs):
         f"{m:.0f}" + (f" ± {se:.0f}" if se is not None else "")
 
 
-print("| robot | reward | seeds | RC per seed | RC | final return per seed | final return | learner's own return |")
-print("|---|---|---|---|---|---|---|---|")
+lines = ["| robot | reward | seeds | RC per seed | RC | final return per seed | final return | learner's own return |",
+         "|---|---|---|---|---|---|---|---|"]
 for task, name, pattern in ROWS:
     runs = []
     for seed in range(3):
@@ -47,6 +50,18 @@ for task, name, pattern in ROWS:
             learn = f"runs/compare/{task}-learn/darl-i100-s{seed}/learn.json"
         if os.path.exists(learn):
             own.append(json.load(open(learn))["eval_true_return"])
-    print(f"| {task} | {name} | {len(runs)} | {' / '.join(f'{x:.2f}' for x in rc)} | {mean_se(rc)} | "
-          f"{' / '.join(f'{x:.0f}' for x in fin)} | {mean_se(fin)} | "
-          f"{' / '.join(f'{x:.0f}' for x in own) if own else '–'} |")
+    lines.append(f"| {task} | {name} | {len(runs)} | {' / '.join(f'{x:.2f}' for x in rc)} | {mean_se(rc)} | "
+                 f"{' / '.join(f'{x:.0f}' for x in fin)} | {mean_se(fin)} | "
+                 f"{' / '.join(f'{x:.0f}' for x in own) if own else '–'} |")
+table = "\n".join(lines) + "\n"
+if not WRITE:
+    print(table, end="")
+else:
+    path = os.path.join(ROOT, "README.md")
+    text = open(path).read()
+    begin, end = "<!-- remedies:begin", "<!-- remedies:end -->"
+    a, b = text.find(begin), text.find(end)
+    if a < 0 or b < a:
+        raise SystemExit(f"{path}: no remedies block ({begin} ... {end})")
+    a = text.index("\n", a) + 1
+    open(path, "w").write(text[:a] + table + text[b:])
