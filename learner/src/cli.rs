@@ -50,6 +50,12 @@ pub struct LearnerArgs {
     /// Initial log-std of the policy (default: PPO's).
     #[arg(long, allow_hyphen_values = true)]
     pub init_log_std: Option<f32>,
+    /// PPO passes over each rollout (default: the paper's 10).
+    #[arg(long)]
+    pub ppo_epochs: Option<usize>,
+    /// PPO minibatches per pass (default: the paper's 5).
+    #[arg(long)]
+    pub ppo_minibatches: Option<usize>,
     /// Learn a reward with this method (darl, gail, ...) from --demos; without it PPO
     /// trains on the true reward.
     #[arg(long)]
@@ -88,6 +94,8 @@ impl LearnerArgs {
             .flag("checkpoint-every", self.checkpoint_every)
             .flag("keep-checkpoints", self.keep_checkpoints)
             .opt("init-log-std", self.init_log_std)
+            .opt("ppo-epochs", self.ppo_epochs)
+            .opt("ppo-minibatches", self.ppo_minibatches)
             .opt("algo", self.algo)
             .opt_path("demos", self.demos.as_deref())
             .switch("keep-snapshots", self.keep_snapshots)
@@ -147,6 +155,12 @@ fn run_main(a: LearnerArgs) -> Result<()> {
     };
     if let Some(s) = a.init_log_std {
         ppo_cfg.init_log_std = s;
+    }
+    if let Some(e) = a.ppo_epochs {
+        ppo_cfg.epochs = e;
+    }
+    if let Some(m) = a.ppo_minibatches {
+        ppo_cfg.minibatches = m;
     }
     let cfg = WorkerConfig {
         task: a.task,
@@ -285,6 +299,8 @@ mod tests {
             checkpoint_every: 4,
             keep_checkpoints: 3,
             init_log_std: Some(-0.5),
+            ppo_epochs: Some(4),
+            ppo_minibatches: Some(50),
             algo: Some(crate::Algo::GailE),
             demos: Some("/tmp/demos.bin".into()),
             keep_snapshots: true,

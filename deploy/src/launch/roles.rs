@@ -42,6 +42,8 @@ impl Roles<'_> {
             checkpoint_every: t.checkpoint_every,
             keep_checkpoints: t.keep_checkpoints,
             init_log_std: t.init_log_std,
+            ppo_epochs: t.ppo_epochs,
+            ppo_minibatches: t.ppo_minibatches,
             algo: t.algo.filter(|_| learns),
             demos: t.demos.clone().filter(|_| learns),
             keep_snapshots: learns && t.keep_snapshots,
@@ -188,12 +190,14 @@ mod tests {
         t.algo = Some(darl_learner::Algo::Darl);
         t.demos = Some("demos.bin".into());
         t.reward_options.eta = Some(0.5);
+        t.ppo_minibatches = Some(20);
         roles_of(&t, |r| {
             let l: LearnerArgs = parse(r.learner(), "learner");
             assert_eq!(
                 (l.rounds, l.algo, l.overrides.eta, l.resume_round),
                 (6, t.algo, Some(0.5), Some(4))
             );
+            assert_eq!((l.ppo_epochs, l.ppo_minibatches), (None, Some(20)));
             let a: ActorArgs = parse(r.actor(1, true), "actor");
             assert_eq!(
                 (a.actor_id, a.perturb, a.resume_round),

@@ -52,6 +52,12 @@ pub struct Topology {
     /// Initial log-std of the policy (default: PPO's).
     #[serde(default)]
     pub init_log_std: Option<f32>,
+    /// PPO passes over each round's samples (default: the paper's 10).
+    #[serde(default)]
+    pub ppo_epochs: Option<usize>,
+    /// PPO minibatches per pass (default: the paper's 5; at most the round's samples).
+    #[serde(default)]
+    pub ppo_minibatches: Option<usize>,
     /// Learn a reward with this method (darl, gail, gail-b, gail-e, ...) instead of
     /// training on the true reward; needs `demos`.
     #[serde(default, with = "by_name::optional")]
@@ -162,6 +168,8 @@ impl Topology {
             heartbeat_timeout_s: default_heartbeat_timeout(),
             record: true,
             init_log_std: None,
+            ppo_epochs: None,
+            ppo_minibatches: None,
             algo: None,
             demos: None,
             keep_snapshots: false,
@@ -198,6 +206,14 @@ impl Topology {
             self.heartbeat_timeout_s > 0.0,
             "heartbeat_timeout_s must be positive"
         );
+        let samples = self.actors * self.envs_per_actor * self.steps;
+        anyhow::ensure!(self.ppo_epochs != Some(0), "ppo_epochs must be at least 1");
+        if let Some(m) = self.ppo_minibatches {
+            anyhow::ensure!(
+                (1..=samples).contains(&m),
+                "ppo_minibatches must be 1..={samples} (the round's samples), not {m}"
+            );
+        }
         if let Some(e) = &self.reward_ensemble {
             anyhow::ensure!(
                 self.algo.is_none(),
@@ -435,5 +451,24 @@ mod tests {
         t.reward_options.eta = Some(0.0);
         let e = t.validate().expect_err("no algo").to_string();
         assert!(e.contains("reward_options"), "{e}");
+    }
+
+    #[test]
+    fn ppo_options_outside_the_round_are_refused() {
+        // 1 actor × 1 env × 10 steps: 10 samples a round.
+        let mut t = Topology::new(Task::new(Robot::Hopper), 1, 1, 10, 1);
+        t.ppo_minibatches = Some(10);
+        t.ppo_epochs = Some(3);
+        t.validate().expect("10 minibatches of one sample");
+        t.ppo_minibatches = Some(11);
+        let e = t
+            .validate()
+            .expect_err("more minibatches than samples")
+            .to_string();
+        assert!(e.contains("ppo_minibatches must be 1..=10"), "{e}");
+        t.ppo_minibatches = None;
+        t.ppo_epochs = Some(0);
+        let e = t.validate().expect_err("no epoch").to_string();
+        assert!(e.contains("ppo_epochs"), "{e}");
     }
 }
