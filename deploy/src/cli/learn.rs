@@ -33,6 +33,13 @@ pub struct LearnArgs {
     /// Departures from the paper's reward-learning settings.
     #[command(flatten)]
     pub overrides: darl_learner::RewardOverrides,
+    /// PPO minibatches per pass instead of the paper's 5 (results/diagnosis/ppo-updates:
+    /// 50 learns Hopper's true reward 2.4× faster per env step).
+    #[arg(long)]
+    pub ppo_minibatches: Option<usize>,
+    /// PPO passes over each round instead of the paper's 10.
+    #[arg(long)]
+    pub ppo_epochs: Option<usize>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -50,11 +57,17 @@ impl LearnArgs {
             demos,
             out,
             overrides,
+            ppo_minibatches,
+            ppo_epochs,
             quiet,
         } = self;
         let demos = demos.unwrap_or_else(|| crate::demos::shipped(task));
         let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/learn-{algo}-{task}-s{seed}")));
-        let topo = crate::learn::topology(task, algo, scale, iterations, seed, demos, overrides)?;
+        let mut topo =
+            crate::learn::topology(task, algo, scale, iterations, seed, demos, overrides)?;
+        // Written into the run folder's topology.toml with the rest.
+        topo.ppo_minibatches = ppo_minibatches;
+        topo.ppo_epochs = ppo_epochs;
         topo.validate()?;
         print_json(&crate::learn::run(&topo, &out, !quiet)?)
     }
