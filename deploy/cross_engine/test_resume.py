@@ -2,11 +2,13 @@
 """Checks that train.py's resume is exact: one run of --steps straight through, and
 one stopped after its checkpoint at half of them (as a session's end would stop it)
 and started again, must end with the same report (every window, episode and final
-return), seconds and resumed_from aside. Uses the oracle (true reward: no server).
+return), seconds and resumed_from aside; and a checkpoint of another run (another
+seed) must not be gone on from. Uses the oracle (true reward: no server).
 Usage: $VENV/bin/python deploy/cross_engine/test_resume.py [--task hopper] [--steps 8192]"""
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -28,6 +30,15 @@ def main() -> int:
     stopped = subprocess.run(base + ["--out", parts, "--stop-at", str(half)], stdout=subprocess.DEVNULL)
     if stopped.returncode != 75 or not os.path.exists(parts + ".ckpt") or os.path.exists(parts + ".json"):
         print(f"FAIL: the stopped run exited {stopped.returncode} without its checkpoint alone")
+        return 1
+    # A checkpoint of another run (here another seed) is not gone on from.
+    other = os.path.join(d, "other")
+    shutil.copy(parts + ".ckpt", other + ".ckpt")
+    seed4 = [("4" if prev == "--seed" else v) for prev, v in zip([None, *base], base)]
+    o = subprocess.run(seed4 + ["--out", other, "--stop-at", str(half)],
+                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if o.returncode != 75 or "starting afresh" not in o.stderr:
+        print(f"FAIL: another run's checkpoint was not refused (exit {o.returncode})")
         return 1
     subprocess.run(base + ["--out", parts], check=True, stdout=subprocess.DEVNULL)
     x, y = (json.load(open(f + ".json")) for f in (whole, parts))

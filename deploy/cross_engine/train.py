@@ -231,18 +231,28 @@ def main() -> None:
         venv = norm = VecNormalize(served, norm_obs=True, norm_reward=False)
         model = PPO("MlpPolicy", venv, seed=a.seed, n_steps=2048 // a.envs, verbose=0, device="cpu")
         ckpt, before, resumed_from = a.out + ".ckpt", 0.0, None
+        # What a checkpoint must have been made with to be gone on from.
+        run_id = {"task": a.task, "reward": a.reward, "seed": a.seed, "envs": a.envs, "steps": a.steps}
         if os.path.exists(ckpt):
             with open(ckpt, "rb") as f:
                 state = pickle.load(f)
-            restore(state, model, dummy, norm, served)
-            before, resumed_from = state["seconds"], model.num_timesteps
-            print(f"{a.out}: going on from its checkpoint at {resumed_from:,} env steps", file=sys.stderr, flush=True)
+            # Checkpoints of session 14's first runs carry no identity: their file name
+            # (task, reward, seed) is all there is to go on.
+            if state.setdefault("run", run_id) != run_id:
+                print(f"{a.out}: its checkpoint is of another run ({state.get('run')}); starting afresh",
+                      file=sys.stderr, flush=True)
+            else:
+                restore(state, model, dummy, norm, served)
+                before, resumed_from = state["seconds"], model.num_timesteps
+                print(f"{a.out}: going on from its checkpoint at {resumed_from:,} env steps",
+                      file=sys.stderr, flush=True)
         t0 = time.monotonic()
         tag = f"{a.task} {'true' if not learned else os.path.basename(os.path.dirname(a.reward))} s{a.seed}"
         progress = Progress(tag, served, a.steps)
         progress.next = (model.num_timesteps // progress.every + 1) * progress.every
         saver = Checkpoints(ckpt, a.checkpoint_every,
-                            lambda: training_state(model, dummy, norm, served, before + time.monotonic() - t0),
+                            lambda: {"run": run_id,
+                                     **training_state(model, dummy, norm, served, before + time.monotonic() - t0)},
                             a.stop_at)
         model.learn(total_timesteps=a.steps - model.num_timesteps, reset_num_timesteps=resumed_from is None,
                     callback=CallbackList([served.callback(), progress, saver]))
