@@ -12,15 +12,10 @@ D=${1:-runs/bin/darl}
 W=runs/diagnosis/eta-rule
 R=results/diagnosis/hopper/eta-rule
 mkdir -p $W $R
+. results/diagnosis/learn_transfer.sh
 for te in walker2d:0.2925 hopper:0.3143; do
   task=${te%%:*} eta=${te##*:}
   for s in 0 1 2; do
-    run=$task-eta$eta-s$s
-    [ -f $R/$run.json ] && continue
-    [ -f $W/$run/learn.json ] || "$D" learn --task $task --algo darl --iterations 100 --eta $eta --seed $s --out $W/$run --quiet
-    cp $W/$run/learn.json $R/$run-learn.json
-    "$D" transfer --task $task --perturb gravity --reward $W/$run/reward.ensemble --iters 200 --seed $s \
-      --out $W/transfer-$run --quiet | tail -1 > $R/$run.json.tmp
-    mv $R/$run.json.tmp $R/$run.json
+    learn_transfer "$D" $W $R $task-eta$eta-s$s $task $s --algo darl --eta $eta
   done
 done

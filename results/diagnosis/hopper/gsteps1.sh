@@ -9,12 +9,7 @@ D=${1:-runs/bin/darl}
 W=runs/diagnosis/gsteps1
 R=results/diagnosis/hopper/gsteps1
 mkdir -p $W $R
+. results/diagnosis/learn_transfer.sh
 for s in 0 1 2; do
-  run=hopper-g1-s$s
-  [ -f $R/$run.json ] && continue
-  [ -f $W/$run/learn.json ] || "$D" learn --task hopper --algo darl --iterations 100 --g-steps 1 --seed $s --out $W/$run --quiet
-  cp $W/$run/learn.json $R/$run-learn.json
-  "$D" transfer --task hopper --perturb gravity --reward $W/$run/reward.ensemble --iters 200 --seed $s \
-    --out $W/transfer-$run --quiet | tail -1 > $R/$run.json.tmp
-  mv $R/$run.json.tmp $R/$run.json
+  learn_transfer "$D" $W $R hopper-g1-s$s hopper $s --algo darl --g-steps 1
 done

@@ -9,12 +9,5 @@ D=${1:-runs/bin/darl}
 W=runs/diagnosis/ppo-updates
 R=results/diagnosis/ppo-updates
 mkdir -p $W $R
-for s in 0; do
-  run=hopper-gail-mb50-s$s
-  [ -f $R/$run.json ] && continue
-  [ -f $W/$run/learn.json ] || "$D" learn --task hopper --algo gail --iterations 100 --ppo-minibatches 50 --seed $s --out $W/$run --quiet
-  cp $W/$run/learn.json $R/$run-learn.json
-  "$D" transfer --task hopper --perturb gravity --reward $W/$run/reward.ensemble --iters 200 --seed $s \
-    --out $W/transfer-$run --quiet | tail -1 > $R/$run.json.tmp
-  mv $R/$run.json.tmp $R/$run.json
-done
+. results/diagnosis/learn_transfer.sh
+learn_transfer "$D" $W $R hopper-gail-mb50-s0 hopper 0 --algo gail --ppo-minibatches 50
