@@ -263,7 +263,11 @@ impl ReturnGrid {
         let mut t = format!(
             "\nReward consistency RC (Eq. 12) of the same runs, ± standard error over seeds{}:\n\n\
              | task | {} |\n|---|{}\n",
-            if self.figure.darl_rc("none").is_some() {
+            if self
+                .tasks
+                .iter()
+                .any(|g| self.figure.darl_rc(&g.perturb).is_some())
+            {
                 "; the paper's DARL value (its consistency table) in brackets"
             } else {
                 ""
