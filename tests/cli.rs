@@ -462,32 +462,24 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     let dir = tmp.path().to_path_buf();
     let (res, learn, runs) = (dir.join("res"), dir.join("learn"), dir.join("runs"));
     let demos = shipped_demos("hopper");
+    let compare_args = |seeds: &str, budget: &str| -> Vec<String> {
+        let (res, learn, runs) = (res.display(), learn.display(), runs.display());
+        format!(
+            "compare --budget {budget} --task hopper --perturb gravity --algos darl,gail \
+             --seeds {seeds} --scale tiny --demos {demos} --out {res} --learn-dir {learn} \
+             --runs-dir {runs} --keep-run-files --quiet"
+        )
+        .split_whitespace()
+        .map(String::from)
+        .collect()
+    };
     let compare_with = |seeds: &str, budget: &str| {
-        darl(&[
-            "compare",
-            "--budget",
-            budget,
-            "--task",
-            "hopper",
-            "--perturb",
-            "gravity",
-            "--algos",
-            "darl,gail",
-            "--seeds",
-            seeds,
-            "--scale",
-            "tiny",
-            "--demos",
-            &demos,
-            "--out",
-            res.to_str().expect("utf8"),
-            "--learn-dir",
-            learn.to_str().expect("utf8"),
-            "--runs-dir",
-            runs.to_str().expect("utf8"),
-            "--keep-run-files",
-            "--quiet",
-        ])
+        darl(
+            &compare_args(seeds, budget)
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>(),
+        )
     };
     let compare = |seeds: &str| compare_with(seeds, "paper");
     let (ok, out, err) = compare("1");
@@ -641,6 +633,56 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         err.contains("darl-s0.json") && err.contains("give it its own --out"),
         "{err}"
     );
+    // A reward no transfer run needs any more, but gone (a fresh checkout: runs/ is
+    // not committed), comes back with --learn-only, the same reward (learning is
+    // seeded; the file's provenance names the process, so compare what it scores), and
+    // no transfer run is made.
+    let gail = learn.join("gail-i2-s0");
+    let score = |csv: &str| {
+        let csv = dir.join(csv);
+        let (ok, _, err) = darl(&[
+            "ensemble",
+            "score",
+            gail.join("reward.ensemble").to_str().expect("utf8"),
+            "--run",
+            runs.join("darl-s0").to_str().expect("utf8"),
+            "--rounds",
+            "1,8",
+            "--rows",
+            "100",
+            "--out",
+            csv.to_str().expect("utf8"),
+        ]);
+        assert!(ok, "{err}");
+        std::fs::read_to_string(csv).expect("csv")
+    };
+    let eval_return = || {
+        let j: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(gail.join("learn.json")).expect("learn.json"),
+        )
+        .expect("JSON");
+        j["eval_true_return"].as_f64().expect("eval return")
+    };
+    let (scored, returned) = (score("gail-a.csv"), eval_return());
+    std::fs::remove_dir_all(&gail).expect("remove");
+    let mut args = compare_args("1", "paper");
+    args.push("--learn-only".into());
+    let (ok, out, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(ok, "{err}");
+    assert_eq!(
+        last_json(&out),
+        serde_json::json!([learn.join("darl-i2-s0"), &gail]),
+        "{err}"
+    );
+    assert!(
+        err.contains("learned gail seed 0") && !err.contains("learned darl"),
+        "{err}"
+    );
+    assert!(
+        score("gail-b.csv") == scored && eval_return() == returned,
+        "the same binary, seed and settings learn the same reward"
+    );
+    assert_eq!(stamp(&res.join("runs/darl-s0.json")), before);
 
     // Per-member diagnostics of the DARL reward on its transfer run's first round, and
     // the same members in logit space.

@@ -6,8 +6,9 @@
 #   train   SB3 PPO on Hopper-v4 and HalfCheetah-v4 for $STEPS env steps (default 1M)
 #           on the DARL, GAIL-E and GAIL rewards of our paper-protocol comparisons
 #           (the reward each results/transfer/<task>-gravity seed used) and on the true
-#           reward, seeds 0..$SEEDS-1; a run whose JSON exists is skipped, one with a
-#           checkpoint goes on from it (test_resume.py first checks that this is exact);
+#           reward, seeds 0..$SEEDS-1 (a reward a fresh checkout lacks is learned again
+#           first, seeded); a run whose JSON exists is skipped, one with a checkpoint
+#           goes on from it (test_resume.py first checks that this is exact);
 #   report  summary.md/json and learning_curves.png from the runs there are.
 # Usage: deploy/cross_engine/run.sh [path/to/darl] [layout|train|report|all]
 set -euo pipefail
@@ -31,6 +32,12 @@ case $WHAT in train|all)
   # A run cut off (a session's end) goes on from its checkpoint: check first, on a
   # short oracle run, that going on gives exactly what an uninterrupted run gives.
   "$py" deploy/cross_engine/test_resume.py
+  # The rewards themselves are not committed (runs/ is not): learn again, seeded, the
+  # ones a fresh checkout lacks, into the folders the transfer runs' JSONs name.
+  for task in hopper halfcheetah; do
+    "$DARL" compare --task $task --perturb gravity --algos darl,gail-e,gail --seeds $SEEDS \
+      --scale paper --learn-only --quiet > /dev/null
+  done
   mkdir -p $OUT/runs
   for seed in $(seq 0 $((SEEDS - 1))); do
     for task in hopper halfcheetah; do
@@ -40,6 +47,7 @@ case $WHAT in train|all)
         if [ "$reward" = true ]; then ens=true; else
           ens=$("$py" -c 'import json,sys; print(json.load(open(sys.argv[1]))["reward"])' \
             results/transfer/$task-gravity/runs/$reward-s$seed.json)
+          [ -f "$ens" ] || { echo "$ens is missing: see darl compare --learn-only" >&2; exit 1; }
         fi
         nice -n 10 "$py" deploy/cross_engine/train.py --task $task --reward "$ens" --seed $seed \
           --steps $STEPS --darl "$DARL" --out "$run"

@@ -502,6 +502,28 @@ pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
     Ok(out)
 }
 
+/// Learns every reward of the comparison that is not there yet, whether or not a
+/// transfer run still needs it, and makes no transfer run; returns the
+/// reward-learning run folders, in order. A fresh checkout has the committed transfer
+/// runs but not the rewards they used (`runs/` is not committed), and users of those
+/// rewards other than [`run`] (the cross-engine runs, `darl serve`) need them back.
+/// Learning is seeded, so the same binary learns the same reward again.
+pub fn learn_all(cfg: &CompareConfig, progress: bool) -> Result<Vec<PathBuf>> {
+    let mut dirs = Vec::new();
+    for seed in 0..cfg.seeds {
+        for &algo in &cfg.algos {
+            if cfg
+                .share
+                .is_some_and(|sh| !sh.takes(cfg.task, algo.name(), seed))
+            {
+                continue;
+            }
+            dirs.push(ensure_learned(cfg, algo, seed, progress)?.0);
+        }
+    }
+    Ok(dirs)
+}
+
 /// Whether a reward-learning run folder holds a finished run.
 pub fn is_learned(dir: &Path) -> bool {
     dir.join("learn.json").exists() && dir.join("reward.ensemble").exists()

@@ -62,6 +62,11 @@ pub struct CompareArgs {
     /// List the runs still missing and their estimated time, run nothing.
     #[arg(long)]
     pub plan: bool,
+    /// Only learn the comparison's rewards that are not there yet (every one, also
+    /// those no transfer run still needs: after a fresh checkout, for
+    /// `deploy/cross_engine/run.sh` or `darl serve`); prints their run folders.
+    #[arg(long, conflicts_with = "plan")]
+    pub learn_only: bool,
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -89,6 +94,7 @@ impl CompareArgs {
             runs_dir,
             keep_run_files,
             plan,
+            learn_only,
             quiet,
             share,
         } = self;
@@ -122,6 +128,9 @@ impl CompareArgs {
             let p = crate::campaign::plan::Plan::of(&[("compare".into(), cfg)])?;
             eprint!("{}", p.text());
             return print_json(&p);
+        }
+        if learn_only {
+            return print_json(&crate::compare::learn_all(&cfg, !quiet)?);
         }
         print_json(&crate::compare::run(&cfg, !quiet)?)
     }
