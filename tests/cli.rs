@@ -549,6 +549,13 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         );
     }
     assert!(darl_run["members"].as_u64().expect("members") >= 1);
+    // The run names the reward it used by its digest, as its learning run does.
+    let learned: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(learn.join("darl-i2-s0/learn.json")).expect("learn.json"),
+    )
+    .expect("JSON");
+    assert_eq!(darl_run["reward_digest"], learned["reward_digest"]);
+    assert_eq!(learned["reward_digest"].as_str().map(str::len), Some(8));
     assert_eq!(
         darl_run["final_returns"].as_array().expect("eval").len(),
         20
@@ -661,7 +668,7 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
             &std::fs::read_to_string(gail.join("learn.json")).expect("learn.json"),
         )
         .expect("JSON");
-        j["eval_true_return"].as_f64().expect("eval return")
+        (j["eval_true_return"].as_f64(), j["reward_digest"].clone())
     };
     let (scored, returned) = (score("gail-a.csv"), eval_return());
     std::fs::remove_dir_all(&gail).expect("remove");
@@ -683,6 +690,10 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         "the same binary, seed and settings learn the same reward"
     );
     assert_eq!(stamp(&res.join("runs/darl-s0.json")), before);
+    assert!(
+        !res.join("learn/replaced").exists(),
+        "the same reward's record stays"
+    );
 
     // Per-member diagnostics of the DARL reward on its transfer run's first round, and
     // the same members in logit space.

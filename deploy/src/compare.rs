@@ -646,8 +646,53 @@ fn ensure_learned(
     );
     let copy = cfg.out.join("learn");
     std::fs::create_dir_all(&copy)?;
-    crate::write_json(&copy.join(format!("{algo}-s{seed}.json")), &s)?;
+    let file = copy.join(format!("{algo}-s{seed}.json"));
+    keep_if_replaced(&file, &s)?;
+    crate::write_json(&file, &s)?;
     Ok((dir, s.members))
+}
+
+/// Moves the committed record `file` of a reward-learning run to `replaced/` beside
+/// it when it describes another reward than `new` (the rewards themselves are not
+/// committed: a fresh checkout learns them again, and on another CPU the same seed
+/// learns another reward), so that the transfer runs made on the old one keep the
+/// record of what they used. A record without a digest (made before they were
+/// recorded) describes the same reward when its returns are the same to the bit.
+fn keep_if_replaced(file: &Path, new: &crate::learn::LearnSummary) -> Result<()> {
+    let Ok(text) = std::fs::read_to_string(file) else {
+        return Ok(());
+    };
+    let old: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("reading {}", file.display()))?;
+    let same = match old["reward_digest"].as_str() {
+        Some(d) => d == new.reward_digest,
+        None => {
+            old["eval_true_return"].as_f64() == new.eval_true_return
+                && old["last_true_return"].as_f64() == new.last_true_return
+        }
+    };
+    if same {
+        return Ok(());
+    }
+    let (Some(dir), Some(stem)) = (file.parent(), file.file_stem()) else {
+        return Ok(());
+    };
+    let commit = old["commit"].as_str().unwrap_or("unknown");
+    let kept = dir
+        .join("replaced")
+        .join(format!("{}-{commit}.json", stem.to_string_lossy()));
+    std::fs::create_dir_all(dir.join("replaced"))?;
+    std::fs::rename(file, &kept)
+        .with_context(|| format!("moving {} to {}", file.display(), kept.display()))?;
+    eprintln!(
+        "{} described another reward (eval true return {}, now {:.1}): kept as {}; the \
+         transfer runs made before on it used that one",
+        file.display(),
+        old["eval_true_return"],
+        new.eval_true_return.unwrap_or(f64::NAN),
+        kept.display()
+    );
+    Ok(())
 }
 
 fn transfer(
@@ -958,6 +1003,49 @@ normalized: best method 1, worst 0; learning: iterations of Algorithm 2 / env st
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_record_of_another_reward_is_kept_aside_and_one_of_the_same_is_not() {
+        let dir = std::env::temp_dir().join(format!("darl-replaced-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let file = dir.join("gail-s0.json");
+        let new = crate::learn::LearnSummary {
+            task: "hopper".into(),
+            algo: "gail".into(),
+            iterations: 100,
+            rounds: 100,
+            env_steps: 1_000_000,
+            last_true_return: Some(527.5),
+            eval_true_return: Some(589.75),
+            ensemble: "runs/compare/hopper-learn/gail-i100-s0/reward.ensemble".into(),
+            members: 1,
+            reward_digest: "0badcafe".into(),
+            audit_ok: Some(true),
+            seconds: 75.0,
+            resumed_from: None,
+            commit: "new",
+        };
+        let write = |v: serde_json::Value| std::fs::write(&file, v.to_string()).expect("write");
+        // Same digest, or no digest and the same returns to the bit: the same reward.
+        write(serde_json::json!({"reward_digest": "0badcafe", "commit": "old"}));
+        keep_if_replaced(&file, &new).expect("same");
+        write(serde_json::json!({"eval_true_return": 589.75, "last_true_return": 527.5}));
+        keep_if_replaced(&file, &new).expect("same");
+        assert!(file.exists() && !dir.join("replaced").exists());
+        // Other returns (a reward learned on another CPU): moved aside, named by commit.
+        write(
+            serde_json::json!({"eval_true_return": 706.2, "last_true_return": 527.5, "commit": "77919c9"}),
+        );
+        keep_if_replaced(&file, &new).expect("moved");
+        assert!(!file.exists());
+        let kept =
+            std::fs::read_to_string(dir.join("replaced/gail-s0-77919c9.json")).expect("kept");
+        assert!(kept.contains("706.2"), "{kept}");
+        // No record: nothing to keep.
+        keep_if_replaced(&file, &new).expect("nothing");
+        std::fs::remove_dir_all(&dir).expect("clean up");
+    }
 
     #[test]
     fn shares_split_the_runs_without_overlap_and_keep_a_reward_with_its_users() {

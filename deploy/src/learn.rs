@@ -31,6 +31,9 @@ pub struct LearnSummary {
     pub ensemble: String,
     /// Its members.
     pub members: usize,
+    /// Its [`digest`](darl_reward::Ensemble::digest), which the transfer runs on it
+    /// record too.
+    pub reward_digest: String,
     /// Whether the recording passed its audit.
     pub audit_ok: Option<bool>,
     /// Wall-clock seconds of this invocation.
@@ -151,6 +154,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         eval_true_return: eval.mean_return(),
         ensemble: ens_path.display().to_string(),
         members: ens.len(),
+        reward_digest: ens.digest()?,
         audit_ok: summary.audit.as_ref().map(|a| a.ok),
         seconds: t0.elapsed().as_secs_f64(),
         resumed_from: summary.resumed_from,

@@ -109,6 +109,11 @@ pub struct TransferReport {
     pub reward: String,
     /// Members of the ensemble (None for the true reward).
     pub members: Option<usize>,
+    /// The ensemble's [`digest`](darl_reward::Ensemble::digest): which reward this
+    /// was, wherever its file is now (None for the true reward and in runs made
+    /// before runs recorded it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reward_digest: Option<String>,
     /// Random seed (envs, networks, samples).
     pub seed: u64,
     /// PPO rounds.
@@ -227,15 +232,19 @@ pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferR
         cfg.eval_episodes_per_env,
     )?;
     let (final_return, final_return_se) = mean_se(&eval.returns);
-    let members = match &cfg.reward {
-        RewardSource::True => None,
-        RewardSource::Ensemble(p) => Some(darl_reward::Ensemble::load(p)?.len()),
+    let (members, reward_digest) = match &cfg.reward {
+        RewardSource::True => (None, None),
+        RewardSource::Ensemble(p) => {
+            let e = darl_reward::Ensemble::load(p)?;
+            (Some(e.len()), Some(e.digest()?))
+        }
     };
     let report = TransferReport {
         task: cfg.task.name().into(),
         perturb: cfg.perturb.clone(),
         reward: cfg.reward.to_string(),
         members,
+        reward_digest,
         seed: cfg.seed,
         rounds: cfg.rounds,
         env_steps: rounds.last().map_or(0, |r| r.0),

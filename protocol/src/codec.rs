@@ -117,6 +117,22 @@ pub fn encode<T: Serialize>(kind: FileKind, value: &T) -> Result<Vec<u8>, String
     Ok(out)
 }
 
+/// CRC-32 of `value`'s encoding (the body a file of it would hold), streamed: an
+/// identity for what a value is, wherever and whenever it was written.
+pub fn digest<T: Serialize>(value: &T) -> Result<u32, String> {
+    let mut out = std::io::BufWriter::with_capacity(
+        STREAM_BUFFER,
+        Summing {
+            inner: std::io::sink(),
+            crc: crc32fast::Hasher::new(),
+            len: 0,
+        },
+    );
+    bincode::serde::encode_into_std_write(value, &mut out, config()).map_err(|e| e.to_string())?;
+    let summed = out.into_inner().map_err(|e| e.into_error().to_string())?;
+    Ok(summed.crc.finalize())
+}
+
 /// Writes `value` to `path` atomically (temporary file, then rename), streaming the
 /// body: a checkpoint holding a reward learner's memory buffer can be gigabytes, and
 /// neither it nor a copy of it is built in memory.
@@ -335,6 +351,22 @@ mod tests {
             decode::<Thing>(p, FileKind::Policy, b"nope"),
             Err(CodecError::BadHeader { .. })
         ));
+    }
+
+    #[test]
+    fn digest_is_the_checksum_of_the_body_and_tells_values_apart() {
+        let t = Thing {
+            name: "hopper".into(),
+            xs: vec![1.0, -2.5, 3.25],
+        };
+        let bytes = encode(FileKind::Policy, &t).expect("encode");
+        let (_, crc) = check_header(Path::new("mem"), FileKind::Policy, &bytes).expect("header");
+        assert_eq!(digest(&t), Ok(crc));
+        let other = Thing {
+            xs: vec![1.0, -2.5, 3.2500002],
+            ..t
+        };
+        assert_ne!(digest(&other), Ok(crc));
     }
 
     #[test]

@@ -233,6 +233,19 @@ impl Ensemble {
         &self.members
     }
 
+    /// What the reward is, as 8 hex digits: the CRC-32 of the file's body without its
+    /// provenance (which names the process that wrote it), so the same reward learned
+    /// twice has the same digest, and runs can say which reward they used.
+    pub fn digest(&self) -> Result<String, RewardError> {
+        let content = Self {
+            provenance: Vec::new(),
+            frozen: Frozen::default(),
+            ..self.clone()
+        };
+        let crc = darl_protocol::codec::digest(&content).map_err(RewardError::Config)?;
+        Ok(format!("{crc:08x}"))
+    }
+
     /// Number of members.
     pub fn len(&self) -> usize {
         self.members.len()

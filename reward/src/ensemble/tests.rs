@@ -447,3 +447,18 @@ fn flops_per_pair_counts_every_layer_of_every_member() {
     let e = Ensemble::synth("hopper", 11, 3, 3, 1).expect("synth");
     assert_eq!(e.flops_per_pair(), 3 * 2 * macs);
 }
+
+#[test]
+fn digest_names_the_reward_not_its_provenance() {
+    let e = hand_ensemble(0.5);
+    let d = e.digest().expect("digest");
+    assert_eq!(d.len(), 8);
+    let relabelled = hand_ensemble(0.5).with_provenance(vec!["command: another pid".into()]);
+    assert_eq!(relabelled.digest().expect("digest"), d);
+    // Any parameter of any member changes it, and so does the form.
+    let mut members = hand_ensemble(0.5).members().to_vec();
+    members[1] = linear_member(1.0, -(3f32.ln()) + 1e-6, 0.5, 0.1, 1);
+    let nudged = Ensemble::new("toy", "darl", unit_norm(), members, e.form()).expect("valid");
+    assert_ne!(nudged.digest().expect("digest"), d);
+    assert_ne!(hand_ensemble(0.4).digest().expect("digest"), d);
+}
