@@ -40,6 +40,10 @@ pub struct LearnArgs {
     /// PPO passes over each round instead of the paper's 10.
     #[arg(long)]
     pub ppo_epochs: Option<usize>,
+    /// The policy's initial log σ instead of PPO's −0.5 (results/diagnosis/learners:
+    /// how much of a discriminator's verdict is the learner's exploration noise).
+    #[arg(long, allow_negative_numbers = true)]
+    pub init_log_std: Option<f32>,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -59,6 +63,7 @@ impl LearnArgs {
             overrides,
             ppo_minibatches,
             ppo_epochs,
+            init_log_std,
             quiet,
         } = self;
         let demos = demos.unwrap_or_else(|| crate::demos::shipped(task));
@@ -68,6 +73,7 @@ impl LearnArgs {
         // Written into the run folder's topology.toml with the rest.
         topo.ppo_minibatches = ppo_minibatches;
         topo.ppo_epochs = ppo_epochs;
+        topo.init_log_std = init_log_std;
         topo.validate()?;
         print_json(&crate::learn::run(&topo, &out, !quiet)?)
     }

@@ -208,6 +208,12 @@ impl Topology {
         );
         let samples = self.actors * self.envs_per_actor * self.steps;
         anyhow::ensure!(self.ppo_epochs != Some(0), "ppo_epochs must be at least 1");
+        if let Some(s) = self.init_log_std {
+            anyhow::ensure!(
+                s.is_finite() && (-20.0..=2.0).contains(&s),
+                "init_log_std must be in -20..=2 (σ = e^init_log_std), not {s}"
+            );
+        }
         if let Some(m) = self.ppo_minibatches {
             anyhow::ensure!(
                 (1..=samples).contains(&m),
@@ -467,6 +473,11 @@ mod tests {
             .to_string();
         assert!(e.contains("ppo_minibatches must be 1..=10"), "{e}");
         t.ppo_minibatches = None;
+        t.init_log_std = Some(f32::NAN);
+        let e = t.validate().expect_err("NaN σ").to_string();
+        assert!(e.contains("init_log_std must be in"), "{e}");
+        t.init_log_std = Some(-1.6);
+        t.validate().expect("σ 0.2");
         t.ppo_epochs = Some(0);
         let e = t.validate().expect_err("no epoch").to_string();
         assert!(e.contains("ppo_epochs"), "{e}");
