@@ -92,9 +92,14 @@ impl History {
             }
             for f in learn_files.into_iter().filter(|f| f.exists()) {
                 let v: serde_json::Value = crate::compare::read(&f)?;
-                let (Some(task), Some(algo), Some(s)) = (
+                // Keyed as `of` looks it up: the run folder's name without its seed
+                // (the ensemble's folder), so that other settings stay apart.
+                let (Some(task), Some(run), Some(s)) = (
                     v["task"].as_str(),
-                    v["algo"].as_str(),
+                    v["ensemble"]
+                        .as_str()
+                        .and_then(|e| Path::new(e).parent()?.file_name()?.to_str())
+                        .map(learn_key),
                     v["seconds"].as_f64(),
                 ) else {
                     continue;
@@ -106,10 +111,7 @@ impl History {
                 };
                 // The same run is in its folder and copied into the result folder.
                 if seen_learn.insert((v["ensemble"].to_string(), s.to_bits())) {
-                    h.learn
-                        .entry((task.into(), algo.into()))
-                        .or_default()
-                        .push(s);
+                    h.learn.entry((task.into(), run)).or_default().push(s);
                 }
             }
             for f in json_files(&cfg.out.join("runs"))? {
@@ -439,6 +441,45 @@ mod tests {
             Some("transferred_policy")
         );
         assert_eq!(method_of(Path::new("r/summary.json")), None);
+    }
+
+    #[test]
+    fn a_missing_reward_is_estimated_from_the_learning_runs_of_its_settings() {
+        // The committed records of results/transfer/hopper-gravity/learn.
+        let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+        let cfg = CompareConfig {
+            task: darl_sim::Task::new(darl_sim::Robot::Hopper),
+            perturb: "gravity".into(),
+            algos: vec![darl_learner::Algo::Gail],
+            seeds: 3,
+            scale: crate::compare::CompareScale::Paper,
+            budget: crate::compare::Budget::Paper,
+            transfer_rounds: 100,
+            overrides: darl_learner::RewardOverrides::default(),
+            demos: PathBuf::from("demos.bin"),
+            out: root.join("results/transfer/hopper-gravity"),
+            learn_dir: root.join("no-such-learn-dir"),
+            runs_dir: root.join("no-such-runs-dir"),
+            command: String::new(),
+            prune: false,
+            share: None,
+        };
+        let h = History::gather(&[("fig3".into(), cfg.clone())]).expect("gather");
+        let job = |dir: &str| Missing {
+            kind: RunKind::Learn,
+            method: "gail".into(),
+            seed: 1,
+            dir: PathBuf::from(dir),
+        };
+        assert!(
+            matches!(h.of(&cfg, &job("runs/compare/hopper-learn/gail-i100-s1")), Estimate::Same(s) if s > 10.0),
+            "{h:?}"
+        );
+        // Other settings are other runs: no estimate from these.
+        assert_eq!(
+            h.of(&cfg, &job("runs/compare/hopper-learn/gail-i100-gp10-s1")),
+            Estimate::None
+        );
     }
 
     #[test]
