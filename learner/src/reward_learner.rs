@@ -188,6 +188,12 @@ impl RewardConfig {
         if self.grad_penalty != p.grad_penalty {
             t += &format!("-gp{}", self.grad_penalty);
         }
+        if self.disc_minibatches != p.disc_minibatches {
+            t += &format!("-dm{}", self.disc_minibatches);
+        }
+        if self.disc_lr != p.disc_lr {
+            t += &format!("-lr{}", self.disc_lr);
+        }
         Ok(t)
     }
 
@@ -202,6 +208,9 @@ impl RewardConfig {
         }
         if !(self.eta >= 0.0 && self.eta.is_finite()) {
             return bad("eta must be a finite number >= 0");
+        }
+        if !(self.disc_lr > 0.0 && self.disc_lr.is_finite()) {
+            return bad("disc_lr must be a finite number > 0");
         }
         if self.eta > 0.0 && self.algo != Algo::Darl {
             return bad("only darl uses eta");

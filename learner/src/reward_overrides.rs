@@ -43,6 +43,15 @@ pub struct RewardOverrides {
     #[arg(long)]
     #[serde(default)]
     pub grad_penalty: Option<f32>,
+    /// Gradient steps per discriminator update instead of 5 (the paper gives no batch
+    /// size: 1 reads its "d_steps" as gradient steps on the whole batch).
+    #[arg(long)]
+    #[serde(default)]
+    pub disc_minibatches: Option<usize>,
+    /// Discriminator learning rate instead of the paper's 5e-4.
+    #[arg(long)]
+    #[serde(default)]
+    pub disc_lr: Option<f32>,
 }
 
 impl RewardOverrides {
@@ -74,6 +83,12 @@ impl RewardOverrides {
         if let Some(g) = self.grad_penalty {
             rc.grad_penalty = g;
         }
+        if let Some(m) = self.disc_minibatches {
+            rc.disc_minibatches = m;
+        }
+        if let Some(lr) = self.disc_lr {
+            rc.disc_lr = lr;
+        }
         rc.validate()
     }
 
@@ -86,7 +101,9 @@ impl RewardOverrides {
             .opt("ensemble-space", self.ensemble_space)
             .opt("d-learner", self.d_learner)
             .opt("disc-data", self.disc_data)
-            .opt("grad-penalty", self.grad_penalty);
+            .opt("grad-penalty", self.grad_penalty)
+            .opt("disc-minibatches", self.disc_minibatches)
+            .opt("disc-lr", self.disc_lr);
         v
     }
 }
@@ -114,6 +131,8 @@ mod tests {
             d_learner: Some(LearnerData::Buffer),
             disc_data: Some(DiscData::Iteration),
             grad_penalty: None,
+            disc_minibatches: Some(1),
+            disc_lr: Some(5e-5),
         };
         assert_eq!(
             Cli::try_parse_from(o.argv().with_program("x"))
@@ -130,7 +149,9 @@ mod tests {
                 rc.d_steps,
                 rc.ensemble_space,
                 rc.d_learner,
-                rc.disc_data
+                rc.disc_data,
+                rc.disc_minibatches,
+                rc.disc_lr
             ),
             (
                 0.0,
@@ -138,8 +159,14 @@ mod tests {
                 2,
                 NormSpace::Logit,
                 LearnerData::Buffer,
-                DiscData::Iteration
+                DiscData::Iteration,
+                1,
+                5e-5
             )
+        );
+        assert_eq!(
+            rc.departures(Task::new(Robot::Hopper)).expect("departures"),
+            "-eta0-g1-d2-disciteration-logit-dlbuffer-dm1-lr0.00005"
         );
         assert!(
             RewardOverrides::default().is_empty() && RewardOverrides::default().argv().is_empty()
