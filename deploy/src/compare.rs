@@ -619,6 +619,10 @@ fn ensure_learned(
                 serde_json::to_string(&want)?
             );
         }
+        // This comparison's record of the reward it uses (a reward learned for another
+        // comparison, or one whose record a relearned reward would replace).
+        let learned: serde_json::Value = read(&dir.join("learn.json"))?;
+        record_learning(cfg, algo, seed, &learned)?;
         return Ok((dir, e.len()));
     }
     let topo = crate::learn::topology(
@@ -644,38 +648,101 @@ fn ensure_learned(
         s.eval_true_return.unwrap_or(f64::NAN),
         s.seconds
     );
-    let copy = cfg.out.join("learn");
-    std::fs::create_dir_all(&copy)?;
-    let file = copy.join(format!("{algo}-s{seed}.json"));
-    keep_if_replaced(&file, &s)?;
-    crate::write_json(&file, &s)?;
+    record_learning(cfg, algo, seed, &serde_json::to_value(&s)?)?;
     Ok((dir, s.members))
+}
+
+/// The record of a comparison's learned reward: `<out>/learn/<algo>-s<seed>.json`.
+pub fn learn_record(cfg: &CompareConfig, algo: Algo, seed: u64) -> PathBuf {
+    cfg.out.join("learn").join(format!("{algo}-s{seed}.json"))
+}
+
+/// Writes `learned` (a `learn.json`) as the comparison's record of the reward of
+/// `algo` and `seed`, keeping a record of another reward aside ([`keep_if_replaced`]).
+fn record_learning(
+    cfg: &CompareConfig,
+    algo: Algo,
+    seed: u64,
+    learned: &serde_json::Value,
+) -> Result<()> {
+    let file = learn_record(cfg, algo, seed);
+    if let Some(dir) = file.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    if !keep_if_replaced(&file, learned)? && file.exists() {
+        return Ok(());
+    }
+    crate::write_json(&file, learned)
+}
+
+/// Whether two learning records describe the same reward: the same digest, or,
+/// for a record made before digests were recorded, the same returns to the bit.
+fn same_reward(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    match (a["reward_digest"].as_str(), b["reward_digest"].as_str()) {
+        (Some(x), Some(y)) => x == y,
+        _ => {
+            a["eval_true_return"].as_f64() == b["eval_true_return"].as_f64()
+                && a["last_true_return"].as_f64() == b["last_true_return"].as_f64()
+        }
+    }
+}
+
+/// The learning record of the reward that `run` (a transfer run's JSON) used, among
+/// the comparison's record of `algo` and `seed` and those kept in `replaced/`: the
+/// one of the run's digest, or for a run made before digests were recorded, one
+/// made before too. Without a run, the current record. None where no record fits.
+pub fn learn_record_of(
+    cfg: &CompareConfig,
+    algo: Algo,
+    seed: u64,
+    run: Option<&serde_json::Value>,
+) -> Result<Option<serde_json::Value>> {
+    let file = learn_record(cfg, algo, seed);
+    let mut records = Vec::new();
+    if file.exists() {
+        records.push(read::<serde_json::Value>(&file)?);
+    }
+    let prefix = format!("{algo}-s{seed}-");
+    if let Ok(rd) = std::fs::read_dir(file.with_file_name("replaced")) {
+        let mut kept: Vec<PathBuf> = rd
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with(&prefix) && n.ends_with(".json"))
+            })
+            .collect();
+        kept.sort();
+        for p in kept {
+            records.push(read(&p)?);
+        }
+    }
+    let Some(run) = run else {
+        return Ok(records.into_iter().next());
+    };
+    let want = run["reward_digest"].as_str();
+    Ok(records
+        .into_iter()
+        .find(|r| r["reward_digest"].as_str() == want))
 }
 
 /// Moves the committed record `file` of a reward-learning run to `replaced/` beside
 /// it when it describes another reward than `new` (the rewards themselves are not
 /// committed: a fresh checkout learns them again, and on another CPU the same seed
 /// learns another reward), so that the transfer runs made on the old one keep the
-/// record of what they used. A record without a digest (made before they were
-/// recorded) describes the same reward when its returns are the same to the bit.
-fn keep_if_replaced(file: &Path, new: &crate::learn::LearnSummary) -> Result<()> {
+/// record of what they used; returns whether it did.
+fn keep_if_replaced(file: &Path, new: &serde_json::Value) -> Result<bool> {
     let Ok(text) = std::fs::read_to_string(file) else {
-        return Ok(());
+        return Ok(false);
     };
     let old: serde_json::Value =
         serde_json::from_str(&text).with_context(|| format!("reading {}", file.display()))?;
-    let same = match old["reward_digest"].as_str() {
-        Some(d) => d == new.reward_digest,
-        None => {
-            old["eval_true_return"].as_f64() == new.eval_true_return
-                && old["last_true_return"].as_f64() == new.last_true_return
-        }
-    };
-    if same {
-        return Ok(());
+    if same_reward(&old, new) {
+        return Ok(false);
     }
     let (Some(dir), Some(stem)) = (file.parent(), file.file_stem()) else {
-        return Ok(());
+        return Ok(false);
     };
     let commit = old["commit"].as_str().unwrap_or("unknown");
     let kept = dir
@@ -685,14 +752,14 @@ fn keep_if_replaced(file: &Path, new: &crate::learn::LearnSummary) -> Result<()>
     std::fs::rename(file, &kept)
         .with_context(|| format!("moving {} to {}", file.display(), kept.display()))?;
     eprintln!(
-        "{} described another reward (eval true return {}, now {:.1}): kept as {}; the \
+        "{} described another reward (eval true return {}, now {}): kept as {}; the \
          transfer runs made before on it used that one",
         file.display(),
         old["eval_true_return"],
-        new.eval_true_return.unwrap_or(f64::NAN),
+        new["eval_true_return"],
         kept.display()
     );
-    Ok(())
+    Ok(true)
 }
 
 fn transfer(
@@ -1005,45 +1072,68 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_record_of_another_reward_is_kept_aside_and_one_of_the_same_is_not() {
+    fn a_record_of_another_reward_is_kept_aside_and_found_for_the_runs_made_on_it() {
         let dir = std::env::temp_dir().join(format!("darl-replaced-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("dir");
-        let file = dir.join("gail-s0.json");
-        let new = crate::learn::LearnSummary {
-            task: "hopper".into(),
-            algo: "gail".into(),
-            iterations: 100,
-            rounds: 100,
-            env_steps: 1_000_000,
-            last_true_return: Some(527.5),
-            eval_true_return: Some(589.75),
-            ensemble: "runs/compare/hopper-learn/gail-i100-s0/reward.ensemble".into(),
-            members: 1,
-            reward_digest: "0badcafe".into(),
-            audit_ok: Some(true),
-            seconds: 75.0,
-            resumed_from: None,
-            commit: "new",
+        let cfg = CompareConfig {
+            task: Task::new(darl_sim::Robot::Hopper),
+            perturb: "gravity".into(),
+            algos: vec![Algo::Gail],
+            seeds: 1,
+            scale: CompareScale::Paper,
+            budget: Budget::Paper,
+            transfer_rounds: 100,
+            overrides: darl_learner::RewardOverrides::default(),
+            demos: PathBuf::from("demos.bin"),
+            out: dir.clone(),
+            learn_dir: dir.join("learn-runs"),
+            runs_dir: dir.join("transfer"),
+            command: String::new(),
+            prune: false,
+            share: None,
         };
-        let write = |v: serde_json::Value| std::fs::write(&file, v.to_string()).expect("write");
-        // Same digest, or no digest and the same returns to the bit: the same reward.
-        write(serde_json::json!({"reward_digest": "0badcafe", "commit": "old"}));
-        keep_if_replaced(&file, &new).expect("same");
-        write(serde_json::json!({"eval_true_return": 589.75, "last_true_return": 527.5}));
-        keep_if_replaced(&file, &new).expect("same");
-        assert!(file.exists() && !dir.join("replaced").exists());
-        // Other returns (a reward learned on another CPU): moved aside, named by commit.
-        write(
-            serde_json::json!({"eval_true_return": 706.2, "last_true_return": 527.5, "commit": "77919c9"}),
+        let file = learn_record(&cfg, Algo::Gail, 0);
+        let new = serde_json::json!({
+            "eval_true_return": 589.75, "last_true_return": 527.5,
+            "reward_digest": "0badcafe", "commit": "new"
+        });
+        // Same digest, or no digest and the same returns to the bit: the same reward,
+        // and the record stays as it is.
+        let same = serde_json::json!({"reward_digest": "0badcafe", "commit": "old"});
+        std::fs::create_dir_all(file.parent().expect("dir")).expect("dir");
+        std::fs::write(&file, same.to_string()).expect("write");
+        record_learning(&cfg, Algo::Gail, 0, &new).expect("same");
+        assert_eq!(read::<serde_json::Value>(&file).expect("record"), same);
+        let old_same = serde_json::json!({"eval_true_return": 589.75, "last_true_return": 527.5});
+        assert!(same_reward(&old_same, &new));
+        // Other returns (a reward learned on another CPU): moved aside, named by its
+        // commit, and the new record written.
+        let old = serde_json::json!({
+            "eval_true_return": 706.2, "last_true_return": 527.5, "commit": "77919c9"
+        });
+        std::fs::write(&file, old.to_string()).expect("write");
+        record_learning(&cfg, Algo::Gail, 0, &new).expect("moved");
+        let kept = file.with_file_name("replaced/gail-s0-77919c9.json");
+        assert_eq!(read::<serde_json::Value>(&kept).expect("kept"), old);
+        assert_eq!(read::<serde_json::Value>(&file).expect("record"), new);
+        // A run made before digests were recorded used the old reward; one with a
+        // digest, the reward of that digest; a report with no run takes the current.
+        let find = |run: Option<serde_json::Value>| {
+            learn_record_of(&cfg, Algo::Gail, 0, run.as_ref()).expect("records")
+        };
+        assert_eq!(
+            find(Some(serde_json::json!({"final_return": 1.0}))),
+            Some(old)
         );
-        keep_if_replaced(&file, &new).expect("moved");
-        assert!(!file.exists());
-        let kept =
-            std::fs::read_to_string(dir.join("replaced/gail-s0-77919c9.json")).expect("kept");
-        assert!(kept.contains("706.2"), "{kept}");
-        // No record: nothing to keep.
-        keep_if_replaced(&file, &new).expect("nothing");
+        assert_eq!(
+            find(Some(serde_json::json!({"reward_digest": "0badcafe"}))),
+            Some(new.clone())
+        );
+        assert_eq!(
+            find(Some(serde_json::json!({"reward_digest": "12345678"}))),
+            None
+        );
+        assert_eq!(find(None), Some(new));
         std::fs::remove_dir_all(&dir).expect("clean up");
     }
 

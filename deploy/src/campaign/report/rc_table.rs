@@ -5,7 +5,7 @@ use super::{Cell, Claim, commits, footer, seeds_note, summary};
 use crate::campaign::paper;
 use crate::campaign::{Campaign, Comparison};
 use crate::compare::CompareConfig;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde::Serialize;
 use std::collections::BTreeSet;
 
@@ -115,8 +115,9 @@ pub(super) fn rc_table(campaign: &Campaign, c: &Comparison, command: &str) -> Re
     })
 }
 
-/// The learning runs of `cfg`'s methods (their `learn.json`, where the run folder
-/// is still there).
+/// The learning runs of `cfg`'s methods: the records of the rewards its transfer
+/// runs used (`compare::learn_record_of`; a reward relearned since, on another CPU,
+/// is another reward and does not stand in for the one a run used).
 fn learn_row(cfg: &CompareConfig, commit_set: &mut BTreeSet<String>) -> Result<LearnRow> {
     let expert = crate::demos::shipped(cfg.task)
         .with_file_name("eval.json")
@@ -129,12 +130,14 @@ fn learn_row(cfg: &CompareConfig, commit_set: &mut BTreeSet<String>) -> Result<L
     for &algo in &cfg.algos {
         let mut rets = Vec::new();
         for seed in 0..cfg.seeds {
-            let f = cfg.learn_run(algo, seed)?.join("learn.json");
-            let Ok(text) = std::fs::read_to_string(&f) else {
+            let run_file = cfg.run_json(algo.name(), seed);
+            let run: Option<serde_json::Value> = run_file
+                .exists()
+                .then(|| crate::compare::read(&run_file))
+                .transpose()?;
+            let Some(v) = crate::compare::learn_record_of(cfg, algo, seed, run.as_ref())? else {
                 continue;
             };
-            let v: serde_json::Value =
-                serde_json::from_str(&text).with_context(|| format!("parsing {}", f.display()))?;
             if let Some(r) = v["eval_true_return"].as_f64() {
                 rets.push(r);
             }
