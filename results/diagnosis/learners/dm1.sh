@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# One gradient step per discriminator update (--disc-minibatches 1) instead of a pass
+# in 5 minibatches: does the reward it learns transfer better too? GAIL's run of
+# commands.sh followed by Table 1's transfer (gravity, B = 200, seed 0;
+# results/diagnosis/learn_transfer.sh); GAIL with it and 50 PPO minibatches (learning
+# only: are the two together the paper's learning speed?); then DARL with it,
+# learning and transfer. Usage: results/diagnosis/learners/dm1.sh [path/to/darl]
+set -euo pipefail
+D=${1:-runs/bin/darl}
+W=runs/diagnosis/learners
+R=results/diagnosis/learners
+mkdir -p $W $R
+. results/diagnosis/learn_transfer.sh
+learn_transfer "$D" $W $R gail-dm1-s0 hopper 0 --algo gail --disc-minibatches 1
+if [ ! -f $R/learn-gail-dm1-ppo50-s0.json ]; then
+  "$D" learn --task hopper --algo gail --seed 0 --disc-minibatches 1 --ppo-minibatches 50 \
+    --out $W/gail-dm1-ppo50-s0 --quiet | tail -n 1 > $R/learn-gail-dm1-ppo50-s0.json.tmp
+  mv $R/learn-gail-dm1-ppo50-s0.json.tmp $R/learn-gail-dm1-ppo50-s0.json
+fi
+learn_transfer "$D" $W $R darl-dm1-s0 hopper 0 --algo darl --disc-minibatches 1
