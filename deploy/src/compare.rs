@@ -507,7 +507,8 @@ pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
 /// reward-learning run folders, in order. A fresh checkout has the committed transfer
 /// runs but not the rewards they used (`runs/` is not committed), and users of those
 /// rewards other than [`run`] (the cross-engine runs, `darl serve`) need them back.
-/// Learning is seeded, so the same binary learns the same reward again.
+/// Learning is seeded: the same binary on the same CPU learns the same reward again
+/// (on another, see [`keep_if_replaced`]).
 pub fn learn_all(cfg: &CompareConfig, progress: bool) -> Result<Vec<PathBuf>> {
     let mut dirs = Vec::new();
     for seed in 0..cfg.seeds {
@@ -690,7 +691,8 @@ fn same_reward(a: &serde_json::Value, b: &serde_json::Value) -> bool {
 /// The learning record of the reward that `run` (a transfer run's JSON) used, among
 /// the comparison's record of `algo` and `seed` and those kept in `replaced/`: the
 /// one of the run's digest, or for a run made before digests were recorded, one
-/// made before too. Without a run, the current record. None where no record fits.
+/// made before too (where several were, the current one, else the first kept by
+/// name). Without a run, the current record. None where no record fits.
 pub fn learn_record_of(
     cfg: &CompareConfig,
     algo: Algo,
@@ -744,10 +746,22 @@ fn keep_if_replaced(file: &Path, new: &serde_json::Value) -> Result<bool> {
     let (Some(dir), Some(stem)) = (file.parent(), file.file_stem()) else {
         return Ok(false);
     };
+    // Named by the old record's commit; never over an earlier kept record (the same
+    // commit can have learned on two CPUs).
     let commit = old["commit"].as_str().unwrap_or("unknown");
-    let kept = dir
-        .join("replaced")
-        .join(format!("{}-{commit}.json", stem.to_string_lossy()));
+    let stem = stem.to_string_lossy();
+    let kept = (1..)
+        .map(|n| {
+            let tail = if n == 1 {
+                String::new()
+            } else {
+                format!("-{n}")
+            };
+            dir.join("replaced")
+                .join(format!("{stem}-{commit}{tail}.json"))
+        })
+        .find(|p| !p.exists())
+        .unwrap_or_default();
     std::fs::create_dir_all(dir.join("replaced"))?;
     std::fs::rename(file, &kept)
         .with_context(|| format!("moving {} to {}", file.display(), kept.display()))?;
@@ -1133,7 +1147,20 @@ mod tests {
             find(Some(serde_json::json!({"reward_digest": "12345678"}))),
             None
         );
-        assert_eq!(find(None), Some(new));
+        assert_eq!(find(None), Some(new.clone()));
+        // Replaced again by a reward of the same commit: the first kept record stays.
+        let other = serde_json::json!({"eval_true_return": 1.5, "commit": "77919c9"});
+        std::fs::write(&file, other.to_string()).expect("write");
+        record_learning(&cfg, Algo::Gail, 0, &new).expect("moved");
+        assert_eq!(
+            read::<serde_json::Value>(&kept).expect("kept")["eval_true_return"],
+            706.2
+        );
+        assert_eq!(
+            read::<serde_json::Value>(&file.with_file_name("replaced/gail-s0-77919c9-2.json"))
+                .expect("kept too"),
+            other
+        );
         std::fs::remove_dir_all(&dir).expect("clean up");
     }
 
