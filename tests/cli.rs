@@ -694,6 +694,22 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         !res.join("learn/replaced").exists(),
         "the same reward's record stays"
     );
+    // One seed alone (seed 1, learned above by the 2-seed comparison: nothing to
+    // learn); a seed outside the comparison's is refused, naming the range.
+    let mut args = compare_args("2", "paper");
+    args.extend(["--learn-only", "--only-seed", "1"].map(String::from));
+    let (ok, out, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(ok && !err.contains("learned"), "{err}");
+    assert_eq!(
+        last_json(&out),
+        serde_json::json!([learn.join("darl-i2-s1"), learn.join("gail-i2-s1")])
+    );
+    *args.last_mut().expect("seed") = "2".into();
+    let (ok, _, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        !ok && err.contains("seed 2 is not one of the comparison's 0..2"),
+        "{err}"
+    );
 
     // Per-member diagnostics of the DARL reward on its transfer run's first round, and
     // the same members in logit space.

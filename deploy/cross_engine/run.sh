@@ -32,12 +32,6 @@ case $WHAT in train|all)
   # A run cut off (a session's end) goes on from its checkpoint: check first, on a
   # short oracle run, that going on gives exactly what an uninterrupted run gives.
   "$py" deploy/cross_engine/test_resume.py
-  # The rewards themselves are not committed (runs/ is not): learn again, seeded, the
-  # ones a fresh checkout lacks, into the folders the transfer runs' JSONs name.
-  for task in hopper halfcheetah; do
-    "$DARL" compare --task $task --perturb gravity --algos darl,gail-e,gail --seeds $SEEDS \
-      --scale paper --learn-only --quiet > /dev/null
-  done
   mkdir -p $OUT/runs
   for seed in $(seq 0 $((SEEDS - 1))); do
     for task in hopper halfcheetah; do
@@ -47,7 +41,12 @@ case $WHAT in train|all)
         if [ "$reward" = true ]; then ens=true; else
           ens=$("$py" -c 'import json,sys; print(json.load(open(sys.argv[1]))["reward"])' \
             results/transfer/$task-gravity/runs/$reward-s$seed.json)
-          [ -f "$ens" ] || { echo "$ens is missing: see darl compare --learn-only" >&2; exit 1; }
+          # The rewards are not committed (runs/ is not): a fresh checkout learns the
+          # one this run needs again, seeded, into the folder the JSON names (on
+          # another CPU it is another reward: results/transfer/README.md).
+          [ -f "$ens" ] || "$DARL" compare --task $task --perturb gravity --algos $reward \
+            --seeds $SEEDS --only-seed $seed --scale paper --learn-only --quiet > /dev/null
+          [ -f "$ens" ] || { echo "$ens is missing after darl compare --learn-only" >&2; exit 1; }
         fi
         nice -n 10 "$py" deploy/cross_engine/train.py --task $task --reward "$ens" --seed $seed \
           --steps $STEPS --darl "$DARL" --out "$run"

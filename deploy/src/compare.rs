@@ -504,14 +504,26 @@ pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
 
 /// Learns every reward of the comparison that is not there yet, whether or not a
 /// transfer run still needs it, and makes no transfer run; returns the
-/// reward-learning run folders, in order. A fresh checkout has the committed transfer
-/// runs but not the rewards they used (`runs/` is not committed), and users of those
-/// rewards other than [`run`] (the cross-engine runs, `darl serve`) need them back.
+/// reward-learning run folders, in order (those of `only_seed` alone when given). A
+/// fresh checkout has the committed transfer runs but not the rewards they used
+/// (`runs/` is not committed), and users of those rewards other than [`run`] (the
+/// cross-engine runs, `darl serve`) need them back.
 /// Learning is seeded: the same binary on the same CPU learns the same reward again
 /// (on another, see [`keep_if_replaced`]).
-pub fn learn_all(cfg: &CompareConfig, progress: bool) -> Result<Vec<PathBuf>> {
+pub fn learn_all(
+    cfg: &CompareConfig,
+    only_seed: Option<u64>,
+    progress: bool,
+) -> Result<Vec<PathBuf>> {
+    if let Some(s) = only_seed {
+        anyhow::ensure!(
+            s < cfg.seeds,
+            "seed {s} is not one of the comparison's 0..{}",
+            cfg.seeds
+        );
+    }
     let mut dirs = Vec::new();
-    for seed in 0..cfg.seeds {
+    for seed in (0..cfg.seeds).filter(|s| only_seed.is_none_or(|o| o == *s)) {
         for &algo in &cfg.algos {
             if cfg
                 .share

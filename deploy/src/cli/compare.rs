@@ -67,6 +67,10 @@ pub struct CompareArgs {
     /// `deploy/cross_engine/run.sh` or `darl serve`); prints their run folders.
     #[arg(long, conflicts_with = "plan")]
     pub learn_only: bool,
+    /// With --learn-only: only this seed (of 0..--seeds), so that a user of one reward
+    /// learns that one and no other (the rewards do not outlive a checkout).
+    #[arg(long, requires = "learn_only")]
+    pub only_seed: Option<u64>,
     /// Hide progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -95,6 +99,7 @@ impl CompareArgs {
             keep_run_files,
             plan,
             learn_only,
+            only_seed,
             quiet,
             share,
         } = self;
@@ -130,7 +135,7 @@ impl CompareArgs {
             return print_json(&p);
         }
         if learn_only {
-            return print_json(&crate::compare::learn_all(&cfg, !quiet)?);
+            return print_json(&crate::compare::learn_all(&cfg, only_seed, !quiet)?);
         }
         print_json(&crate::compare::run(&cfg, !quiet)?)
     }
