@@ -6,15 +6,13 @@
 //! products as tall as the batch, which matters for small requests; claiming them
 //! rather than splitting the list in halves lets a thread whose core is busy with
 //! something else (the machine is shared) do fewer, so a query waits for the pair of
-//! cores, not for the slower one. A single member splits the rows instead.
+//! cores, not for the slower one. A single member splits the rows instead, on the
+//! ensemble's own tile boundaries ([`TILE_ROWS`]), so that every product is the one
+//! the ensemble alone would compute: the rewards are its own to the bit on any CPU.
 
-use darl_reward::{Ensemble, EnsembleScratch, MemberInputs, RewardError};
+use darl_reward::{Ensemble, EnsembleScratch, MemberInputs, RewardError, TILE_ROWS};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// Rows below which one thread does the whole batch (a second thread would cost
-/// more to start than it saves).
-const MIN_ROWS_PER_THREAD: usize = 64;
 
 /// An ensemble with per-thread scratch.
 pub struct Evaluator {
@@ -67,14 +65,16 @@ impl Evaluator {
         if m >= self.threads && self.threads > 1 {
             return self.evaluate_by_members(obs, act, out, per_member);
         }
-        let threads = self.threads.min(n / MIN_ROWS_PER_THREAD).max(1);
+        // Whole tiles per thread: a batch of one tile or less is one thread's.
+        let tiles = n.div_ceil(TILE_ROWS);
+        let threads = self.threads.min(tiles).max(1);
         // One thread, or inputs of the wrong length (which evaluate refuses with a message).
         if threads == 1 || obs.len() != n * od || act.len() != n * ad {
             return self
                 .ensemble
                 .evaluate(obs, act, out, per_member, &mut self.scratch[0]);
         }
-        let block = n.div_ceil(threads);
+        let block = tiles.div_ceil(threads) * TILE_ROWS;
         let ens = &self.ensemble;
         let mut outs: Vec<&mut [f32]> = out.chunks_mut(block).collect();
         let mut pms: Vec<Option<&mut [f32]>> = match per_member {
@@ -199,8 +199,8 @@ impl Evaluator {
     }
 }
 
-/// Rows per member-split chunk.
-const CHUNK_ROWS: usize = 4096;
+/// Rows per member-split chunk: whole tiles (see the module's doc).
+const CHUNK_ROWS: usize = 4 * TILE_ROWS;
 
 #[cfg(test)]
 mod tests {
@@ -208,29 +208,44 @@ mod tests {
 
     #[test]
     fn any_number_of_threads_gives_the_ensembles_own_rewards() {
-        let e = Ensemble::synth("hopper", 11, 3, 7, 1).expect("synth");
-        let n = 1000;
-        let obs: Vec<f32> = (0..n * 11).map(|i| (i as f32 * 0.37).sin()).collect();
-        let act: Vec<f32> = (0..n * 3).map(|i| (i as f32 * 0.11).cos()).collect();
-        let (mut want, mut want_pm) = (vec![0.0; n], vec![0.0; n * 7]);
-        e.evaluate(
-            &obs,
-            &act,
-            &mut want,
-            Some(&mut want_pm),
-            &mut EnsembleScratch::default(),
-        )
-        .expect("ensemble");
-        assert!(want.iter().all(|r| r.is_finite()));
-        for threads in [1, 2, 3, 8] {
-            let (mut got, mut got_pm) = (vec![0.0; n], vec![0.0; n * 7]);
-            Evaluator::new(e.clone(), threads)
-                .evaluate(&obs, &act, &mut got, Some(&mut got_pm))
-                .expect("evaluator");
-            assert_eq!(got, want, "{threads} threads");
-            assert_eq!(got_pm, want_pm, "{threads} threads");
+        // 1,000 rows (one tile; split in 8 blocks of 125 rows, they came out 1 ulp off
+        // on an AVX2 CPU) and 3,000 (three tiles, the last one partial). With 7
+        // members, 2 and 3 threads split the members and 8 the rows; with 1 member,
+        // every count the rows.
+        let inputs = |n: usize| -> (Vec<f32>, Vec<f32>) {
+            (
+                (0..n * 11).map(|i| (i as f32 * 0.37).sin()).collect(),
+                (0..n * 3).map(|i| (i as f32 * 0.11).cos()).collect(),
+            )
+        };
+        // Not assert_eq on the vectors: a failure would print thousands of numbers.
+        let first = |a: &[f32], b: &[f32]| a.iter().zip(b).position(|(x, y)| x != y);
+        for (n, members) in [(1000, 7), (1000, 1), (3000, 7), (3000, 1)] {
+            let (obs, act) = inputs(n);
+            let e = Ensemble::synth("hopper", 11, 3, members, 1).expect("synth");
+            let (mut want, mut want_pm) = (vec![0.0; n], vec![0.0; n * members]);
+            e.evaluate(
+                &obs,
+                &act,
+                &mut want,
+                Some(&mut want_pm),
+                &mut EnsembleScratch::default(),
+            )
+            .expect("ensemble");
+            assert!(want.iter().all(|r| r.is_finite()));
+            for threads in [1, 2, 3, 8] {
+                let (mut got, mut got_pm) = (vec![0.0; n], vec![0.0; n * members]);
+                Evaluator::new(e.clone(), threads)
+                    .evaluate(&obs, &act, &mut got, Some(&mut got_pm))
+                    .expect("evaluator");
+                let case = format!("{n} rows, {members} members, {threads} threads");
+                assert_eq!(first(&got, &want), None, "{case}");
+                assert_eq!(first(&got_pm, &want_pm), None, "{case}");
+            }
         }
-        let mut short = vec![0.0; n];
+        let (obs, act) = inputs(1000);
+        let e = Ensemble::synth("hopper", 11, 3, 7, 1).expect("synth");
+        let mut short = vec![0.0; 1000];
         assert!(
             Evaluator::new(e, 2)
                 .evaluate(&obs[1..], &act, &mut short, None)

@@ -9,8 +9,11 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// Rows per forward pass when a helper walks a large data set, so the layer outputs
-/// of one tile stay in cache.
-pub(crate) const TILE_ROWS: usize = 1024;
+/// of one tile stay in cache. An ensemble evaluates its rows tile by tile from row 0:
+/// a caller that splits a batch must split it on tile boundaries to get the same
+/// rewards to the bit (the GEMM fallback of a CPU without AVX-512 sums a row in an
+/// order that depends on the rows of its call).
+pub const TILE_ROWS: usize = 1024;
 
 /// One encoder: hidden widths (ReLU after each) and the embedding width (Tanh output).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -40,6 +40,7 @@ pub use airl::{AirlBatch, AirlCache, AirlConfig, AirlDiscriminator};
 pub use anchors::{Anchors, LearnerData, MeanOutput, NormSpace};
 pub use discriminator::{
     Discriminator, DiscriminatorCache, DiscriminatorConfig, EncoderConfig, EncodersConfig,
+    TILE_ROWS,
 };
 pub use ensemble::{
     DEGENERATE_GAP, Ensemble, EnsembleScratch, EnsembleSummary, Member, MemberInputs, RewardForm,
