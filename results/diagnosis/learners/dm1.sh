@@ -3,8 +3,10 @@
 # in 5 minibatches: does the reward it learns transfer better too? GAIL's run of
 # commands.sh followed by Table 1's transfer (gravity, B = 200, seed 0;
 # results/diagnosis/learn_transfer.sh); GAIL with it and 50 PPO minibatches (learning
-# only: are the two together the paper's learning speed?); then DARL with it,
-# learning and transfer. Usage: results/diagnosis/learners/dm1.sh [path/to/darl]
+# only: are the two together the paper's learning speed?); GAIL seed 1, learning and
+# transfer; then DARL with it, learning and transfer (not run yet: 5M env steps did
+# not fit beside the rest in session 15).
+# Usage: results/diagnosis/learners/dm1.sh [path/to/darl]
 set -euo pipefail
 D=${1:-runs/bin/darl}
 W=runs/diagnosis/learners
@@ -17,4 +19,5 @@ if [ ! -f $R/learn-gail-dm1-ppo50-s0.json ]; then
     --out $W/gail-dm1-ppo50-s0 --quiet | tail -n 1 > $R/learn-gail-dm1-ppo50-s0.json.tmp
   mv $R/learn-gail-dm1-ppo50-s0.json.tmp $R/learn-gail-dm1-ppo50-s0.json
 fi
+learn_transfer "$D" $W $R gail-dm1-s1 hopper 1 --algo gail --disc-minibatches 1
 learn_transfer "$D" $W $R darl-dm1-s0 hopper 0 --algo darl --disc-minibatches 1
