@@ -509,7 +509,7 @@ pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
 /// (`runs/` is not committed), and users of those rewards other than [`run`] (the
 /// cross-engine runs, `darl serve`) need them back.
 /// Learning is seeded: the same binary on the same CPU learns the same reward again
-/// (on another, see [`keep_if_replaced`]).
+/// (on another CPU, another: its record then moves to `learn/replaced/`).
 pub fn learn_all(
     cfg: &CompareConfig,
     only_seed: Option<u64>,
