@@ -3,8 +3,8 @@
 # in 5 minibatches: does the reward it learns transfer better too? GAIL's run of
 # commands.sh followed by Table 1's transfer (gravity, B = 200, seed 0;
 # results/diagnosis/learn_transfer.sh); GAIL with it and 50 PPO minibatches (learning
-# only: are the two together the paper's learning speed?); GAIL seed 1, learning and
-# transfer; then DARL with it, learning and transfer (not run yet: 5M env steps did
+# only: are the two together the paper's learning speed?); GAIL seeds 1 and 2, learning
+# and transfer; then DARL with it, learning and transfer (not run yet: 5M env steps did
 # not fit beside the rest in session 15).
 # Usage: results/diagnosis/learners/dm1.sh [path/to/darl]
 set -euo pipefail
@@ -20,4 +20,5 @@ if [ ! -f $R/learn-gail-dm1-ppo50-s0.json ]; then
   mv $R/learn-gail-dm1-ppo50-s0.json.tmp $R/learn-gail-dm1-ppo50-s0.json
 fi
 learn_transfer "$D" $W $R gail-dm1-s1 hopper 1 --algo gail --disc-minibatches 1
+learn_transfer "$D" $W $R gail-dm1-s2 hopper 2 --algo gail --disc-minibatches 1
 learn_transfer "$D" $W $R darl-dm1-s0 hopper 0 --algo darl --disc-minibatches 1
