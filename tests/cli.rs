@@ -462,16 +462,25 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     let dir = tmp.path().to_path_buf();
     let (res, learn, runs) = (dir.join("res"), dir.join("learn"), dir.join("runs"));
     let demos = shipped_demos("hopper");
+    // Paths as whole arguments: a checkout's path may hold spaces.
     let compare_args = |seeds: &str, budget: &str| -> Vec<String> {
-        let (res, learn, runs) = (res.display(), learn.display(), runs.display());
-        format!(
+        let mut v: Vec<String> = format!(
             "compare --budget {budget} --task hopper --perturb gravity --algos darl,gail \
-             --seeds {seeds} --scale tiny --demos {demos} --out {res} --learn-dir {learn} \
-             --runs-dir {runs} --keep-run-files --quiet"
+             --seeds {seeds} --scale tiny --keep-run-files --quiet"
         )
         .split_whitespace()
         .map(String::from)
-        .collect()
+        .collect();
+        for (flag, path) in [
+            ("--demos", std::path::Path::new(&demos)),
+            ("--out", res.as_path()),
+            ("--learn-dir", learn.as_path()),
+            ("--runs-dir", runs.as_path()),
+        ] {
+            v.push(flag.into());
+            v.push(path.to_str().expect("utf8").into());
+        }
+        v
     };
     let compare_with = |seeds: &str, budget: &str| {
         darl(
