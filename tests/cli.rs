@@ -482,14 +482,8 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         }
         v
     };
-    let compare_with = |seeds: &str, budget: &str| {
-        darl(
-            &compare_args(seeds, budget)
-                .iter()
-                .map(String::as_str)
-                .collect::<Vec<_>>(),
-        )
-    };
+    let darl_owned = |args: &[String]| darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let compare_with = |seeds: &str, budget: &str| darl_owned(&compare_args(seeds, budget));
     let compare = |seeds: &str| compare_with(seeds, "paper");
     let (ok, out, err) = compare("1");
     assert!(ok, "{err}");
@@ -653,13 +647,12 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     // not committed), comes back with --learn-only, the same reward (learning is
     // seeded; the file's provenance names the process, so compare what it scores), and
     // no transfer run is made.
-    let gail = learn.join("gail-i2-s0");
-    let score = |csv: &str| {
-        let csv = dir.join(csv);
-        let (ok, _, err) = darl(&[
+    // `darl ensemble score` of an ensemble on 100 pairs of the darl run's rounds 1 and 8.
+    let score_pairs = |ens: &std::path::Path, csv: &std::path::Path| {
+        darl(&[
             "ensemble",
             "score",
-            gail.join("reward.ensemble").to_str().expect("utf8"),
+            ens.to_str().expect("utf8"),
             "--run",
             runs.join("darl-s0").to_str().expect("utf8"),
             "--rounds",
@@ -668,7 +661,12 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
             "100",
             "--out",
             csv.to_str().expect("utf8"),
-        ]);
+        ])
+    };
+    let gail = learn.join("gail-i2-s0");
+    let score = |csv: &str| {
+        let csv = dir.join(csv);
+        let (ok, _, err) = score_pairs(&gail.join("reward.ensemble"), &csv);
         assert!(ok, "{err}");
         std::fs::read_to_string(csv).expect("csv")
     };
@@ -683,7 +681,7 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     std::fs::remove_dir_all(&gail).expect("remove");
     let mut args = compare_args("1", "paper");
     args.push("--learn-only".into());
-    let (ok, out, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let (ok, out, err) = darl_owned(&args);
     assert!(ok, "{err}");
     assert_eq!(
         last_json(&out),
@@ -707,14 +705,14 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     // learn); a seed outside the comparison's is refused, naming the range.
     let mut args = compare_args("2", "paper");
     args.extend(["--learn-only", "--only-seed", "1"].map(String::from));
-    let (ok, out, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let (ok, out, err) = darl_owned(&args);
     assert!(ok && !err.contains("learned"), "{err}");
     assert_eq!(
         last_json(&out),
         serde_json::json!([learn.join("darl-i2-s1"), learn.join("gail-i2-s1")])
     );
     *args.last_mut().expect("seed") = "2".into();
-    let (ok, _, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let (ok, _, err) = darl_owned(&args);
     assert!(
         !ok && err.contains("seed 2 is not one of the comparison's 0..2"),
         "{err}"
@@ -767,19 +765,7 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     );
     // The same pairs' rewards as CSV: a header, then 2 rounds' rows.
     let csv = dir.join("pairs.csv");
-    let (ok, out, err) = darl(&[
-        "ensemble",
-        "score",
-        ens.to_str().expect("utf8"),
-        "--run",
-        runs.join("darl-s0").to_str().expect("utf8"),
-        "--rounds",
-        "1,8",
-        "--rows",
-        "100",
-        "--out",
-        csv.to_str().expect("utf8"),
-    ]);
+    let (ok, out, err) = score_pairs(&ens, &csv);
     assert!(ok, "{err}");
     let n = last_json(&out)["rows"].as_u64().expect("rows") as usize;
     let text = std::fs::read_to_string(&csv).expect("csv");
