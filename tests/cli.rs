@@ -410,6 +410,56 @@ fn learn_writes_an_ensemble_that_ensemble_info_describes() {
     assert!(err.contains("cut.ensemble"), "{err}");
 }
 
+/// The kernels sum in one order on every CPU: a reward learned with the portable copy
+/// (what a CPU without AVX2 runs) is the one the fastest copy here learns, bit for bit
+/// (its digest), through the whole multi-process run. A bad pin is refused.
+#[test]
+fn a_reward_is_the_same_whichever_copy_of_the_kernels_learns_it() {
+    let tmp = TempDir::new("learn-isa");
+    let learn = |isa: Option<&str>, name: &str| {
+        let run = tmp.path().join(name);
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_darl"));
+        cmd.args([
+            "learn", "--task", "hopper", "--algo", "gail", "--scale", "tiny",
+        ])
+        .args([
+            "--iterations",
+            "1",
+            "--demos",
+            &shipped_demos("hopper"),
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(&run)
+        .env_remove("DARL_NN_ISA");
+        if let Some(isa) = isa {
+            cmd.env("DARL_NN_ISA", isa);
+        }
+        let out = cmd.output().expect("the darl binary runs");
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{isa:?}: {err}");
+        last_json(&String::from_utf8_lossy(&out.stdout))
+    };
+    let native = learn(None, "native");
+    let portable = learn(Some("portable"), "portable");
+    assert_eq!(portable["nn_isa"], "portable");
+    assert_eq!(
+        native["reward_digest"], portable["reward_digest"],
+        "{native} vs {portable}"
+    );
+    assert_eq!(native["last_true_return"], portable["last_true_return"]);
+    let out = Command::new(env!("CARGO_BIN_EXE_darl"))
+        .args(["ensemble", "info", "x.ensemble"])
+        .env("DARL_NN_ISA", "sse9")
+        .output()
+        .expect("the darl binary runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("DARL_NN_ISA"),
+        "{err}"
+    );
+}
+
 #[test]
 fn learn_refuses_demos_of_another_task_and_unknown_algos_without_leaving_output() {
     let tmp = TempDir::new("learn-bad");

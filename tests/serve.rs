@@ -106,17 +106,12 @@ fn a_served_ensemble_answers_like_the_file_for_several_clients() {
                         &mut Default::default(),
                     )
                     .expect("local");
-                    // Coalesced with other clients' requests, a pair can land at another
-                    // row of a GEMM tile, whose kernels may sum in another order: equal
-                    // to the last few bits, not bit for bit.
-                    let close = |a: &[f32], b: &[f32]| {
-                        a.len() == b.len()
-                            && a.iter()
-                                .zip(b)
-                                .all(|(x, y)| (x - y).abs() <= 1e-5 * (1.0 + y.abs()))
-                    };
-                    assert!(close(&got, &want), "{n} pairs: {got:?} vs {want:?}");
-                    assert!(close(&pm, &want_pm), "{n} pairs, per member");
+                    // Coalesced with other clients' requests, a pair lands at another
+                    // row of the batch; each row's sums run in one fixed order
+                    // (darl_nn::matmul), so its reward is the same bit for bit.
+                    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&got), bits(&want), "{n} pairs: {got:?} vs {want:?}");
+                    assert_eq!(bits(&pm), bits(&want_pm), "{n} pairs, per member");
                     assert_eq!(reply.members, 6);
                 }
             });

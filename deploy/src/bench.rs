@@ -75,6 +75,8 @@ pub struct NnBench {
     /// GFLOP/s of the update's network passes (the V(s), V(s') forwards, and per
     /// minibatch a forward and backward of each net: 3 × 2 · params FLOPs a row).
     pub mlp_gflops: f64,
+    /// The copy of the kernels that ran ([`darl_nn::Isa`]; `DARL_NN_ISA` pins one).
+    pub nn_isa: &'static str,
 }
 
 /// Times a Hopper-sized policy step (11 → 256 → 128 → 3) at `batch` rows against a
@@ -128,6 +130,7 @@ pub fn nn(batch: usize, reps: usize, threads: usize) -> Result<NnBench> {
         ppo_update_seconds: ppo_s,
         ppo_update_samples_per_sec: 10_000.0 / ppo_s,
         mlp_gflops: ppo_flops / ppo_s / 1e9,
+        nn_isa: darl_nn::Isa::active().name(),
     })
 }
 

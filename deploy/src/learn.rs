@@ -42,6 +42,9 @@ pub struct LearnSummary {
     /// interrupted run (`seconds` then covers only the rounds after it).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resumed_from: Option<u32>,
+    /// The copy of the network kernels the processes ran ([`darl_nn::Isa`]): the
+    /// reward does not depend on it.
+    pub nn_isa: &'static str,
     /// Commit of the binary that made it.
     pub commit: &'static str,
 }
@@ -158,6 +161,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         audit_ok: summary.audit.as_ref().map(|a| a.ok),
         seconds: t0.elapsed().as_secs_f64(),
         resumed_from: summary.resumed_from,
+        nn_isa: darl_nn::Isa::active().name(),
         commit: crate::COMMIT,
     };
     crate::write_json(&out.join("learn.json"), &s)?;

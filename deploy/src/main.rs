@@ -91,6 +91,12 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     darl_protocol::logging::route_iceoryx2_logs_to_tracing();
+    // A bad DARL_NN_ISA is refused here, before any process starts (the processes
+    // this one starts inherit it).
+    if let Err(e) = darl_nn::Isa::from_env() {
+        let _ = writeln!(std::io::stderr(), "darl: error: {e}");
+        return ExitCode::FAILURE;
+    }
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
     let done = match cli.command {
         // The role processes have their own error reporting and exit codes.

@@ -9,14 +9,16 @@
 //! streams past), keeps a `[rows, 64]` block of sums in registers, and adds the bias
 //! and applies the activation before the single store.
 //!
-//! It is compiled for AVX-512 and chosen at run time where the CPU has it; elsewhere,
-//! and for shapes it does not cover (outputs that are not a multiple of 8 wide, except
-//! 1; very large layers), [`dense`] falls back to [`matmul`] plus
-//! [`Activation::forward_with_bias`]. Results agree with the fallback to rounding
-//! (the sums run in another order), not bit for bit.
+//! It is compiled for AVX-512 and for AVX2, each chosen at run time where the CPU has
+//! it ([`Isa`]); on the portable copy, and for shapes it does not cover (outputs that
+//! are not a multiple of 8 wide; very large layers), [`dense`] falls back to
+//! [`matmul`](crate::matmul) accumulating onto the bias, then
+//! [`Activation::forward`]. Both sum each output in the same order (from the bias,
+//! one multiply-add per input in order), so they agree bit for bit.
 #![allow(unsafe_code)]
 
-use crate::{Activation, NnError, Trans, matmul};
+use crate::gemm::matmul_on;
+use crate::{Activation, Isa, NnError, Trans};
 
 /// Rows of `x` handled per pass over `W`'s column blocks (bounds the rows' working
 /// set to `[ROW_CHUNK, k]`, L2-resident, while a column block of `W` stays in L1).
@@ -46,19 +48,36 @@ pub fn dense(
     act: Activation,
     out: &mut [f32],
 ) {
+    dense_on(Isa::active(), x, rows, w, k, n, b, act, out);
+}
+
+/// [`dense`] on a given copy of the kernels (which must be [`Isa::supported`]).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn dense_on(
+    isa: Isa,
+    x: &[f32],
+    rows: usize,
+    w: &[f32],
+    k: usize,
+    n: usize,
+    b: &[f32],
+    act: Activation,
+    out: &mut [f32],
+) {
     check(x, rows, w, k, n, b, out);
-    if !kernel(k, n) {
-        return dense_fallback(x, rows, w, k, n, b, act, out);
+    if !kernel(isa, k, n) {
+        return dense_fallback(isa, x, rows, w, k, n, b, act, out);
     }
-    if single_panel(n) {
-        // SAFETY: `kernel` detected AVX-512F; `check` bounds every access; a single
-        // column block's panel is `w` itself.
-        return unsafe { avx512::dense(x, rows, w, k, n, b, act, out, &[]) };
+    if single_panel(isa, n) {
+        // SAFETY: `kernel` checked that `isa` has a fused kernel (and callers pass a
+        // supported `isa`); `check` bounds every access; a single column block's
+        // panel is `w` itself.
+        return unsafe { fused::dense(isa, x, rows, w, k, n, b, act, out, &[]) };
     }
     let mut panels = PANELS.take();
-    pack(&w[..k * n], n, &mut panels);
-    // SAFETY: as above; `panels` holds `w` in panel layout.
-    unsafe { avx512::dense(x, rows, &panels, k, n, b, act, out, &[]) };
+    pack(isa, &w[..k * n], n, &mut panels);
+    // SAFETY: as above; `panels` holds `w` in `isa`'s panel layout.
+    unsafe { fused::dense(isa, x, rows, &panels, k, n, b, act, out, &[]) };
     PANELS.set(panels);
 }
 
@@ -90,8 +109,9 @@ impl DenseLayer {
             )));
         }
         let mut packed = Vec::new();
-        if kernel(k, n) {
-            pack(w, n, &mut packed);
+        let isa = Isa::active();
+        if kernel(isa, k, n) {
+            pack(isa, w, n, &mut packed);
         } else {
             packed.extend_from_slice(w);
         }
@@ -128,12 +148,14 @@ impl DenseLayer {
     pub fn forward(&self, x: &[f32], rows: usize, out: &mut [f32], next: &[f32]) {
         let (k, n) = (self.k, self.n);
         check(x, rows, &self.w, k, n, &self.b, out);
-        if kernel(k, n) {
-            // SAFETY: `kernel` detected AVX-512F; `check` bounds every access; `w` was
-            // packed by `new` (the CPU does not change between calls).
-            unsafe { avx512::dense(x, rows, &self.w, k, n, &self.b, self.act, out, next) };
+        let isa = Isa::active();
+        if kernel(isa, k, n) {
+            // SAFETY: `kernel` checked that the active copy (which the CPU runs) has a
+            // fused kernel; `check` bounds every access; `w` was packed by `new` for
+            // it (the active copy is fixed for the process).
+            unsafe { fused::dense(isa, x, rows, &self.w, k, n, &self.b, self.act, out, next) };
         } else {
-            dense_fallback(x, rows, &self.w, k, n, &self.b, self.act, out);
+            dense_fallback(isa, x, rows, &self.w, k, n, &self.b, self.act, out);
         }
     }
 }
@@ -145,52 +167,56 @@ fn check(x: &[f32], rows: usize, w: &[f32], k: usize, n: usize, b: &[f32], out: 
     );
 }
 
-/// Whether the fused kernel runs a `[k, n]` layer on this CPU.
-fn kernel(k: usize, n: usize) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        k > 0
-            && (n == 1 || n.is_multiple_of(8))
-            && k * n <= MAX_WEIGHTS
-            && std::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+/// Whether the fused kernel runs a `[k, n]` layer on copy `isa`. (A one-output layer
+/// goes to the fallback, which is wide in the rows there.)
+fn kernel(isa: Isa, k: usize, n: usize) -> bool {
+    matches!(isa, Isa::Avx512 | Isa::Avx2)
+        && k > 0
+        && n > 0
+        && n.is_multiple_of(8)
+        && k * n <= MAX_WEIGHTS
 }
 
 /// The column blocks `(first column, width)` of an `n`-wide output (`n` a multiple of
-/// 8, or 1): 64 wide while they fit (4 rows of 4 registers of sums), then 32, 16, 8.
-fn blocks_of(n: usize) -> impl Iterator<Item = (usize, usize)> {
+/// 8) on copy `isa`, as wide as its registers hold: AVX-512 64 while they fit (6 rows
+/// of 4 registers of sums), then 32, 16, 8; AVX2 (16 registers of 8 lanes) 16 (6 rows
+/// of 2), then 8.
+fn blocks_of(isa: Isa, n: usize) -> impl Iterator<Item = (usize, usize)> {
+    let widths: &[usize] = if isa == Isa::Avx512 {
+        &[64, 32, 16, 8]
+    } else {
+        &[16, 8]
+    };
     let mut c0 = 0;
     std::iter::from_fn(move || {
-        let c = [64, 32, 16, 8, 1].into_iter().find(|&c| n - c0 >= c)?;
+        let c = widths.iter().copied().find(|&c| n - c0 >= c)?;
         c0 += c;
         Some((c0 - c, c))
     })
 }
 
-/// Whether `n` columns are one block, whose panel is `W` itself.
-fn single_panel(n: usize) -> bool {
-    blocks_of(n).count() == 1
+/// Whether `n` columns are one block on copy `isa`, whose panel is `W` itself.
+fn single_panel(isa: Isa, n: usize) -> bool {
+    blocks_of(isa, n).count() == 1
 }
 
 /// `w` (`[k, n]`) in panel layout: each column block `(c0, c)` as one contiguous
 /// `[k, c]` panel starting at `c0 · k`. Read in place, `W`'s rows (a power-of-two
 /// stride apart) map to a few L1 sets and evict each other.
-fn pack(w: &[f32], n: usize, into: &mut Vec<f32>) {
+fn pack(isa: Isa, w: &[f32], n: usize, into: &mut Vec<f32>) {
     into.clear();
-    for (c0, c) in blocks_of(n) {
+    for (c0, c) in blocks_of(isa, n) {
         for row in w.chunks_exact(n) {
             into.extend_from_slice(&row[c0..c0 + c]);
         }
     }
 }
 
-/// The general path: a GEMM, then bias and activation in one pass.
+/// The general path: the bias in every row, a GEMM accumulating onto it (each sum
+/// from the bias, in the kernel's order), then the activation.
 #[allow(clippy::too_many_arguments)]
 fn dense_fallback(
+    isa: Isa,
     x: &[f32],
     rows: usize,
     w: &[f32],
@@ -201,24 +227,28 @@ fn dense_fallback(
     out: &mut [f32],
 ) {
     let out = &mut out[..rows * n];
-    matmul(out, x, Trans::No, w, Trans::No, rows, k, n, false);
-    act.forward_with_bias(out, &b[..n]);
+    for row in out.chunks_exact_mut(n) {
+        row.copy_from_slice(&b[..n]);
+    }
+    matmul_on(isa, out, x, Trans::No, w, Trans::No, rows, k, n, true);
+    act.forward(out);
 }
 
 #[cfg(target_arch = "x86_64")]
-mod avx512 {
+mod fused {
     //! The kernel, written as plain loops over fixed-size blocks: compiled with
-    //! AVX-512 enabled, each `[f32; 16]` row of a block becomes one register and the
-    //! multiply-adds become `vfmadd`.
+    //! AVX-512 (or AVX2) enabled, each `[f32; 16]` (or `[f32; 8]`) piece of a block's
+    //! row becomes one register and the multiply-adds become `vfmadd`.
     use super::blocks_of;
-    use crate::Activation;
+    use crate::{Activation, Isa};
 
-    /// See [`super::dense`]. Safety: the CPU has AVX-512F, and the buffers hold their
-    /// shapes (`x [rows, k]`, `w [k, n]` in panel layout, `b [n]`, `out [rows, n]`);
-    /// `n` is 1 or a multiple of 8. `next` is prefetched into L2 along the way.
-    #[target_feature(enable = "avx512f,fma")]
+    /// See [`super::dense`]. Safety: `isa` is AVX-512 or AVX2 and the CPU runs it, and
+    /// the buffers hold their shapes (`x [rows, k]`, `w [k, n]` in `isa`'s panel
+    /// layout, `b [n]`, `out [rows, n]`); `n` is a multiple of 8. `next` is prefetched
+    /// into L2 along the way.
     #[allow(clippy::too_many_arguments)]
     pub(super) unsafe fn dense(
+        isa: Isa,
         x: &[f32],
         rows: usize,
         w: &[f32],
@@ -231,26 +261,26 @@ mod avx512 {
     ) {
         let (x, w, b, out) = (x.as_ptr(), w.as_ptr(), b.as_ptr(), out.as_mut_ptr());
         // `next` in equal parts, one per pass over a column block.
-        let passes = rows.div_ceil(super::ROW_CHUNK) * blocks_of(n).count();
+        let passes = rows.div_ceil(super::ROW_CHUNK) * blocks_of(isa, n).count();
         let mut parts = next.chunks(next.len().div_ceil(passes.max(1)).max(1));
         for r0 in (0..rows).step_by(super::ROW_CHUNK) {
             let r1 = (r0 + super::ROW_CHUNK).min(rows);
-            for (c0, c) in blocks_of(n) {
+            for (c0, c) in blocks_of(isa, n) {
                 let pf = Prefetch::new(parts.next().unwrap_or(&[]));
                 // SAFETY: rows r0..r1 and columns c0..c0 + c are inside the shapes the
-                // caller guarantees; the panel of block c0 starts at c0 · k.
+                // caller guarantees; the panel of block c0 starts at c0 · k; the CPU
+                // runs `isa`, whose copies these are.
                 unsafe {
                     let p = w.add(c0 * k);
-                    match c {
-                        64 => blocks::<6, 64>(x, r0, r1, p, k, n, c0, b, act, out, pf),
-                        32 => blocks::<4, 32>(x, r0, r1, p, k, n, c0, b, act, out, pf),
-                        16 => blocks::<8, 16>(x, r0, r1, p, k, n, c0, b, act, out, pf),
-                        8 => blocks::<8, 8>(x, r0, r1, p, k, n, c0, b, act, out, pf),
-                        _ => {
-                            pf.issue_all();
-                            column(x, r0, r1, p, k, *b, act, out)
-                        }
-                    }
+                    let f = match (isa, c) {
+                        (Isa::Avx512, 64) => avx512_6x64,
+                        (Isa::Avx512, 32) => avx512_4x32,
+                        (Isa::Avx512, 16) => avx512_8x16,
+                        (Isa::Avx512, _) => avx512_8x8,
+                        (_, 16) => avx2_6x16,
+                        (_, _) => avx2_8x8,
+                    };
+                    f(x, r0, r1, p, k, n, c0, b, act, out, pf)
                 }
             }
         }
@@ -303,11 +333,42 @@ mod avx512 {
         }
     }
 
+    // [`blocks`] of one shape for one instruction set (its safety, and the CPU runs
+    // the instruction set). Not inlined: each block shape gets its own register
+    // allocation (inlined together, the sums spill).
+    macro_rules! copy {
+        ($feature:literal, $name:ident, $r:literal, $c:literal) => {
+            #[inline(never)]
+            #[target_feature(enable = $feature)]
+            #[allow(clippy::too_many_arguments)]
+            unsafe fn $name(
+                x: *const f32,
+                r0: usize,
+                r1: usize,
+                panel: *const f32,
+                k: usize,
+                n: usize,
+                c0: usize,
+                b: *const f32,
+                act: Activation,
+                out: *mut f32,
+                pf: Prefetch,
+            ) {
+                // SAFETY: the caller's contract.
+                unsafe { blocks::<$r, $c>(x, r0, r1, panel, k, n, c0, b, act, out, pf) }
+            }
+        };
+    }
+    copy!("avx512f,fma", avx512_6x64, 6, 64);
+    copy!("avx512f,fma", avx512_4x32, 4, 32);
+    copy!("avx512f,fma", avx512_8x16, 8, 16);
+    copy!("avx512f,fma", avx512_8x8, 8, 8);
+    copy!("avx2,fma", avx2_6x16, 6, 16);
+    copy!("avx2,fma", avx2_8x8, 8, 8);
+
     /// Columns `c0..c0 + C` of rows `r0..r1`, `R` rows at a time (then one at a time);
-    /// `panel` is the `[k, C]` panel of those columns. Not inlined: each block shape
-    /// gets its own register allocation (inlined together, the sums spill).
-    #[inline(never)]
-    #[target_feature(enable = "avx512f,fma")]
+    /// `panel` is the `[k, C]` panel of those columns.
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     unsafe fn blocks<const R: usize, const C: usize>(
         x: *const f32,
@@ -414,84 +475,16 @@ mod avx512 {
             }
         }
     }
-
-    /// A one-output layer (`n = 1`): one dot product per row, 16 lanes of `k` at a
-    /// time.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn column(
-        x: *const f32,
-        r0: usize,
-        r1: usize,
-        w: *const f32,
-        k: usize,
-        b: f32,
-        act: Activation,
-        out: *mut f32,
-    ) {
-        let mut r = r0;
-        // SAFETY: see `dense`.
-        unsafe {
-            while r1 - r >= 4 {
-                dots::<4>(x.add(r * k), w, k, b, act, out.add(r));
-                r += 4;
-            }
-            while r < r1 {
-                dots::<1>(x.add(r * k), w, k, b, act, out.add(r));
-                r += 1;
-            }
-        }
-    }
-
-    /// `R` rows of a one-output layer: `R` independent chains of 16-lane sums (one
-    /// chain alone waits on the multiply-add latency). Written with intrinsics: the
-    /// plain-loop version vectorizes across the rows instead, badly.
-    #[inline]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn dots<const R: usize>(
-        x: *const f32,
-        w: *const f32,
-        k: usize,
-        b: f32,
-        act: Activation,
-        out: *mut f32,
-    ) {
-        use std::arch::x86_64::{
-            _mm512_fmadd_ps, _mm512_loadu_ps, _mm512_reduce_add_ps, _mm512_setzero_ps,
-        };
-        let k16 = k - k % 16;
-        let mut acc = [_mm512_setzero_ps(); R];
-        let mut v = [0.0f32; R];
-        // SAFETY: see `dense`: rows 0..R of x and w [k] are in bounds.
-        unsafe {
-            for p0 in (0..k16).step_by(16) {
-                let wv = _mm512_loadu_ps(w.add(p0));
-                for (i, a) in acc.iter_mut().enumerate() {
-                    *a = _mm512_fmadd_ps(_mm512_loadu_ps(x.add(i * k + p0)), wv, *a);
-                }
-            }
-            for (i, (a, v)) in acc.iter().zip(v.iter_mut()).enumerate() {
-                let mut sum = b + _mm512_reduce_add_ps(*a);
-                for p in k16..k {
-                    sum = (*x.add(i * k + p)).mul_add(*w.add(p), sum);
-                }
-                *v = sum;
-            }
-            act.forward(&mut v);
-            for (i, &v) in v.iter().enumerate() {
-                *out.add(i) = v;
-            }
-        }
-    }
 }
 
 #[cfg(not(target_arch = "x86_64"))]
-mod avx512 {
+mod fused {
     //! No kernel off x86-64: [`super::kernel`] is false there, so this is never called.
-    use crate::Activation;
+    use crate::{Activation, Isa};
 
     #[allow(clippy::too_many_arguments)]
     pub(super) unsafe fn dense(
+        _: Isa,
         _: &[f32],
         _: usize,
         _: &[f32],
@@ -510,18 +503,22 @@ mod avx512 {
 mod tests {
     use super::*;
 
-    fn naive(x: &[f32], rows: usize, w: &[f32], k: usize, n: usize, b: &[f32]) -> Vec<f32> {
+    /// The order the module promises: each output from its bias, one `mul_add` per
+    /// input in order.
+    fn chain(x: &[f32], rows: usize, w: &[f32], k: usize, n: usize, b: &[f32]) -> Vec<f32> {
         let mut y = vec![0.0f32; rows * n];
         for r in 0..rows {
             for j in 0..n {
-                y[r * n + j] = b[j] + (0..k).map(|p| x[r * k + p] * w[p * n + j]).sum::<f32>();
+                y[r * n + j] = (0..k).fold(b[j], |v, p| x[r * k + p].mul_add(w[p * n + j], v));
             }
         }
         y
     }
 
+    /// Every copy of the kernels this CPU runs, fused or fallback, gives the chain's
+    /// numbers bit for bit (and so does [`DenseLayer`], on the active copy).
     #[test]
-    fn matches_the_naive_layer_for_every_shape_and_activation() {
+    fn every_copy_matches_the_chain_for_every_shape_and_activation() {
         // Rows around the block sizes and the row chunk; widths through every column
         // block and both fallbacks (n = 3 is not covered, 520·520 is too large).
         for &(rows, k, n) in &[
@@ -540,7 +537,7 @@ mod tests {
             let x: Vec<f32> = (0..rows * k).map(|i| (i as f32 * 0.37).sin()).collect();
             let w: Vec<f32> = (0..k * n).map(|i| (i as f32 * 0.71).cos() * 0.3).collect();
             let b: Vec<f32> = (0..n).map(|j| j as f32 * 0.01 - 0.2).collect();
-            let lin = naive(&x, rows, &w, k, n, &b);
+            let lin = chain(&x, rows, &w, k, n, &b);
             for act in [
                 Activation::Relu,
                 Activation::Tanh,
@@ -549,8 +546,12 @@ mod tests {
             ] {
                 let mut want = lin.clone();
                 act.forward(&mut want);
-                let mut got = vec![f32::NAN; rows * n];
-                dense(&x, rows, &w, k, n, &b, act, &mut got);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                for isa in Isa::ALL.into_iter().filter(|i| i.supported()) {
+                    let mut got = vec![f32::NAN; rows * n];
+                    dense_on(isa, &x, rows, &w, k, n, &b, act, &mut got);
+                    assert_eq!(bits(&got), bits(&want), "{rows}x{k}x{n} {act:?} {isa:?}");
+                }
                 // `next`, what the layer prefetches: not a whole number of lines.
                 let next = vec![0.0f32; 1000];
                 let mut frozen = vec![f32::NAN; rows * n];
@@ -560,14 +561,11 @@ mod tests {
                     &mut frozen,
                     &next,
                 );
-                assert_eq!(got, frozen, "{rows}x{k}x{n} {act:?}: DenseLayer");
-                for (i, (g, e)) in got.iter().zip(&want).enumerate() {
-                    let tol = 1e-4 * (1.0 + k as f32).sqrt() * (1.0 + e.abs());
-                    assert!(
-                        (g - e).abs() <= tol,
-                        "{rows}x{k}x{n} {act:?} [{i}]: {g} vs {e}"
-                    );
-                }
+                assert_eq!(
+                    bits(&frozen),
+                    bits(&want),
+                    "{rows}x{k}x{n} {act:?}: DenseLayer"
+                );
             }
         }
     }

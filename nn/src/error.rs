@@ -8,4 +8,7 @@ pub enum NnError {
     /// Inconsistent layer sizes, activations or parameter counts.
     #[error("network shape: {0}")]
     Shape(String),
+    /// A setting the library reads from its environment is not valid here.
+    #[error("configuration: {0}")]
+    Config(String),
 }

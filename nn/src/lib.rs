@@ -8,8 +8,9 @@
 //! - [`GaussianPolicy`]: diagonal Gaussian with a state-independent log-std.
 //!
 //! Row-major `[batch, features]` buffers everywhere; the hot products go through
-//! [`matmul`] (the `gemm-f32` kernels, single-threaded: use the two cores for independent
-//! networks instead).
+//! [`matmul`] and [`dense`] (single-threaded: use the two cores for independent networks
+//! instead), whose sums run in one fixed order on every CPU: a seed gives the same
+//! networks, bit for bit, on any machine ([`Isa`]).
 
 mod activation;
 mod adam;
@@ -30,7 +31,7 @@ pub use dense::{DenseLayer, dense};
 pub use error::NnError;
 pub use frozen::{FrozenCache, FrozenMlp};
 pub use gaussian::GaussianPolicy;
-pub use gemm::{Trans, matmul};
+pub use gemm::{ISA_ENV, Isa, Trans, matmul};
 pub use grad::clip_grad_norm;
 pub use mlp::{Mlp, MlpCache};
 pub use normalizer::RunningNorm;

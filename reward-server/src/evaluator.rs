@@ -209,7 +209,7 @@ mod tests {
     #[test]
     fn any_number_of_threads_gives_the_ensembles_own_rewards() {
         // 1,000 rows (one tile; split in 8 blocks of 125 rows, they came out 1 ulp off
-        // on an AVX2 CPU) and 3,000 (three tiles, the last one partial). With 7
+        // on an AVX2 CPU with the gemm crate's kernels, before darl_nn's own) and 3,000 (three tiles, the last one partial). With 7
         // members, 2 and 3 threads split the members and 8 the rows; with 1 member,
         // every count the rows.
         let inputs = |n: usize| -> (Vec<f32>, Vec<f32>) {

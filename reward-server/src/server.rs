@@ -6,9 +6,9 @@
 //! each with its slice, publish each request and response on the audit topic (or
 //! every k-th), and publish stats about once a second. Bad input never ends the
 //! loop; a client that died with a request in flight only costs a failed send.
-//! A coalesced pair's reward can differ in the last bits from the same pair sent
-//! alone: its row lands elsewhere in the GEMM tiles, whose kernels may sum in
-//! another order.
+//! A coalesced pair's reward is the same, bit for bit, as the pair's sent alone:
+//! every sum of a row runs in one fixed order, whatever the other rows of its batch
+//! (`darl_nn::matmul`).
 
 use crate::error::ServeError;
 use crate::evaluator::Evaluator;

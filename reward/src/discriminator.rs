@@ -9,10 +9,8 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// Rows per forward pass when a helper walks a large data set, so the layer outputs
-/// of one tile stay in cache. An ensemble evaluates its rows tile by tile from row 0:
-/// a caller that splits a batch must split it on tile boundaries to get the same
-/// rewards to the bit (the GEMM fallback of a CPU without AVX-512 sums a row in an
-/// order that depends on the rows of its call).
+/// of one tile stay in cache. (A row's reward does not depend on the tile it lands
+/// in: `darl_nn::matmul` sums each row in one fixed order.)
 pub const TILE_ROWS: usize = 1024;
 
 /// One encoder: hidden widths (ReLU after each) and the embedding width (Tanh output).
