@@ -5,8 +5,9 @@
 # results/diagnosis/learn_transfer.sh); GAIL with it and 50 PPO minibatches (learning
 # only: are the two together the paper's learning speed?); GAIL seeds 1 and 2, learning
 # and transfer; then DARL with it, learning and transfer (not run yet: 5M env steps did
-# not fit beside the rest in session 15).
-# Usage: results/diagnosis/learners/dm1.sh [path/to/darl]
+# not fit beside the rest in session 15), and DARL as the campaign reads the paper
+# (5 minibatches) on the same CPU and binary, the like-for-like baseline.
+# Usage: [ONLY=<run name>] results/diagnosis/learners/dm1.sh [path/to/darl]
 set -euo pipefail
 D=${1:-runs/bin/darl}
 W=runs/diagnosis/learners
@@ -22,3 +23,4 @@ fi
 learn_transfer "$D" $W $R gail-dm1-s1 hopper 1 --algo gail --disc-minibatches 1
 learn_transfer "$D" $W $R gail-dm1-s2 hopper 2 --algo gail --disc-minibatches 1
 learn_transfer "$D" $W $R darl-dm1-s0 hopper 0 --algo darl --disc-minibatches 1
+learn_transfer "$D" $W $R darl-s0 hopper 0 --algo darl
