@@ -275,19 +275,49 @@ impl Campaign {
     }
 }
 
+/// Which part of a campaign `run` makes: empty lists take everything.
+#[derive(Debug, Clone, Default)]
+pub struct Select {
+    /// Comparisons by name.
+    pub comparisons: Vec<String>,
+    /// Robots.
+    pub tasks: Vec<Task>,
+}
+
+impl Select {
+    /// The chosen comparisons, in the file's order; an unknown name, or a robot that
+    /// none of them has, is an error (a typo would otherwise make nothing).
+    pub fn comparisons<'a>(&self, campaign: &'a Campaign) -> Result<Vec<&'a Comparison>> {
+        for name in &self.comparisons {
+            campaign.comparison(name)?;
+        }
+        let chosen: Vec<&Comparison> = campaign
+            .comparisons
+            .iter()
+            .filter(|c| self.comparisons.is_empty() || self.comparisons.contains(&c.name))
+            .collect();
+        for t in &self.tasks {
+            anyhow::ensure!(
+                chosen.iter().any(|c| c.tasks.contains(t)),
+                "no chosen comparison has robot {}",
+                t.name()
+            );
+        }
+        Ok(chosen)
+    }
+
+    /// Whether runs of robot `task` are made.
+    pub fn takes(&self, task: Task) -> bool {
+        self.tasks.is_empty() || self.tasks.contains(&task)
+    }
+}
+
 /// Runs what is missing, seed by seed: seed 0 of every comparison (in file order),
-/// then seed 1, ...; `only` restricts it to the named comparisons. The plan block of
+/// then seed 1, ...; `select` restricts it to some comparisons and robots. The plan block of
 /// `plan_in` is rewritten after every robot × setting. A comparison that fails is
 /// reported and the rest go on; the result is then an error naming every failure.
-pub fn run(campaign: &Campaign, only: &[String], progress: bool, command: &str) -> Result<()> {
-    for name in only {
-        campaign.comparison(name)?;
-    }
-    let chosen: Vec<&Comparison> = campaign
-        .comparisons
-        .iter()
-        .filter(|c| only.is_empty() || only.contains(&c.name))
-        .collect();
+pub fn run(campaign: &Campaign, select: &Select, progress: bool, command: &str) -> Result<()> {
+    let chosen = select.comparisons(campaign)?;
     let max_seeds = chosen.iter().map(|c| c.seeds).max().unwrap_or(0);
     let p = plan::Plan::of(&campaign.all_configs(command))?;
     eprint!("{}", p.text());
@@ -302,7 +332,7 @@ pub fn run(campaign: &Campaign, only: &[String], progress: bool, command: &str) 
     let mut failed = Vec::new();
     for n in 1..=max_seeds {
         for c in chosen.iter().filter(|c| c.seeds >= n) {
-            for &task in &c.tasks {
+            for &task in c.tasks.iter().filter(|&&t| select.takes(t)) {
                 for perturb in &c.perturbs {
                     let cfg = campaign.compare_config(c, task, perturb, n, command);
                     let todo = crate::compare::missing(&cfg)?;
@@ -396,6 +426,41 @@ out = "res/scale"
             all[2].1.learn_run(Algo::Darl, 0).expect("name")
         );
         assert_ne!(all[0].1.runs_dir, all[2].1.runs_dir);
+    }
+
+    #[test]
+    fn a_selection_takes_comparisons_and_robots_and_refuses_what_matches_nothing() {
+        let c = parse(FILE).expect("valid");
+        let (ant_task, hopper): (Task, Task) = (
+            "ant".parse().expect("ant"),
+            "hopper".parse().expect("hopper"),
+        );
+        let all = Select::default();
+        assert_eq!(all.comparisons(&c).expect("all").len(), 2);
+        assert!(all.takes(ant_task) && all.takes(hopper));
+        let ant = Select {
+            comparisons: vec!["table1".into()],
+            tasks: vec![ant_task],
+        };
+        let chosen = ant.comparisons(&c).expect("table1 has ant");
+        assert_eq!(chosen.len(), 1);
+        assert_eq!(chosen[0].name, "table1");
+        assert!(ant.takes(ant_task) && !ant.takes(hopper));
+        // The scale comparison has no Ant: choosing both is an error, not nothing.
+        let none = Select {
+            comparisons: vec!["scale".into()],
+            tasks: vec![ant_task],
+        };
+        let e = none.comparisons(&c).expect_err("scale has no ant");
+        assert!(
+            e.to_string().contains("no chosen comparison has robot ant"),
+            "{e}"
+        );
+        let typo = Select {
+            comparisons: vec!["tabel1".into()],
+            tasks: vec![],
+        };
+        assert!(typo.comparisons(&c).is_err());
     }
 
     #[test]

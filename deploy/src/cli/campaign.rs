@@ -29,6 +29,11 @@ pub enum CampaignCommand {
         /// Only these comparisons (comma-separated names).
         #[arg(long, value_delimiter = ',')]
         only: Vec<String>,
+        /// Only these robots of the comparisons (comma-separated, e.g.
+        /// `hopper,halfcheetah`): a machine whose run folders do not outlive a session
+        /// finishes one robot's rewards and every transfer on them before the next.
+        #[arg(long, value_delimiter = ',')]
+        tasks: Vec<darl_sim::Task>,
         /// Hide progress bars.
         #[arg(long)]
         quiet: bool,
@@ -66,12 +71,17 @@ impl CampaignCommand {
             Self::Run {
                 file,
                 only,
+                tasks,
                 quiet,
                 share,
             } => {
                 let mut c = Campaign::load(&file)?;
                 c.share = share;
-                crate::campaign::run(&c, &only, !quiet, command_line)?;
+                let select = crate::campaign::Select {
+                    comparisons: only,
+                    tasks,
+                };
+                crate::campaign::run(&c, &select, !quiet, command_line)?;
                 let p = Plan::of(&c.all_configs(command_line))?;
                 if let Some(readme) = &c.plan_in {
                     p.write_into(readme)?;
