@@ -42,6 +42,15 @@ fn fast_tanh(x: f32) -> f32 {
     1.0 - 2.0 / (e + 1.0)
 }
 
+/// ReLU as a compare and select, never `f32::max`: `max` may return either zero
+/// when its arguments are -0.0 and +0.0, so two compilations of it (the fused
+/// kernel's and this one) could differ in a zero's sign. This gives +0.0 for -0.0
+/// and for NaN, wherever it is compiled.
+#[inline(always)]
+pub(crate) fn relu(v: f32) -> f32 {
+    if v > 0.0 { v } else { 0.0 }
+}
+
 impl Activation {
     /// The paper's layer pattern: ReLU after each of `n_hidden` hidden layers, then `output`.
     pub fn relu_then(n_hidden: usize, output: Activation) -> Vec<Activation> {
@@ -54,7 +63,7 @@ impl Activation {
     #[inline]
     pub fn forward(self, x: &mut [f32]) {
         match self {
-            Self::Relu => x.iter_mut().for_each(|v| *v = v.max(0.0)),
+            Self::Relu => x.iter_mut().for_each(|v| *v = relu(*v)),
             Self::Tanh => x.iter_mut().for_each(|v| *v = fast_tanh(*v)),
             Self::Sigmoid => x.iter_mut().for_each(|v| *v = 1.0 / (1.0 + fast_exp(-*v))),
             Self::Linear => {}
@@ -90,7 +99,7 @@ impl Activation {
             Self::Relu => rows.for_each(|row| {
                 row.iter_mut()
                     .zip(bias)
-                    .for_each(|(v, b)| *v = (*v + b).max(0.0))
+                    .for_each(|(v, b)| *v = relu(*v + b))
             }),
             Self::Tanh => rows.for_each(|row| {
                 row.iter_mut()

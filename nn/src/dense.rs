@@ -17,6 +17,7 @@
 //! one multiply-add per input in order), so they agree bit for bit.
 #![allow(unsafe_code)]
 
+use crate::activation::relu;
 use crate::gemm::matmul_on;
 use crate::{Activation, Isa, NnError, Trans};
 
@@ -64,7 +65,15 @@ pub(crate) fn dense_on(
     act: Activation,
     out: &mut [f32],
 ) {
+    assert!(
+        isa.supported(),
+        "dense: {} is not supported here",
+        isa.name()
+    );
     check(x, rows, w, k, n, b, out);
+    if n == 0 {
+        return;
+    }
     if !kernel(isa, k, n) {
         return dense_fallback(isa, x, rows, w, k, n, b, act, out);
     }
@@ -101,7 +110,7 @@ pub struct DenseLayer {
 impl DenseLayer {
     /// The layer of `w` (`[k, n]`, row-major) and `b` (`[n]`).
     pub fn new(w: &[f32], k: usize, n: usize, b: &[f32], act: Activation) -> Result<Self, NnError> {
-        if w.len() != k * n || b.len() != n || k == 0 || n == 0 {
+        if k.checked_mul(n) != Some(w.len()) || b.len() != n || k == 0 || n == 0 {
             return Err(NnError::Shape(format!(
                 "dense layer [{k}, {n}] with {} weights and {} biases",
                 w.len(),
@@ -160,9 +169,12 @@ impl DenseLayer {
     }
 }
 
+/// Bounds every access of the kernels (which check nothing themselves), with
+/// checked products: a shape whose size wraps would pass a plain comparison.
 fn check(x: &[f32], rows: usize, w: &[f32], k: usize, n: usize, b: &[f32], out: &[f32]) {
+    let fits = |len: usize, r: usize, c: usize| r.checked_mul(c).is_some_and(|s| len >= s);
     assert!(
-        x.len() >= rows * k && w.len() >= k * n && b.len() >= n && out.len() >= rows * n,
+        fits(x.len(), rows, k) && fits(w.len(), k, n) && b.len() >= n && fits(out.len(), rows, n),
         "dense: buffer too small"
     );
 }
@@ -174,7 +186,7 @@ fn kernel(isa: Isa, k: usize, n: usize) -> bool {
         && k > 0
         && n > 0
         && n.is_multiple_of(8)
-        && k * n <= MAX_WEIGHTS
+        && k.checked_mul(n).is_some_and(|s| s <= MAX_WEIGHTS)
 }
 
 /// The column blocks `(first column, width)` of an `n`-wide output (`n` a multiple of
@@ -459,7 +471,7 @@ mod fused {
             if act == Activation::Relu {
                 for row in acc.iter_mut() {
                     for a in row.iter_mut() {
-                        *a = a.max(0.0);
+                        *a = super::relu(*a);
                     }
                 }
             }
@@ -576,5 +588,80 @@ mod tests {
         assert!(DenseLayer::new(&[1.0; 5], 2, 3, &[0.0; 3], Activation::Relu).is_err());
         assert!(DenseLayer::new(&[1.0; 6], 2, 3, &[0.0; 2], Activation::Relu).is_err());
         assert!(DenseLayer::new(&[], 0, 3, &[0.0; 3], Activation::Relu).is_err());
+        // k · n wraps to 0 = w.len(): refused, not a layer whose kernel reads past `w`.
+        assert!(DenseLayer::new(&[], 1 << 61, 8, &[0.0; 8], Activation::Relu).is_err());
+    }
+
+    #[test]
+    #[should_panic(expected = "dense: buffer too small")]
+    fn a_shape_whose_size_wraps_is_refused() {
+        let mut out = [0.0f32; 64];
+        dense(
+            &[],
+            8,
+            &[],
+            1 << 61,
+            8,
+            &[0.0; 8],
+            Activation::Relu,
+            &mut out,
+        );
+    }
+
+    #[test]
+    fn zero_outputs_or_rows_write_nothing() {
+        let mut out = [7.0f32; 4];
+        dense(&[1.0; 6], 2, &[], 3, 0, &[], Activation::Relu, &mut out);
+        dense(
+            &[],
+            0,
+            &[1.0; 24],
+            3,
+            8,
+            &[0.0; 8],
+            Activation::Relu,
+            &mut out,
+        );
+        assert_eq!(out, [7.0; 4]);
+    }
+
+    /// Signed zeros, infinities and subnormals through every copy: ReLU gives +0.0 for
+    /// -0.0 on each (a zero bias of either sign with all-zero inputs makes exact
+    /// zeros), and the rest is the chain's. Outputs past the shape stay untouched.
+    #[test]
+    fn every_copy_agrees_on_zeros_infinities_and_subnormals() {
+        let (rows, k, n) = (7, 5, 24);
+        let special = [0.0, -0.0, f32::INFINITY, f32::MIN_POSITIVE / 4.0, -1.5, 2.0];
+        let mut x: Vec<f32> = (0..rows * k).map(|i| special[i % special.len()]).collect();
+        x[..k].fill(0.0); // the first row: every product a zero
+        let w: Vec<f32> = (0..k * n)
+            .map(|i| special[(i * 5 + 1) % special.len()] * 0.5)
+            .collect();
+        let b: Vec<f32> = (0..n)
+            .map(|j| if j % 2 == 0 { -0.0 } else { 0.0 })
+            .collect();
+        let lin = chain(&x, rows, &w, k, n, &b);
+        for act in [Activation::Relu, Activation::Linear] {
+            let mut want = lin.clone();
+            act.forward(&mut want);
+            if act == Activation::Relu {
+                assert!(want.iter().all(|v| v.is_nan() || v.is_sign_positive()));
+            }
+            let bits = |v: &[f32]| {
+                v.iter()
+                    .map(|x| if x.is_nan() { u32::MAX } else { x.to_bits() })
+                    .collect::<Vec<_>>()
+            };
+            for isa in Isa::ALL.into_iter().filter(|i| i.supported()) {
+                let mut got = vec![42.0f32; rows * n + 5];
+                dense_on(isa, &x, rows, &w, k, n, &b, act, &mut got);
+                assert_eq!(bits(&got[..rows * n]), bits(&want), "{act:?} {isa:?}");
+                assert_eq!(
+                    got[rows * n..],
+                    [42.0; 5],
+                    "{act:?} {isa:?}: past the shape"
+                );
+            }
+        }
     }
 }

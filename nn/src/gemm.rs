@@ -169,8 +169,10 @@ pub(crate) fn matmul_on(
     n: usize,
     accumulate: bool,
 ) {
+    // Checked products: a shape whose size wraps would pass a plain comparison.
+    let fits = |len: usize, r: usize, c: usize| r.checked_mul(c).is_some_and(|s| len >= s);
     assert!(
-        c.len() >= m * n && a.len() >= m * k && b.len() >= k * n,
+        fits(c.len(), m, n) && fits(a.len(), m, k) && fits(b.len(), k, n),
         "matmul: buffer too small"
     );
     assert!(
@@ -786,6 +788,20 @@ mod tests {
             (128, 2000, 1),
             (256, 700, 3),
             (10, 9, 7),
+            // Whole blocks of rows reading `b` in place (6-12 rows), with `c` in
+            // place; several row chunks and KC passes at once; k at and past KC
+            // multiples; the column kernel past one row chunk; a narrow
+            // transposed-`a` product that is not turned around (m ≤ n).
+            (6, 9, 16),
+            (12, 300, 32),
+            (8, 300, 64),
+            (4, 1, 16),
+            (400, 600, 64),
+            (7, 256, 40),
+            (5, 257, 33),
+            (3, 512, 17),
+            (300, 50, 1),
+            (3, 9, 5),
         ];
         for (m, k, n) in shapes {
             let a = data(m * k, 1.0);
@@ -805,6 +821,63 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Signed zeros, infinities and subnormals take the chain's path in every copy
+    /// (NaNs compared as NaNs: their bits are not specified), and nothing past
+    /// `c`'s shape is written.
+    #[test]
+    fn every_copy_agrees_on_zeros_infinities_and_subnormals() {
+        let special = [
+            0.0,
+            -0.0,
+            f32::INFINITY,
+            f32::MIN_POSITIVE / 4.0,
+            -1.5,
+            2.0,
+            1e30,
+        ];
+        let pick = |len: usize, step: usize| -> Vec<f32> {
+            (0..len)
+                .map(|i| special[(i * step + 1) % special.len()])
+                .collect()
+        };
+        let bits = |v: &[f32]| {
+            v.iter()
+                .map(|x| if x.is_nan() { u32::MAX } else { x.to_bits() })
+                .collect::<Vec<_>>()
+        };
+        for (m, k, n) in [(13, 9, 37), (9, 300, 1), (40, 7, 3)] {
+            let (a, b, c0) = (pick(m * k, 3), pick(k * n, 5), pick(m * n, 2));
+            for ta in [Trans::No, Trans::Yes] {
+                for accumulate in [false, true] {
+                    let want = chain(&c0, &a, ta, &b, Trans::No, m, k, n, accumulate);
+                    for isa in Isa::ALL.into_iter().filter(|i| i.supported()) {
+                        let mut c = c0.clone();
+                        c.extend([42.0; 3]);
+                        matmul_on(isa, &mut c, &a, ta, &b, Trans::No, m, k, n, accumulate);
+                        assert_eq!(bits(&c[..m * n]), bits(&want), "{isa:?} {m}x{k}x{n} {ta:?}");
+                        assert_eq!(c[m * n..], [42.0; 3], "{isa:?}: past the shape");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "matmul: buffer too small")]
+    fn a_shape_whose_size_wraps_is_refused() {
+        matmul(
+            &mut [],
+            &[],
+            Trans::No,
+            &[],
+            Trans::No,
+            1 << 33,
+            1 << 31,
+            1 << 33,
+            false,
+        );
     }
 
     #[test]
