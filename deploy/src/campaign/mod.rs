@@ -310,6 +310,24 @@ impl Select {
     pub fn takes(&self, task: Task) -> bool {
         self.tasks.is_empty() || self.tasks.contains(&task)
     }
+
+    /// The configurations of [`Campaign::all_configs`] this selection keeps (checked as
+    /// in [`Select::comparisons`]).
+    pub fn configs(
+        &self,
+        campaign: &Campaign,
+        command: &str,
+    ) -> Result<Vec<(String, CompareConfig)>> {
+        self.comparisons(campaign)?;
+        Ok(campaign
+            .all_configs(command)
+            .into_iter()
+            .filter(|(name, cfg)| {
+                (self.comparisons.is_empty() || self.comparisons.contains(name))
+                    && self.takes(cfg.task)
+            })
+            .collect())
+    }
 }
 
 /// Runs what is missing, seed by seed: seed 0 of every comparison (in file order),
@@ -461,6 +479,14 @@ out = "res/scale"
             tasks: vec![],
         };
         assert!(typo.comparisons(&c).is_err());
+        // The plan's view: table1's Ant row only.
+        let configs = ant.configs(&c, "cmd").expect("configs");
+        assert_eq!(configs.len(), 1);
+        assert_eq!(
+            (configs[0].0.as_str(), configs[0].1.task),
+            ("table1", ant_task)
+        );
+        assert_eq!(all.configs(&c, "cmd").expect("all").len(), 3);
     }
 
     #[test]

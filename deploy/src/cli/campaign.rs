@@ -14,9 +14,17 @@ pub enum CampaignCommand {
     Plan {
         /// The campaign file (e.g. results/transfer/campaign.toml).
         file: PathBuf,
-        /// Also rewrite the plan block of the file's `plan_in` Markdown.
-        #[arg(long)]
+        /// Also rewrite the plan block of the file's `plan_in` Markdown (of the whole
+        /// campaign: not with --only or --tasks).
+        #[arg(long, conflicts_with_all = ["only", "tasks"])]
         write: bool,
+        /// Only these comparisons (comma-separated names).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+        /// Only these robots (comma-separated): what one session's `run --tasks` has
+        /// to make, and how long it should take.
+        #[arg(long, value_delimiter = ',')]
+        tasks: Vec<darl_sim::Task>,
         /// Only machine k of n's share of the runs (see `run --share`).
         #[arg(long)]
         share: Option<crate::compare::Share>,
@@ -55,10 +63,20 @@ impl CampaignCommand {
     /// Runs the command.
     pub fn run(self, command_line: &str) -> Result<()> {
         match self {
-            Self::Plan { file, write, share } => {
+            Self::Plan {
+                file,
+                write,
+                only,
+                tasks,
+                share,
+            } => {
                 let mut c = Campaign::load(&file)?;
                 c.share = share;
-                let p = Plan::of(&c.all_configs(command_line))?;
+                let select = crate::campaign::Select {
+                    comparisons: only,
+                    tasks,
+                };
+                let p = Plan::of(&select.configs(&c, command_line)?)?;
                 eprint!("{}", p.text());
                 if write {
                     let Some(readme) = &c.plan_in else {
