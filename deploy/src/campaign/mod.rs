@@ -275,7 +275,7 @@ impl Campaign {
     }
 }
 
-/// Which part of a campaign `run` makes: empty lists take everything.
+/// Which part of a campaign `run` makes and `plan` shows: empty lists take everything.
 #[derive(Debug, Clone, Default)]
 pub struct Select {
     /// Comparisons by name.
