@@ -140,12 +140,17 @@ fn grid_claims(
     let mut above_tp_2se = (0, 0, Vec::new());
     let mut darl_rc = (0, 0, Vec::new());
     let mut incomplete = Vec::new();
+    // Those of the tasks with a dynamics change (the claim that counts only them).
+    let mut incomplete_transfer = Vec::new();
     for t in tasks {
         let name = format!("{} {}", t.task, t.perturb);
         let complete = methods
             .iter()
             .all(|m| get(t, m).is_some_and(|c| c.ret.seeds as u64 >= seeds));
         let Some(d) = get(t, "darl").filter(|_| complete) else {
+            if t.perturb != "none" {
+                incomplete_transfer.push(name.clone());
+            }
             incomplete.push(name);
             continue;
         };
@@ -225,11 +230,14 @@ fn grid_claims(
             paper.best_all,
             best_all,
         ),
-        claim(
-            "the same, in the tasks with a dynamics change",
-            paper.best_under_transfer,
-            best_transfer,
-        ),
+        Claim {
+            incomplete: incomplete_transfer,
+            ..claim(
+                "the same, in the tasks with a dynamics change",
+                paper.best_under_transfer,
+                best_transfer,
+            )
+        },
         claim(
             "DARL is above the transferred policy",
             paper.above_transferred,
@@ -465,6 +473,12 @@ mod tests {
         assert_eq!(c[1].ours, (1, 3), "best but the oracle: {:?}", c[1]);
         assert_eq!(c[2].ours, (1, 2), "under transfer: {:?}", c[2]);
         assert_eq!(c[3].ours, (2, 3), "above transferred: {:?}", c[3]);
+        // A task without a dynamics change is not one the transfer claim waits for.
+        let mut none_partial = task("none", 1.0, 0.0, 0.0);
+        none_partial.methods.retain(|c| c.method != "gail");
+        let c2 = grid_claims(&[none_partial], &methods, 3, Figure::Fig3.claims());
+        assert_eq!(c2[0].incomplete, ["hopper none"]);
+        assert!(c2[2].incomplete.is_empty(), "{:?}", c2[2]);
         // 1000 - 990 = 10 is under 2 × √200: only gravity's 900 counts.
         assert_eq!(c[4].ours, (1, 3), "by 2 se: {:?}", c[4]);
         assert!(

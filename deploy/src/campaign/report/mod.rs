@@ -149,14 +149,48 @@ impl Claim {
             (None, _) => format!("the paper gives no count ({})", self.paper_note),
         };
         let ours = match self.ours {
-            (_, 0) => "ours: no complete row yet".into(),
+            (_, 0) => format!(
+                "ours: no complete row yet (each of the {} rows still lacks a method or seed)",
+                self.incomplete.len()
+            ),
             (k, n) => format!("ours {k} of {n} ({})", self.detail),
         };
-        let rest = if self.incomplete.is_empty() {
+        // With nothing counted, every row would be listed: the count above says it.
+        let rest = if self.incomplete.is_empty() || self.ours.1 == 0 {
             String::new()
         } else {
             format!("; not counted yet: {}", self.incomplete.join(", "))
         };
         format!("- {}: {paper}, {ours}{rest}.\n", self.claim)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_claim_lists_the_rows_left_out_only_when_some_are_counted() {
+        let mut c = Claim {
+            claim: "DARL leads".into(),
+            paper: Some((15, 16)),
+            paper_note: String::new(),
+            ours: (0, 0),
+            detail: String::new(),
+            incomplete: vec!["hopper none".into(), "ant none".into()],
+        };
+        assert_eq!(
+            c.line(),
+            "- DARL leads: the paper 15 of 16, ours: no complete row yet (each of the 2 rows \
+             still lacks a method or seed).\n"
+        );
+        c.ours = (1, 1);
+        c.detail = "hopper gravity".into();
+        c.incomplete.pop();
+        assert_eq!(
+            c.line(),
+            "- DARL leads: the paper 15 of 16, ours 1 of 1 (hopper gravity); not counted yet: \
+             hopper none.\n"
+        );
     }
 }
