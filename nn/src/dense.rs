@@ -18,7 +18,7 @@
 #![allow(unsafe_code)]
 
 use crate::activation::relu;
-use crate::gemm::matmul_on;
+use crate::gemm::{fits, matmul_on};
 use crate::{Activation, Isa, NnError, Trans};
 
 /// Rows of `x` handled per pass over `W`'s column blocks (bounds the rows' working
@@ -170,9 +170,8 @@ impl DenseLayer {
 }
 
 /// Bounds every access of the kernels (which check nothing themselves), with
-/// checked products: a shape whose size wraps would pass a plain comparison.
+/// checked products ([`fits`]).
 fn check(x: &[f32], rows: usize, w: &[f32], k: usize, n: usize, b: &[f32], out: &[f32]) {
-    let fits = |len: usize, r: usize, c: usize| r.checked_mul(c).is_some_and(|s| len >= s);
     assert!(
         fits(x.len(), rows, k) && fits(w.len(), k, n) && b.len() >= n && fits(out.len(), rows, n),
         "dense: buffer too small"

@@ -155,6 +155,12 @@ pub fn matmul(
     matmul_on(Isa::active(), c, a, ta, b, tb, m, k, n, accumulate);
 }
 
+/// Whether a buffer of `len` holds a `[rows, cols]` matrix: the product checked, as a
+/// shape whose size wraps would pass a plain comparison.
+pub(crate) fn fits(len: usize, rows: usize, cols: usize) -> bool {
+    rows.checked_mul(cols).is_some_and(|size| len >= size)
+}
+
 /// [`matmul`] on a given copy of the kernel (which must be [`Isa::supported`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn matmul_on(
@@ -169,8 +175,6 @@ pub(crate) fn matmul_on(
     n: usize,
     accumulate: bool,
 ) {
-    // Checked products: a shape whose size wraps would pass a plain comparison.
-    let fits = |len: usize, r: usize, c: usize| r.checked_mul(c).is_some_and(|s| len >= s);
     assert!(
         fits(c.len(), m, n) && fits(a.len(), m, k) && fits(b.len(), k, n),
         "matmul: buffer too small"

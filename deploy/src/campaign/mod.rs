@@ -294,7 +294,7 @@ impl Select {
         let chosen: Vec<&Comparison> = campaign
             .comparisons
             .iter()
-            .filter(|c| self.comparisons.is_empty() || self.comparisons.contains(&c.name))
+            .filter(|c| self.takes_comparison(&c.name))
             .collect();
         for t in &self.tasks {
             anyhow::ensure!(
@@ -304,6 +304,11 @@ impl Select {
             );
         }
         Ok(chosen)
+    }
+
+    /// Whether the comparison named `name` is chosen.
+    pub fn takes_comparison(&self, name: &str) -> bool {
+        self.comparisons.is_empty() || self.comparisons.iter().any(|c| c == name)
     }
 
     /// Whether runs of robot `task` are made.
@@ -322,10 +327,7 @@ impl Select {
         Ok(campaign
             .all_configs(command)
             .into_iter()
-            .filter(|(name, cfg)| {
-                (self.comparisons.is_empty() || self.comparisons.contains(name))
-                    && self.takes(cfg.task)
-            })
+            .filter(|(name, cfg)| self.takes_comparison(name) && self.takes(cfg.task))
             .collect())
     }
 }
