@@ -71,6 +71,8 @@ impl AntRobot {
         world.gravity = Vector::new(0.0, 0.0, -9.81 * params.gravity_scale);
         world.integration_parameters.dt = 0.01;
         world.integration_parameters.num_solver_iterations = 1;
+        // No CCD: it never acts on our robots and costs time (crate docs).
+        world.integration_parameters.max_ccd_substeps = 0;
         let friction = FRICTION * params.friction_scale;
         world.insert(
             RigidBodyBuilder::fixed(),

@@ -443,6 +443,8 @@ impl HumanoidRobot {
         world.gravity = Vector::new(0.0, 0.0, -9.81 * params.gravity_scale);
         world.integration_parameters.dt = TIMESTEP;
         world.integration_parameters.num_solver_iterations = 1;
+        // No CCD: it never acts on our robots and costs time (crate docs).
+        world.integration_parameters.max_ccd_substeps = 0;
         // One collision bit per MuJoCo body (1..=13), bit 0 for the floor.
         let bit = |b: usize| Group::from_bits_truncate(1 << b);
         let robot_bits = (1..=N_BODIES).fold(Group::empty(), |g, b| g | bit(b));

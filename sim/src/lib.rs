@@ -7,6 +7,18 @@
 //! - [`TransferTask`]: the paper's 20 envs with dynamics `1.5^U(-ξ, ξ) × original`.
 //! - [`VecEnv`]: N envs stepped from one action batch into preallocated buffers, with
 //!   auto-reset and the final observation of each finished episode.
+//!
+//! # No continuous collision detection
+//!
+//! Every robot's world sets `max_ccd_substeps = 0`. rapier's CCD sweeps each body that
+//! moves more than half its thinnest extent in a step against the fixed colliders and
+//! clamps it at the first impact; our only fixed collider is the floor, a half-space, and
+//! the speculative contacts already stop the links at it. Counted in a build that logged
+//! every clamp (random and expert rollouts of the five robots at perturbed gravity and
+//! damping, `darl bench sim`), CCD never clamped a body, and turning it off changed
+//! no bit (`deploy/bench/same_physics.sh`; HalfCheetah GAIL and Ant GAIL-E learned the
+//! same rewards, digests 312b3970 and a7277fbb): it cost HalfCheetah 10-13 % and Ant 3-8 %
+//! of the time and did nothing. MuJoCo has no CCD either.
 
 mod ant;
 mod capsule;

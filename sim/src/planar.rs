@@ -156,6 +156,8 @@ impl PlanarRobot {
         world.gravity = Vector::new(0.0, -9.81 * params.gravity_scale);
         world.integration_parameters.dt = model.physics_dt;
         world.integration_parameters.num_solver_iterations = model.substeps;
+        // No CCD: it never acts on our robots and costs time (crate docs).
+        world.integration_parameters.max_ccd_substeps = 0;
 
         world.insert(
             RigidBodyBuilder::fixed(),
