@@ -73,6 +73,10 @@ impl AntRobot {
         world.integration_parameters.num_solver_iterations = 1;
         // No CCD: it never acts on our robots and costs time (crate docs).
         world.integration_parameters.max_ccd_substeps = 0;
+        // No incremental BVH optimization: it never changes this robot's trajectories
+        // and costs time (crate docs; the Humanoid keeps it).
+        world.broad_phase =
+            BroadPhaseBvh::with_optimization_strategy(BvhOptimizationStrategy::None);
         let friction = FRICTION * params.friction_scale;
         world.insert(
             RigidBodyBuilder::fixed(),

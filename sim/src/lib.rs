@@ -19,6 +19,18 @@
 //! no bit (`deploy/bench/same_physics.sh`; HalfCheetah GAIL and Ant GAIL-E learned the
 //! same rewards, digests 312b3970 and a7277fbb): it cost HalfCheetah 10-13 % and Ant 3-8 %
 //! of the time and did nothing. MuJoCo has no CCD either.
+//!
+//! # No incremental BVH optimization, but for the Humanoid
+//!
+//! The broad phase's BVH is re-optimized a subtree at a time every step, a pass that
+//! only serves the tree's quality for large scenes (rapier calls turning it off
+//! "discouraged" for that reason). Hopper, Walker2d, HalfCheetah and Ant (5-14
+//! colliders, which touch only the floor) turn it off: they are bit-identical without it
+//! (`same_physics.sh`;
+//! HalfCheetah GAIL and Ant GAIL-E learn the same rewards, as above), HalfCheetah
+//! 1.10-1.12× and Ant 1.06-1.10× faster. The Humanoid keeps it: its bodies collide with
+//! each other, and the tree's shape changes the order in which its new contact pairs
+//! are found, and with it the trajectories.
 
 mod ant;
 mod capsule;

@@ -158,6 +158,10 @@ impl PlanarRobot {
         world.integration_parameters.num_solver_iterations = model.substeps;
         // No CCD: it never acts on our robots and costs time (crate docs).
         world.integration_parameters.max_ccd_substeps = 0;
+        // No incremental BVH optimization: it never changes this robot's trajectories
+        // and costs time (crate docs; the Humanoid keeps it).
+        world.broad_phase =
+            BroadPhaseBvh::with_optimization_strategy(BvhOptimizationStrategy::None);
 
         world.insert(
             RigidBodyBuilder::fixed(),
