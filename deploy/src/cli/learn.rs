@@ -14,7 +14,7 @@ pub struct LearnArgs {
     /// darl, gail, gail-b, gail-dac, gail-e, vail, airl-sa, airl-so.
     #[arg(long, default_value = "darl")]
     pub algo: darl_learner::Algo,
-    /// tiny: 10 iterations of 1,000-sample rounds (about a minute); paper: 100
+    /// tiny: 10 iterations of 1,000-sample rounds (Hopper DARL: about 10 s); paper: 100
     /// iterations of 10,000-sample rounds (each iteration is g_steps rounds).
     #[arg(long, value_enum, default_value = "paper")]
     pub scale: crate::expert::Scale,
