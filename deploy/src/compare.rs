@@ -611,6 +611,8 @@ fn ensure_learned(
 ) -> Result<(PathBuf, usize)> {
     let dir = cfg.learn_run(algo, seed)?;
     let ens = dir.join("reward.ensemble");
+    // Another process learning this very reward: wait for it, then use what it made.
+    crate::launch::RunLock::wait_free(&dir)?;
     if is_learned(&dir) {
         let e = darl_reward::Ensemble::load(&ens)?;
         // The learner writes its reward config into the provenance: a run made with
