@@ -336,7 +336,19 @@ impl Select {
 /// then seed 1, ...; `select` restricts it to some comparisons and robots. The plan block of
 /// `plan_in` is rewritten after every robot × setting. A comparison that fails is
 /// reported and the rest go on; the result is then an error naming every failure.
-pub fn run(campaign: &Campaign, select: &Select, progress: bool, command: &str) -> Result<()> {
+///
+/// With `stop_after`, a block (one comparison, robot, setting and seed) is started
+/// only if the runs done so far estimate that it ends within `stop_after` of the
+/// campaign's start; the first that would not ends the campaign. For machines whose
+/// run folders, or allocations, end at a known time: a run cut off there is lost.
+pub fn run(
+    campaign: &Campaign,
+    select: &Select,
+    progress: bool,
+    stop_after: Option<std::time::Duration>,
+    command: &str,
+) -> Result<()> {
+    let t0 = std::time::Instant::now();
     let chosen = select.comparisons(campaign)?;
     let max_seeds = chosen.iter().map(|c| c.seeds).max().unwrap_or(0);
     let p = plan::Plan::of(&campaign.all_configs(command))?;
@@ -350,7 +362,7 @@ pub fn run(campaign: &Campaign, select: &Select, progress: bool, command: &str) 
         );
     }
     let mut failed = Vec::new();
-    for n in 1..=max_seeds {
+    'blocks: for n in 1..=max_seeds {
         for c in chosen.iter().filter(|c| c.seeds >= n) {
             for &task in c.tasks.iter().filter(|&&t| select.takes(t)) {
                 for perturb in &c.perturbs {
@@ -358,6 +370,31 @@ pub fn run(campaign: &Campaign, select: &Select, progress: bool, command: &str) 
                     let todo = crate::compare::missing(&cfg)?;
                     if todo.is_empty() {
                         continue;
+                    }
+                    if let Some(limit) = stop_after {
+                        let est = plan::Estimator::of(&campaign.all_configs(command))?;
+                        let (secs, none) = est.seconds(&cfg, &todo);
+                        match block_estimate(secs, todo.len(), none) {
+                            Some(s) if !fits(t0.elapsed(), s, limit) => {
+                                eprintln!(
+                                    "campaign: stopping before {} {task} {perturb} seed {}: its {} \
+                                     runs take about {:.0} min, and {:.0} min of --stop-after are left",
+                                    c.name,
+                                    n - 1,
+                                    todo.len(),
+                                    s / 60.0,
+                                    limit.saturating_sub(t0.elapsed()).as_secs_f64() / 60.0
+                                );
+                                break 'blocks;
+                            }
+                            Some(_) => {}
+                            None => eprintln!(
+                                "campaign: {} {task} {perturb} seed {} has no estimate yet: \
+                                 starting it despite --stop-after",
+                                c.name,
+                                n - 1
+                            ),
+                        }
                     }
                     eprintln!(
                         "campaign: {} {task} {perturb} seed {}: {} runs",
@@ -392,9 +429,74 @@ pub fn run(campaign: &Campaign, select: &Select, progress: bool, command: &str) 
     Ok(())
 }
 
+/// A block's estimated seconds: `secs` for its estimated runs, and each of its
+/// `none` unestimated runs of `len` counted as their mean; `None` when no run of it
+/// has an estimate.
+fn block_estimate(secs: f64, len: usize, none: usize) -> Option<f64> {
+    (none < len).then(|| secs * len as f64 / (len - none) as f64)
+}
+
+/// Whether a block estimated at `secs`, started `elapsed` into the campaign, ends
+/// within `limit` of its start.
+fn fits(elapsed: std::time::Duration, secs: f64, limit: std::time::Duration) -> bool {
+    elapsed.as_secs_f64() + secs <= limit.as_secs_f64()
+}
+
+/// A duration as `90m`, `2h`, `1h30m` or `45s`.
+pub fn parse_duration(text: &str) -> Result<std::time::Duration> {
+    let bad = || anyhow::anyhow!("{text:?} is not a duration: write e.g. 90m, 2h, 1h30m or 45s");
+    let (mut total, mut digits) = (0u64, String::new());
+    for ch in text.trim().chars() {
+        match ch {
+            '0'..='9' => digits.push(ch),
+            'h' | 'm' | 's' => {
+                let n: u64 = digits.parse().map_err(|_| bad())?;
+                let unit = match ch {
+                    'h' => 3600,
+                    'm' => 60,
+                    _ => 1,
+                };
+                total = n
+                    .checked_mul(unit)
+                    .and_then(|x| total.checked_add(x))
+                    .ok_or_else(bad)?;
+                digits.clear();
+            }
+            _ => return Err(bad()),
+        }
+    }
+    anyhow::ensure!(digits.is_empty() && total > 0, bad());
+    Ok(std::time::Duration::from_secs(total))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn durations_parse_and_bad_ones_are_refused() {
+        let d = |t: &str| parse_duration(t).map(|d| d.as_secs()).ok();
+        assert_eq!(d("90m"), Some(5400));
+        assert_eq!(d("2h"), Some(7200));
+        assert_eq!(d("1h30m"), Some(5400));
+        assert_eq!(d(" 45s "), Some(45));
+        for bad in ["", "90", "m", "1.5h", "-3m", "0m", "3d", "1h 30m"] {
+            assert_eq!(d(bad), None, "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn a_block_starts_only_if_its_estimate_ends_within_the_limit() {
+        use std::time::Duration;
+        let limit = Duration::from_secs(3600);
+        // 10 min done, a 40-minute block fits, a 51-minute one does not.
+        assert!(fits(Duration::from_secs(600), 2400.0, limit));
+        assert!(!fits(Duration::from_secs(600), 3060.0, limit));
+        // Unestimated runs count as the mean of the estimated ones.
+        assert_eq!(block_estimate(600.0, 4, 1), Some(800.0));
+        assert_eq!(block_estimate(600.0, 4, 0), Some(600.0));
+        assert_eq!(block_estimate(0.0, 3, 3), None);
+    }
 
     const FILE: &str = r#"
 report_dir = "res"

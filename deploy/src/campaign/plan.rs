@@ -199,6 +199,28 @@ impl History {
     }
 }
 
+/// Estimates of single runs from the finished runs of a set of comparisons (what
+/// the plan's rows add up), for a campaign deciding whether a block still fits.
+#[derive(Debug)]
+pub struct Estimator(History);
+
+impl Estimator {
+    /// From the finished runs that `configs`' folders hold.
+    pub fn of(configs: &[(String, CompareConfig)]) -> Result<Self> {
+        Ok(Self(History::gather(configs)?))
+    }
+
+    /// The estimated seconds of `todo` (runs of `cfg`) and how many of them have no
+    /// estimate.
+    pub fn seconds(&self, cfg: &CompareConfig, todo: &[Missing]) -> (f64, usize) {
+        todo.iter()
+            .fold((0.0, 0), |(s, none), job| match self.0.of(cfg, job) {
+                Estimate::Same(x) | Estimate::Rough(x) => (s + x, none),
+                Estimate::None => (s, none + 1),
+            })
+    }
+}
+
 impl Plan {
     /// The plan of `configs` (labelled by comparison name), from what their result
     /// and run folders hold.

@@ -45,6 +45,12 @@ pub enum CampaignCommand {
         /// Hide progress bars.
         #[arg(long)]
         quiet: bool,
+        /// Start no block (a comparison's robot, setting and seed) that the runs done
+        /// so far estimate would end later than this after the start (`90m`, `2h30m`):
+        /// for a machine or allocation that ends at a known time, where a cut-off run
+        /// is lost.
+        #[arg(long, value_parser = crate::campaign::parse_duration)]
+        stop_after: Option<std::time::Duration>,
         /// Make only machine k of n's share (`2/3`): a run goes to one machine by
         /// its robot, reward method and seed, so the machines never repeat each
         /// other's work; copy their result folders together and `report`.
@@ -91,6 +97,7 @@ impl CampaignCommand {
                 only,
                 tasks,
                 quiet,
+                stop_after,
                 share,
             } => {
                 let mut c = Campaign::load(&file)?;
@@ -99,7 +106,7 @@ impl CampaignCommand {
                     comparisons: only,
                     tasks,
                 };
-                crate::campaign::run(&c, &select, !quiet, command_line)?;
+                crate::campaign::run(&c, &select, !quiet, stop_after, command_line)?;
                 let p = Plan::of(&c.all_configs(command_line))?;
                 if let Some(readme) = &c.plan_in {
                     p.write_into(readme)?;
