@@ -204,6 +204,10 @@ fn grid_claims(
                 .sqrt();
             if gap > 2.0 * se {
                 above_tp_2se.0 += 1;
+            } else {
+                above_tp_2se
+                    .2
+                    .push(format!("{name}: {gap:.0} ≤ 2 se {:.0}", 2.0 * se));
             }
         }
     }
@@ -481,6 +485,12 @@ mod tests {
         assert!(c2[2].incomplete.is_empty(), "{:?}", c2[2]);
         // 1000 - 990 = 10 is under 2 × √200: only gravity's 900 counts.
         assert_eq!(c[4].ours, (1, 3), "by 2 se: {:?}", c[4]);
+        // The tasks where it does not hold are named, with the gap and the bar.
+        assert_eq!(
+            c[4].detail, "not in hopper none: -100 ≤ 2 se 28; hopper dof_damping: 10 ≤ 2 se 28",
+            "{:?}",
+            c[4]
+        );
         assert!(
             c[1].detail.contains("hopper none: transferred_policy 1100"),
             "{}",
