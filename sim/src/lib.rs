@@ -12,8 +12,8 @@
 //!
 //! Every robot's world sets `max_ccd_substeps = 0`. rapier's CCD sweeps each body that
 //! moves more than half its thinnest extent in a step against the fixed colliders and
-//! clamps it at the first impact; our only fixed collider is the floor, a half-space, and
-//! the speculative contacts already stop the links at it. Counted in a build that logged
+//! clamps it at the first impact; our only fixed collider is the floor, a half-space, at
+//! which the contact constraints already hold the links. Counted in a build that logged
 //! every clamp (random and expert rollouts of the five robots at perturbed gravity and
 //! damping, `darl bench sim`), CCD never clamped a body, and turning it off changed
 //! no bit (`deploy/bench/same_physics.sh`; HalfCheetah GAIL and Ant GAIL-E learned the
@@ -22,13 +22,12 @@
 //!
 //! # No incremental BVH optimization, but for the Humanoid
 //!
-//! The broad phase's BVH is re-optimized a subtree at a time every step, a pass that
-//! only serves the tree's quality for large scenes (rapier calls turning it off
-//! "discouraged" for that reason). Hopper, Walker2d, HalfCheetah and Ant (5-14
-//! colliders, which touch only the floor) turn it off: they are bit-identical without it
-//! (`same_physics.sh`;
-//! HalfCheetah GAIL and Ant GAIL-E learn the same rewards, as above), HalfCheetah
-//! 1.10-1.12× and Ant 1.06-1.10× faster. The Humanoid keeps it: its bodies collide with
+//! The broad phase's BVH is re-optimized a subtree at a time every step, a pass for the
+//! tree's query quality (rapier's docs discourage turning it off, a concern of large
+//! scenes). Hopper, Walker2d, HalfCheetah and Ant (5-14 colliders, which touch only the
+//! floor) turn it off: they are bit-identical without it (`same_physics.sh`; HalfCheetah
+//! GAIL and Ant GAIL-E learn the same rewards, as above), HalfCheetah 1.10-1.12× and Ant
+//! 1.06-1.10× faster. The Humanoid keeps it: its bodies collide with
 //! each other, and the tree's shape changes the order in which its new contact pairs
 //! are found, and with it the trajectories.
 
