@@ -24,20 +24,13 @@ impl RunLock {
             .write(true)
             .open(&path)
             .with_context(|| format!("opening {}", path.display()))?;
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => {
-                let holder = std::fs::read_to_string(&path).unwrap_or_default();
-                bail!(
-                    "{} is in use by another run ({}): wait for it, stop it, or give this run \
-                     another folder",
-                    out.display(),
-                    holder.trim()
-                );
-            }
-            Err(std::fs::TryLockError::Error(e)) => {
-                return Err(e).with_context(|| format!("locking {}", path.display()));
-            }
+        if !try_take(&file, &path)? {
+            bail!(
+                "{} is in use by another run ({}): wait for it, stop it, or give this run \
+                 another folder",
+                out.display(),
+                holder(&path)
+            );
         }
         use std::io::Write;
         file.set_len(0)?;
@@ -64,11 +57,10 @@ impl RunLock {
         if is_free(&file, &path)? {
             return Ok(());
         }
-        let holder = std::fs::read_to_string(&path).unwrap_or_default();
         eprintln!(
             "{} is in use by another run ({}): waiting for it to finish",
             out.display(),
-            holder.trim()
+            holder(&path)
         );
         let rt = tokio::runtime::Builder::new_current_thread()
             .enable_all()
@@ -98,19 +90,34 @@ impl RunLock {
     }
 }
 
-/// Whether no process holds the lock on `file` (taken and given back at once).
-fn is_free(file: &std::fs::File, path: &Path) -> Result<bool> {
+/// Takes the lock on `file` (the lock file at `path`) if no process holds it: `false`
+/// when another does.
+fn try_take(file: &std::fs::File, path: &Path) -> Result<bool> {
     match file.try_lock() {
-        Ok(()) => {
-            file.unlock()
-                .with_context(|| format!("unlocking {}", path.display()))?;
-            Ok(true)
-        }
+        Ok(()) => Ok(true),
         Err(std::fs::TryLockError::WouldBlock) => Ok(false),
         Err(std::fs::TryLockError::Error(e)) => {
             Err(e).with_context(|| format!("locking {}", path.display()))
         }
     }
+}
+
+/// Whether no process holds the lock on `file` (taken and given back at once).
+fn is_free(file: &std::fs::File, path: &Path) -> Result<bool> {
+    let free = try_take(file, path)?;
+    if free {
+        file.unlock()
+            .with_context(|| format!("unlocking {}", path.display()))?;
+    }
+    Ok(free)
+}
+
+/// Who holds the lock file at `path`, as it says (`pid N`), or nothing.
+fn holder(path: &Path) -> String {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .trim()
+        .to_string()
 }
 
 #[cfg(test)]
