@@ -65,6 +65,21 @@ pub struct GridCell {
     pub normalized_se: Option<f64>,
 }
 
+impl GridTask {
+    /// "robot · setting", and the seeds where a bar has fewer than the `seeds` asked
+    /// for: such a panel's bars are not yet the means the figure's title names.
+    fn panel_title(&self, seeds: u64) -> String {
+        let fewest = self.methods.iter().map(|c| c.ret.seeds).min();
+        let most = self.methods.iter().map(|c| c.ret.seeds).max();
+        let note = match (fewest, most) {
+            (Some(lo), Some(hi)) if lo < hi => format!(" ({lo}-{hi} seeds)"),
+            (Some(n), _) if (n as u64) < seeds => seeds_note(n),
+            _ => String::new(),
+        };
+        format!("{} · {}{note}", self.task, self.perturb)
+    }
+}
+
 pub(super) fn return_grid(
     campaign: &Campaign,
     c: &Comparison,
@@ -348,7 +363,7 @@ impl ReturnGrid {
                     .max_by(|a, b| a.1.total_cmp(&b.1))
                     .map(|(i, _)| i);
                 BarPanel {
-                    title: format!("{} · {}", t.task, t.perturb),
+                    title: t.panel_title(self.seeds),
                     bars,
                     starred: best.into_iter().collect(),
                 }
@@ -357,7 +372,7 @@ impl ReturnGrid {
         bar_grid(
             path,
             &format!(
-                "Normalized final true return (best 1, worst 0) ± se, B = {}, {} seeds; * best but for the oracle",
+                "Normalized final true return (best 1, worst 0) ± se, B = {}, {} seeds (unless a panel says fewer); * best but for the oracle",
                 self.transfer_rounds, self.seeds
             ),
             &labels,
@@ -439,6 +454,21 @@ mod tests {
             normalized: 0.0,
             normalized_se: None,
         }
+    }
+
+    #[test]
+    fn a_panel_with_fewer_seeds_says_how_many() {
+        let mut t = GridTask {
+            task: "ant".into(),
+            perturb: "gravity".into(),
+            methods: vec![cell("darl", 1.0, 0.1), cell("gail", 2.0, 0.1)],
+        };
+        assert_eq!(t.panel_title(3), "ant · gravity");
+        t.methods[1].ret.seeds = 1;
+        assert_eq!(t.panel_title(3), "ant · gravity (1-3 seeds)");
+        t.methods[0].ret.seeds = 1;
+        assert_eq!(t.panel_title(3), "ant · gravity (1 seed)");
+        assert_eq!(t.panel_title(1), "ant · gravity");
     }
 
     #[test]
