@@ -41,7 +41,7 @@ pub struct ActorArgs {
     #[arg(long, default_value = "none")]
     pub perturb: Perturb,
     /// Seconds a publish may wait for the learner.
-    #[arg(long, default_value_t = DEFAULT_SEND_TIMEOUT_S)]
+    #[arg(long, default_value_t = DEFAULT_SEND_TIMEOUT_S, value_parser = darl_protocol::argv::seconds)]
     pub send_timeout: f64,
     /// Write checkpoints after every round divisible by this (0: never).
     #[arg(long, default_value_t = 0)]
@@ -91,7 +91,7 @@ pub fn main(a: ActorArgs) -> ExitCode {
         prefix: a.prefix,
         root: a.root,
         perturb: a.perturb,
-        send_timeout: Duration::from_secs_f64(a.send_timeout.max(0.0)),
+        send_timeout: Duration::from_secs_f64(a.send_timeout),
         checkpoint_every: a.checkpoint_every,
         keep_checkpoints: a.keep_checkpoints,
         checkpoint_dir: a.checkpoint_dir,

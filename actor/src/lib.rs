@@ -59,6 +59,23 @@ pub enum ActorError {
     /// Learner-side decoding.
     #[error(transparent)]
     Learner(#[from] darl_learner::LearnerError),
+    /// A policy for another robot (a learner of another task on this bus).
+    #[error(
+        "policy {version} is for obs {obs_dim} / act {act_dim}, this actor's task has obs \
+         {task_obs} / act {task_act}: is the learner running another task?"
+    )]
+    PolicyShape {
+        /// The policy's version.
+        version: u64,
+        /// Its observation width.
+        obs_dim: u32,
+        /// Its action width.
+        act_dim: u32,
+        /// The task's observation width.
+        task_obs: usize,
+        /// The task's action width.
+        task_act: usize,
+    },
     /// The learner did not take a chunk within the send timeout.
     #[error("the learner did not accept chunk {seq} within {timeout:?}: is it gone?")]
     LearnerGone {
@@ -203,6 +220,15 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
             }
         };
         let (ph, (policy, obs_norm)) = msg?;
+        if (ph.obs_dim as usize, ph.act_dim as usize) != (task.obs_dim(), task.act_dim()) {
+            return Err(ActorError::PolicyShape {
+                version: ph.policy_version,
+                obs_dim: ph.obs_dim,
+                act_dim: ph.act_dim,
+                task_obs: task.obs_dim(),
+                task_act: task.act_dim(),
+            });
+        }
         let version = ph.policy_version;
         let policy_bus_ns = bus::unix_ns().saturating_sub(ph.sent_unix_ns);
         let t0 = Instant::now();

@@ -42,7 +42,7 @@ pub struct BridgeArgs {
     pub ready_file: Option<PathBuf>,
     /// A non-home bridge ends with an error when the learner's host has been silent
     /// this long (seconds; it resends its newest policy every second).
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = 300.0, value_parser = darl_protocol::argv::seconds)]
     pub peer_timeout_s: f64,
 }
 

@@ -152,6 +152,7 @@ pub fn run(cfg: &Config) -> Result<Report> {
             c.task,
             cfg.task
         );
+        c.ppo.check(cfg.task.obs_dim(), cfg.task.act_dim())?;
         let agent: Agent = Ppo::from_state(c.ppo).agent;
         let venv = VecEnv::from_params(cfg.task, &params)?;
         let mut col = Collector::new(venv, cfg.seed.wrapping_add(pi as u64 * 7919))?;

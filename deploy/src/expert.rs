@@ -189,6 +189,7 @@ pub fn run_bus(
         .filter(|&r| r <= topo.rounds)
     {
         let c = darl_learner::checkpoint::LearnerCheckpoint::load(&dir, r)?;
+        c.ppo.check(task.obs_dim(), task.act_dim())?;
         let agent = darl_learner::Ppo::from_state(c.ppo).agent;
         let e = darl_learner::expert::evaluate(&agent, task, &params, eval_episodes, topo.seed)?;
         evals.push((r, e.mean_return().unwrap_or(f64::NEG_INFINITY), agent));

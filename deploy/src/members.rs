@@ -109,11 +109,26 @@ pub struct MembersReport {
     pub expert: Option<Diagnosis>,
 }
 
+/// An ensemble and the task it names, refused where its widths are not the task's
+/// (the rows read for it are the task's width).
+fn load_with_task(path: &Path) -> Result<(Ensemble, Task)> {
+    let e = Ensemble::load(path).with_context(|| format!("reading {}", path.display()))?;
+    let task: Task = e.task().parse().map_err(anyhow::Error::msg)?;
+    anyhow::ensure!(
+        (e.obs_dim(), e.act_dim()) == (task.obs_dim(), task.act_dim()),
+        "{}: an ensemble of obs {} / act {}, but its task {task} has {} / {}",
+        path.display(),
+        e.obs_dim(),
+        e.act_dim(),
+        task.obs_dim(),
+        task.act_dim()
+    );
+    Ok((e, task))
+}
+
 /// Runs it; writes `members.json` (and `members.png` with rounds) into the output folder.
 pub fn run(cfg: &MembersConfig) -> Result<MembersReport> {
-    let e = Ensemble::load(&cfg.ensemble)
-        .with_context(|| format!("reading {}", cfg.ensemble.display()))?;
-    let task: Task = e.task().parse().map_err(anyhow::Error::msg)?;
+    let (e, task) = load_with_task(&cfg.ensemble)?;
     let pairs = e.anchor_pairs();
     let members = e
         .members()
@@ -264,8 +279,7 @@ pub fn score_csv(
     out: &Path,
 ) -> Result<usize> {
     use std::io::Write;
-    let e = Ensemble::load(ensemble).with_context(|| format!("reading {}", ensemble.display()))?;
-    let task: Task = e.task().parse().map_err(anyhow::Error::msg)?;
+    let (e, task) = load_with_task(ensemble)?;
     let b = Batches::read(&run.join("run.mcap"), task, rounds, rows)?;
     let (od, ad) = (e.obs_dim(), e.act_dim());
     let n = b.act.len() / ad;
@@ -334,9 +348,7 @@ pub struct FeatureCurve {
 pub fn by_feature(cfg: &ByFeatureConfig) -> Result<Vec<FeatureCurve>> {
     anyhow::ensure!(!cfg.ensembles.is_empty(), "name at least one ensemble");
     anyhow::ensure!(cfg.bin_width > 0.0, "--bin-width must be positive");
-    let first = Ensemble::load(&cfg.ensembles[0].1)
-        .with_context(|| format!("reading {}", cfg.ensembles[0].1.display()))?;
-    let task: Task = first.task().parse().map_err(anyhow::Error::msg)?;
+    let (first, task) = load_with_task(&cfg.ensembles[0].1)?;
     let (od, ad) = (task.obs_dim(), task.act_dim());
     // All of them, each read once, before the pairs: a wrong file fails at once.
     let mut ensembles = vec![(cfg.ensembles[0].0.clone(), first)];

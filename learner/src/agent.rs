@@ -35,6 +35,16 @@ impl Agent {
         })
     }
 
+    /// Checks a (possibly deserialized) agent for `obs_dim` → `act_dim`: the policy
+    /// ([`GaussianPolicy::check`]), a value net `obs_dim → 1` and the normalizer.
+    pub fn check(&self, obs_dim: usize, act_dim: usize) -> Result<(), NnError> {
+        self.policy.check(obs_dim, act_dim)?;
+        self.value
+            .check(obs_dim, 1)
+            .map_err(|e| NnError::Shape(format!("value net: {e}")))?;
+        self.obs_norm.check(obs_dim)
+    }
+
     /// Deterministic actions (the policy means) for raw observations `[batch, obs_dim]`.
     pub fn act_deterministic(
         &self,
@@ -89,18 +99,15 @@ impl PolicyFile {
     /// Loads and checks a policy file.
     pub fn load(path: &Path) -> Result<Self, CodecError> {
         let f: Self = read_file(path, FileKind::Policy)?;
-        if f.agent.policy.obs_dim() != f.obs_dim || f.agent.policy.act_dim() != f.act_dim {
-            return Err(CodecError::Body {
+        f.agent
+            .check(f.obs_dim, f.act_dim)
+            .map_err(|e| CodecError::Body {
                 path: path.into(),
                 why: format!(
-                    "dims in the header ({}, {}) do not match the network ({}, {})",
-                    f.obs_dim,
-                    f.act_dim,
-                    f.agent.policy.obs_dim(),
-                    f.agent.policy.act_dim()
+                    "the agent does not fit the file's obs {} / act {}: {e}",
+                    f.obs_dim, f.act_dim
                 ),
-            });
-        }
+            })?;
         Ok(f)
     }
 }

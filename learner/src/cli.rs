@@ -131,6 +131,15 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         a.algo.is_some() || a.overrides.is_empty(),
         "--eta, --g-steps, --d-steps, --ensemble-space, --d-learner, --disc-data and --grad-penalty need --algo"
     );
+    anyhow::ensure!(
+        a.actors >= 1 && a.envs_per_actor >= 1 && a.steps >= 1 && a.rounds >= 1,
+        "--actors, --envs-per-actor, --steps and --rounds must be at least 1"
+    );
+    let samples = a.actors * a.envs_per_actor * a.steps;
+    anyhow::ensure!(
+        a.ppo_epochs != Some(0) && a.ppo_minibatches.is_none_or(|m| (1..=samples).contains(&m)),
+        "--ppo-epochs must be at least 1 and --ppo-minibatches between 1 and the {samples} samples of a round"
+    );
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let metrics_path = a.out.join("metrics.jsonl");
     let ckpt_dir = crate::checkpoint::dir(&a.out);
@@ -150,7 +159,7 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         .with_context(|| format!("creating {}", metrics_path.display()))?;
     metrics.write_all(kept.as_bytes())?;
     let mut ppo_cfg = PpoConfig {
-        samples_per_iter: a.actors * a.envs_per_actor * a.steps,
+        samples_per_iter: samples,
         ..PpoConfig::default()
     };
     if let Some(s) = a.init_log_std {

@@ -217,7 +217,10 @@ impl Demos {
     pub fn load(path: &Path) -> Result<Self, LearnerError> {
         let d: Self = read_file(path, FileKind::Demos)?;
         let n = d.rews.len();
-        let ok = d.obs.len() == n * d.obs_dim
+        let ok = d.obs_dim > 0
+            && d.act_dim > 0
+            && d.episode_returns.len() == d.episode_lengths.len()
+            && d.obs.len() == n * d.obs_dim
             && d.next_obs.len() == n * d.obs_dim
             && d.acts.len() == n * d.act_dim
             && d.terminated.len() == n
@@ -225,7 +228,7 @@ impl Demos {
             && d.episode_lengths.iter().map(|&l| l as usize).sum::<usize>() == n;
         if !ok {
             return Err(LearnerError::Mismatch(format!(
-                "{}: demo arrays have inconsistent lengths",
+                "{}: demo arrays have inconsistent lengths (or a width of 0)",
                 path.display()
             )));
         }

@@ -7,6 +7,7 @@
 //! threads (`update_threads`), each network's GEMMs single-threaded.
 
 use crate::agent::Agent;
+use crate::error::LearnerError;
 use crate::gae::gae;
 use crate::rollout::Rollout;
 use darl_nn::{Adam, GaussianPolicy, Mlp, MlpCache, RunningNorm, clip_grad_norm};
@@ -127,6 +128,30 @@ pub struct PpoState {
     reward_scale: RewardScaler,
 }
 
+impl PpoState {
+    /// Checks a (possibly deserialized) state for `obs_dim` → `act_dim` before PPO
+    /// goes on from it: the agent ([`Agent::check`]), optimizer moments that fit its
+    /// networks, and an update schedule that has work in it.
+    pub fn check(&self, obs_dim: usize, act_dim: usize) -> Result<(), LearnerError> {
+        let bad = |why: String| Err(LearnerError::Mismatch(format!("PPO state: {why}")));
+        self.agent.check(obs_dim, act_dim)?;
+        if !self.policy_opt.fits(self.agent.policy.net.n_params())
+            || !self.log_std_opt.fits(act_dim)
+            || !self.value_opt.fits(self.agent.value.n_params())
+        {
+            return bad("optimizer moments of other lengths than the networks".into());
+        }
+        let c = &self.config;
+        if c.epochs == 0 || c.minibatches == 0 || c.samples_per_iter < c.minibatches {
+            return bad(format!(
+                "{} epochs of {} minibatches over {} samples",
+                c.epochs, c.minibatches, c.samples_per_iter
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Running std of each env's discounted return; rewards are divided by it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct RewardScaler {
@@ -214,7 +239,8 @@ impl Ppo {
         }
     }
 
-    /// PPO continuing exactly from a [`Ppo::state`].
+    /// PPO continuing exactly from a [`Ppo::state`] (check a state read from a file
+    /// with [`PpoState::check`] first).
     pub fn from_state(s: PpoState) -> Self {
         let mut p = Self::from_agent(s.config, s.agent, s.rng.to_rng());
         p.policy_opt = s.policy_opt;

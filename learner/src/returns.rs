@@ -39,6 +39,18 @@ impl EpisodeReturns {
         }
     }
 
+    /// Checks a (possibly deserialized) state for `n_envs` envs: one sum of each
+    /// kind per env (a checkpoint's, before a run goes on from it).
+    pub fn check(&self, n_envs: usize) -> Result<(), crate::LearnerError> {
+        let lens = [self.true_acc.len(), self.learned_acc.len(), self.len.len()];
+        if lens != [n_envs; 3] {
+            return Err(crate::LearnerError::Mismatch(format!(
+                "episode returns of {lens:?} envs, the run has {n_envs}"
+            )));
+        }
+        Ok(())
+    }
+
     /// Adds one round: `true_rewards` and `learned` are `[T·N]`, time-major like
     /// `ro` (whose `done` flags end episodes). Returns the sums of the episodes that
     /// ended in it.

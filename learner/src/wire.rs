@@ -4,7 +4,7 @@
 use crate::agent::Agent;
 use crate::error::LearnerError;
 use crate::rollout::Rollout;
-use darl_nn::{GaussianPolicy, RunningNorm};
+use darl_nn::{GaussianPolicy, Mlp, RunningNorm};
 use darl_protocol::bus::{
     MAX_HIDDEN, PolicyHeader, TrajectoryHeader, TrajectoryLayout, WIRE_VERSION, check_version,
     service,
@@ -72,19 +72,27 @@ pub fn unpack_policy(
         .iter()
         .map(|&w| w as usize)
         .collect();
-    // Weights are overwritten below; the generator only fills the fresh network.
-    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
-    let mut policy = GaussianPolicy::new(od, ad, &hidden, 0.0, &mut rng)?;
+    // The widths must fit the parameters sent before a network of them is allocated
+    // (the payload's length is checked above, so this bounds the allocation).
     let np = h.n_params as usize;
-    if policy.net.n_params() != np {
+    let sizes: Vec<usize> = [od]
+        .into_iter()
+        .chain(hidden.iter().copied())
+        .chain([ad])
+        .collect();
+    if Mlp::param_count(&sizes) != Some(np) {
         return Err(bad(
             service::POLICY,
             format!(
-                "{np} parameters for layers {hidden:?}, expected {}",
-                policy.net.n_params()
+                "{np} parameters for layers {sizes:?}, expected {}",
+                Mlp::param_count(&sizes)
+                    .map_or("more than fit in memory".into(), |n| n.to_string())
             ),
         ));
     }
+    // Weights are overwritten below; the generator only fills the fresh network.
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
+    let mut policy = GaussianPolicy::new(od, ad, &hidden, 0.0, &mut rng)?;
     policy.net.params_mut().copy_from_slice(&payload[..np]);
     policy.log_std.copy_from_slice(&payload[np..np + ad]);
     let mean = payload[np + ad..np + ad + od]
@@ -238,6 +246,25 @@ mod tests {
             )
             .is_err()
         );
+    }
+
+    #[test]
+    fn a_policy_header_with_widths_its_parameters_cannot_fill_is_refused() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        let agent = Agent::new(11, 3, &[16, 8], -0.5, &mut rng).expect("valid");
+        let mut payload = Vec::new();
+        let h = pack_policy(&agent, 7, &mut payload).expect("pack");
+        // Widths of 2^31 would allocate 2^62 floats before the old count check.
+        let wide = PolicyHeader {
+            hidden: [1 << 31, 1 << 31, 0, 0],
+            ..h
+        };
+        assert!(unpack_policy(&wide, &payload).is_err());
+        let other = PolicyHeader {
+            hidden: [16, 9, 0, 0],
+            ..h
+        };
+        assert!(unpack_policy(&other, &payload).is_err());
     }
 
     #[test]

@@ -135,6 +135,12 @@ pub fn run(
                     cfg.steps
                 )));
             }
+            // The file's checksum holds; its contents must fit this run too.
+            c.ppo.check(od, ad)?;
+            c.returns.check(n_envs)?;
+            if let Some(r) = &c.reward {
+                r.config().validate()?;
+            }
             tracing::info!(round = c.round, "resuming from checkpoint");
             (Ppo::from_state(c.ppo.clone()), c.round + 1, c.env_steps)
         }

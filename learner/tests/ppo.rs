@@ -50,6 +50,28 @@ fn policy_and_demo_files_round_trip() {
     };
     pf.save(&dir.join("policy.bin")).expect("save");
     assert_eq!(PolicyFile::load(&dir.join("policy.bin")).expect("load"), pf);
+    // A file whose checksum holds but whose agent does not fit its own header (or
+    // whose normalizer clip would make `clamp` panic) is refused at load.
+    for broken in [
+        PolicyFile {
+            act_dim: 5,
+            ..pf.clone()
+        },
+        {
+            let mut b = pf.clone();
+            b.agent.obs_norm.clip = f32::NAN;
+            b
+        },
+        {
+            let mut b = pf.clone();
+            b.agent.policy.log_std.pop();
+            b
+        },
+    ] {
+        broken.save(&dir.join("broken.bin")).expect("save");
+        let err = PolicyFile::load(&dir.join("broken.bin")).expect_err("must refuse");
+        assert!(err.to_string().contains("does not fit"), "{err}");
+    }
     // Demos hold whole episodes whose rewards sum to the recorded returns, and the
     // deterministic evaluation of the same policy and seed sees the same returns.
     let d = collect_demos(&agent, task, 2, 9, "abc", "test").expect("demos");

@@ -32,6 +32,11 @@ impl Adam {
         }
     }
 
+    /// Whether it fits `n` parameters (a deserialized state may not).
+    pub fn fits(&self, n: usize) -> bool {
+        self.m.len() == n && self.v.len() == n
+    }
+
     /// One step: `params -= lr · m̂ / (√v̂ + eps)`.
     pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
         assert_eq!(params.len(), self.m.len(), "Adam::step: parameter count");

@@ -34,6 +34,20 @@ impl GaussianPolicy {
         })
     }
 
+    /// Checks a (possibly deserialized) policy for `obs_dim` → `act_dim`: its mean
+    /// network ([`Mlp::check`]) and one finite log-std per action.
+    pub fn check(&self, obs_dim: usize, act_dim: usize) -> Result<(), NnError> {
+        self.net.check(obs_dim, act_dim)?;
+        if self.log_std.len() != act_dim || self.log_std.iter().any(|v| !v.is_finite()) {
+            return Err(NnError::Shape(format!(
+                "{} log-stds (all finite: {}) for {act_dim} actions",
+                self.log_std.len(),
+                self.log_std.iter().all(|v| v.is_finite())
+            )));
+        }
+        Ok(())
+    }
+
     /// Action width.
     pub fn act_dim(&self) -> usize {
         self.log_std.len()

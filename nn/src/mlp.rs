@@ -111,6 +111,52 @@ impl Mlp {
         self.params.len()
     }
 
+    /// Parameters of a network with layer widths `sizes` (input first), or `None`
+    /// where the count overflows: widths from a file or a message can be checked
+    /// against the parameters they come with before anything is allocated.
+    pub fn param_count(sizes: &[usize]) -> Option<usize> {
+        sizes.windows(2).try_fold(0usize, |n, w| {
+            w[0].checked_mul(w[1])?.checked_add(w[1])?.checked_add(n)
+        })
+    }
+
+    /// Checks a (possibly deserialized) network before it is used: consistent widths,
+    /// activations and parameter count, finite parameters, input width `input` and
+    /// output width `output`. A file or a message that passes cannot make a pass panic.
+    pub fn check(&self, input: usize, output: usize) -> Result<(), NnError> {
+        let sizes = &self.sizes;
+        let bad = |why: String| Err(NnError::Shape(why));
+        if sizes.len() < 2 || sizes.contains(&0) {
+            return bad(format!("layer widths {sizes:?}"));
+        }
+        if self.activations.len() != sizes.len() - 1 {
+            return bad(format!(
+                "{} activations for {} layers",
+                self.activations.len(),
+                sizes.len() - 1
+            ));
+        }
+        if Self::param_count(sizes) != Some(self.params.len()) {
+            return bad(format!(
+                "{} parameters, widths {sizes:?} need {}",
+                self.params.len(),
+                Self::param_count(sizes)
+                    .map_or("more than fit in memory".into(), |n| n.to_string())
+            ));
+        }
+        if self.input_dim() != input || self.output_dim() != output {
+            return bad(format!(
+                "maps {} → {}, expected {input} → {output}",
+                self.input_dim(),
+                self.output_dim()
+            ));
+        }
+        if self.params.iter().any(|p| !p.is_finite()) {
+            return bad("non-finite parameters".into());
+        }
+        Ok(())
+    }
+
     /// Multiply-adds of one forward pass for one input row.
     pub fn flops_per_row(&self) -> usize {
         self.sizes.windows(2).map(|w| 2 * w[0] * w[1]).sum()
@@ -345,6 +391,32 @@ mod tests {
     use crate::grad_check::assert_gradient;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn check_refuses_what_a_file_or_message_may_get_wrong() {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let acts = [Activation::Relu, Activation::Tanh];
+        let net = Mlp::new(3, &[4], 2, &acts, 1.0, &mut rng).expect("valid");
+        assert_eq!(Mlp::param_count(&[3, 4, 2]), Some(net.n_params()));
+        assert_eq!(Mlp::param_count(&[1 << 40, 1 << 40, 1]), None);
+        assert!(net.check(3, 2).is_ok());
+        assert!(net.check(3, 1).is_err(), "another output width");
+        let mut short = net.clone();
+        short.params.pop();
+        assert!(short.check(3, 2).is_err(), "a parameter missing");
+        let mut nan = net.clone();
+        nan.params[0] = f32::NAN;
+        assert!(nan.check(3, 2).is_err(), "a NaN weight");
+        let mut acts_off = net.clone();
+        acts_off.activations.pop();
+        assert!(acts_off.check(3, 2).is_err(), "an activation missing");
+        let mut empty = net;
+        empty.sizes.clear();
+        assert!(
+            empty.check(3, 2).is_err(),
+            "no layers (input_dim would panic)"
+        );
+    }
 
     /// Loss = Σ y ⊙ r for a fixed random r, so dL/dy = r.
     fn loss(net: &Mlp, x: &[f32], batch: usize, r: &[f32]) -> f64 {

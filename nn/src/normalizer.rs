@@ -1,5 +1,6 @@
 //! Running mean / standard deviation of observations, saved with the policy.
 
+use crate::NnError;
 use serde::{Deserialize, Serialize};
 
 /// Per-dimension running mean and variance (parallel-update formula, f64 sums).
@@ -31,6 +32,31 @@ impl RunningNorm {
             count,
             clip: 10.0,
         }
+    }
+
+    /// Checks a (possibly deserialized) normalizer for `dim`-wide rows: a mean and
+    /// a non-negative variance per column, all finite, and a clip bound > 0.
+    pub fn check(&self, dim: usize) -> Result<(), NnError> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if self.mean.len() != dim || self.var.len() != dim {
+            return Err(NnError::Shape(format!(
+                "normalizer of {} means and {} variances for {dim}-wide rows",
+                self.mean.len(),
+                self.var.len()
+            )));
+        }
+        if !finite(&self.mean) || !finite(&self.var) || self.var.iter().any(|&v| v < 0.0) {
+            return Err(NnError::Shape(
+                "normalizer statistics not finite or a variance < 0".into(),
+            ));
+        }
+        if self.clip.is_nan() || self.clip <= 0.0 {
+            return Err(NnError::Shape(format!(
+                "normalizer clip {} (must be > 0)",
+                self.clip
+            )));
+        }
+        Ok(())
     }
 
     /// Width of a row.
@@ -83,6 +109,21 @@ impl RunningNorm {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_normalizer_check_refuses_a_clip_that_clamp_would_panic_on() {
+        let n = RunningNorm::new(3);
+        assert!(n.check(3).is_ok());
+        assert!(n.check(2).is_err());
+        for clip in [0.0, -1.0, f32::NAN] {
+            assert!(
+                RunningNorm { clip, ..n.clone() }.check(3).is_err(),
+                "{clip}"
+            );
+        }
+        let uneven = RunningNorm::from_stats(vec![0.0; 3], vec![1.0; 2], 1.0);
+        assert!(uneven.check(3).is_err());
+    }
 
     #[test]
     fn batched_updates_match_the_full_data_moments() {

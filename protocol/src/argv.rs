@@ -85,9 +85,36 @@ impl Argv {
     }
 }
 
+/// The longest wait a flag in seconds may ask for (about 31 years): past it
+/// `std::time::Duration` cannot hold the value everywhere it is added to an instant.
+pub const MAX_SECONDS: f64 = 1e9;
+
+/// Parses a flag in seconds (clap's `value_parser`): a finite number in
+/// `0..=`[`MAX_SECONDS`], so that it always converts to a `Duration`.
+pub fn seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|e| format!("{s:?} is not a number: {e}"))?;
+    if !(0.0..=MAX_SECONDS).contains(&v) {
+        return Err(format!(
+            "{s} s: must be between 0 and {MAX_SECONDS:e} seconds"
+        ));
+    }
+    Ok(v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn seconds_refuses_what_no_duration_holds() {
+        assert_eq!(seconds("2.5"), Ok(2.5));
+        assert_eq!(seconds("0"), Ok(0.0));
+        for bad in ["-1", "nan", "inf", "1e300", "soon"] {
+            assert!(seconds(bad).is_err(), "{bad}");
+        }
+    }
 
     #[test]
     fn flags_come_out_in_order_and_absent_values_leave_nothing() {

@@ -253,7 +253,8 @@ pub fn decode_policy_payload(data: &[u8]) -> Result<(PolicyHeader, Vec<f32>), Cd
     h.n_params = r.u64()?;
     h.sent_unix_ns = r.u64()?;
     let (od, ad) = (h.obs_dim as usize, h.act_dim as usize);
-    let mut payload = Vec::with_capacity(h.payload_len());
+    // Reserve no more than the message holds: the header is another process's word.
+    let mut payload = Vec::with_capacity(h.payload_len().min(data.len() / 4));
     for (name, want) in [
         ("params", h.n_params as usize),
         ("log_std", ad),
@@ -484,5 +485,33 @@ mod tests {
         assert_eq!((h2, p2), (h, payload.clone()));
         let short = encode_policy(&h, &payload[..10]);
         assert!(decode_policy(&short).is_err());
+        // A header that promises more than any message holds (a peer's word) is
+        // refused, not allocated for.
+        let huge = PolicyHeader {
+            n_params: 1 << 62,
+            ..h
+        };
+        let mut bytes = encode_policy(&h, &payload);
+        let n_params_at = 4 + 4 * (4 + crate::bus::MAX_HIDDEN) + 8;
+        bytes[n_params_at..n_params_at + 8].copy_from_slice(&huge.n_params.to_le_bytes());
+        assert!(decode_policy_payload(&bytes).is_err());
+    }
+
+    #[test]
+    fn a_trajectory_header_past_any_message_saturates() {
+        let h = TrajectoryHeader {
+            steps: u32::MAX,
+            env_count: u32::MAX,
+            obs_dim: u32::MAX,
+            act_dim: u32::MAX,
+            params_dim: u32::MAX,
+            ..Default::default()
+        };
+        let l = TrajectoryLayout::new(&h);
+        assert_eq!(l.len, usize::MAX);
+        // The arrays stay in order, so no range is reversed.
+        assert!(l.arrays().iter().all(|(_, r)| r.start <= r.end));
+        let bytes = encode_trajectory(&h, &[]);
+        assert!(decode_trajectory(&bytes).is_err());
     }
 }

@@ -38,7 +38,7 @@ pub struct ServeArgs {
     #[arg(long, default_value_t = 1)]
     pub audit_every: u64,
     /// Exit after this many seconds without requests.
-    #[arg(long)]
+    #[arg(long, value_parser = darl_protocol::argv::seconds)]
     pub idle_exit_s: Option<f64>,
     /// Touch this file once the service is open.
     #[arg(long)]

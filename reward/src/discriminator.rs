@@ -156,49 +156,15 @@ impl DiscriminatorCache {
     }
 }
 
-/// Parameters an [`Mlp`] of these sizes must have.
-fn expected_params(sizes: &[usize]) -> usize {
-    sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum()
-}
-
-/// Checks a (possibly deserialized) network: consistent sizes, activations, parameter
-/// count and finite parameters, input width `input`, output width `output`.
+/// Checks a (possibly deserialized) network ([`Mlp::check`]), naming it in the error.
 pub(crate) fn check_mlp(
     what: &str,
     net: &Mlp,
     input: usize,
     output: usize,
 ) -> Result<(), RewardError> {
-    let sizes = net.sizes();
-    let bad = |why: String| Err(RewardError::Config(format!("{what}: {why}")));
-    if sizes.len() < 2 || sizes.contains(&0) {
-        return bad(format!("layer widths {sizes:?}"));
-    }
-    if net.activations().len() != sizes.len() - 1 {
-        return bad(format!(
-            "{} activations for {} layers",
-            net.activations().len(),
-            sizes.len() - 1
-        ));
-    }
-    if net.n_params() != expected_params(sizes) {
-        return bad(format!(
-            "{} parameters, widths {sizes:?} need {}",
-            net.n_params(),
-            expected_params(sizes)
-        ));
-    }
-    if net.input_dim() != input || net.output_dim() != output {
-        return bad(format!(
-            "maps {} → {}, expected {input} → {output}",
-            net.input_dim(),
-            net.output_dim()
-        ));
-    }
-    if net.params().iter().any(|p| !p.is_finite()) {
-        return bad("non-finite parameters".into());
-    }
-    Ok(())
+    net.check(input, output)
+        .map_err(|e| RewardError::Config(format!("{what}: {e}")))
 }
 
 impl Discriminator {

@@ -130,6 +130,13 @@ fn run(cmd: Cmd) -> Result<String> {
             count,
             seed,
         } => {
+            // A test query: a few million floats at most, never an allocation that fails.
+            anyhow::ensure!(
+                count
+                    .checked_mul(obs_dim.saturating_add(act_dim))
+                    .is_some_and(|n| n <= 1 << 26),
+                "--count {count} pairs of {obs_dim} + {act_dim} floats: more than a query may hold"
+            );
             let (obs, act) = pairs(obs_dim, act_dim, count, seed);
             let mut out = Vec::new();
             let (members, hash) = match connect {

@@ -203,8 +203,11 @@ impl Topology {
             "envs_per_actor, steps and rounds must be positive"
         );
         anyhow::ensure!(
-            self.heartbeat_timeout_s > 0.0,
-            "heartbeat_timeout_s must be positive"
+            self.heartbeat_timeout_s > 0.0
+                && self.heartbeat_timeout_s <= darl_protocol::argv::MAX_SECONDS,
+            "heartbeat_timeout_s must be positive and at most {:e}, not {}",
+            darl_protocol::argv::MAX_SECONDS,
+            self.heartbeat_timeout_s
         );
         let samples = self.actors * self.envs_per_actor * self.steps;
         anyhow::ensure!(self.ppo_epochs != Some(0), "ppo_epochs must be at least 1");

@@ -33,8 +33,12 @@ pub struct PolicyHeader {
 
 impl PolicyHeader {
     /// Total payload length in f32s.
+    /// Saturates instead of overflowing on a header from another process: a length
+    /// no message can have then fails the receiver's length check.
     pub fn payload_len(&self) -> usize {
-        self.n_params as usize + self.act_dim as usize + 2 * self.obs_dim as usize
+        (self.n_params as usize)
+            .saturating_add(self.act_dim as usize)
+            .saturating_add((self.obs_dim as usize).saturating_mul(2))
     }
 }
 
@@ -105,7 +109,9 @@ pub struct TrajectoryLayout {
 }
 
 impl TrajectoryLayout {
-    /// The layout a header describes.
+    /// The layout a header describes. The arithmetic saturates (the header may come
+    /// from another process): the offsets stay ordered, and a header no message can
+    /// match has a `len` of `usize::MAX`, which every receiver's length check refuses.
     pub fn new(h: &TrajectoryHeader) -> Self {
         let (t, e) = (h.steps as usize, h.env_count as usize);
         let (od, ad, p) = (
@@ -113,15 +119,15 @@ impl TrajectoryLayout {
             h.act_dim as usize,
             h.params_dim as usize,
         );
-        let te = t * e;
+        let te = t.saturating_mul(e);
         let params = 0;
-        let obs = params + e * p;
-        let actions = obs + te * od;
-        let logp = actions + te * ad;
-        let reward = logp + te;
-        let terminated = reward + te;
-        let truncated = terminated + te;
-        let next_obs = truncated + te;
+        let obs = params + e.saturating_mul(p);
+        let actions = obs.saturating_add(te.saturating_mul(od));
+        let logp = actions.saturating_add(te.saturating_mul(ad));
+        let reward = logp.saturating_add(te);
+        let terminated = reward.saturating_add(te);
+        let truncated = terminated.saturating_add(te);
+        let next_obs = truncated.saturating_add(te);
         Self {
             params,
             obs,
@@ -131,7 +137,7 @@ impl TrajectoryLayout {
             terminated,
             truncated,
             next_obs,
-            len: next_obs + te * od,
+            len: next_obs.saturating_add(te.saturating_mul(od)),
         }
     }
 
