@@ -578,11 +578,20 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
         [0, 8].map(serde_json::Value::from)
     );
     assert_eq!(b("transferred_policy", "transfer_rounds"), 0);
-    let norm: Vec<f64> = ["darl", "gail", "oracle", "transferred_policy"]
+    // Normalized as the paper: (return - worst) / (best - worst) per method.
+    let methods = ["darl", "gail", "oracle", "transferred_policy"];
+    let ret = |k: &str| m[k]["return_mean"].as_f64().expect("return");
+    let (lo, hi) = methods
         .iter()
-        .map(|k| m[*k]["normalized_return"].as_f64().expect("n"))
-        .collect();
-    assert!(norm.contains(&1.0) && norm.contains(&0.0), "{norm:?}");
+        .map(|k| ret(k))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+            (a.min(y), b.max(y))
+        });
+    assert!(hi > lo, "{s}");
+    for k in methods {
+        let n = m[k]["normalized_return"].as_f64().expect("n");
+        assert!((n - (ret(k) - lo) / (hi - lo)).abs() < 1e-12, "{k}: {n}");
+    }
     let md = std::fs::read_to_string(res.join("summary.md")).expect("table");
     assert!(md.contains("| darl |") && md.contains("| oracle |"), "{md}");
     for f in ["true_return.png", "learned_return.png", "summary.json"] {
@@ -596,6 +605,12 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     .expect("JSON");
     let w = darl_run["windows"].as_array().expect("windows");
     assert!(w.len() >= 2, "{darl_run}");
+    // Its RC (and the summary's, one seed) is Eq. 12 over those windows.
+    let windows: Vec<darl_deploy::consistency::Window> =
+        serde_json::from_value(darl_run["windows"].clone()).expect("windows");
+    let want = darl_deploy::consistency::reward_consistency(&windows).expect("two windows");
+    assert_eq!(darl_run["rc"].as_f64(), Some(want));
+    assert_eq!(rc, want);
     for x in w {
         assert!(
             x["steps"].as_u64().expect("steps") >= darl_run["window_steps"].as_u64().expect("ws")

@@ -941,7 +941,7 @@ pub fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary>
             curves_learned.push((m.clone(), mean_curve(&cl)));
         }
     }
-    let (lo, hi) = crate::transfer::range(rows.iter().map(|r| r.2.0));
+    let scale = crate::transfer::BestWorst::of(rows.iter().map(|r| r.2.0));
     let methods_out: BTreeMap<String, MethodSummary> = rows
         .iter()
         .map(|(m, rc, ret, seeds, budget)| {
@@ -952,11 +952,7 @@ pub fn write_summary(cfg: &CompareConfig, methods: &[String]) -> Result<Summary>
                     rc_se: rc.map(|r| r.1).filter(|v| v.is_finite()),
                     return_mean: ret.0,
                     return_se: Some(ret.1).filter(|v| v.is_finite()),
-                    normalized_return: if hi > lo {
-                        (ret.0 - lo) / (hi - lo)
-                    } else {
-                        1.0
-                    },
+                    normalized_return: scale.value(ret.0),
                     seeds: seeds.clone(),
                     budget: *budget,
                 },

@@ -272,6 +272,36 @@ pub fn range(ys: impl IntoIterator<Item = f64>) -> (f64, f64) {
         })
 }
 
+/// The paper's normalization of final returns over the methods of one task: the
+/// best method 1, the worst 0 (all 1 where every method ends equal).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BestWorst {
+    lo: f64,
+    hi: f64,
+}
+
+impl BestWorst {
+    /// The scale of the returns `ys`.
+    pub fn of(ys: impl IntoIterator<Item = f64>) -> Self {
+        let (lo, hi) = range(ys);
+        Self { lo, hi }
+    }
+
+    /// `y` on it: `(y - worst) / (best - worst)`.
+    pub fn value(&self, y: f64) -> f64 {
+        if self.hi > self.lo {
+            (y - self.lo) / (self.hi - self.lo)
+        } else {
+            1.0
+        }
+    }
+
+    /// A standard error on the same scale (none where every method ends equal).
+    pub fn se(&self, se: f64) -> Option<f64> {
+        (self.hi > self.lo).then(|| se / (self.hi - self.lo))
+    }
+}
+
 /// Min-max normalizes `ys` to [0, 1] (flat series map to 0.5).
 pub fn normalized(ys: &[f64]) -> Vec<f64> {
     let (lo, hi) = range(ys.iter().copied());
@@ -323,6 +353,15 @@ mod tests {
         assert_eq!(range([]), (f64::INFINITY, f64::NEG_INFINITY));
         assert_eq!(normalized(&[1.0, 3.0, 2.0]), vec![0.0, 1.0, 0.5]);
         assert_eq!(normalized(&[4.0, 4.0]), vec![0.5, 0.5]);
+        // The paper's: best 1, worst 0, the se on the same scale.
+        let b = BestWorst::of([200.0, -100.0, 500.0]);
+        assert_eq!(
+            [b.value(500.0), b.value(-100.0), b.value(200.0)],
+            [1.0, 0.0, 0.5]
+        );
+        assert_eq!(b.se(60.0), Some(0.1));
+        let flat = BestWorst::of([7.0, 7.0]);
+        assert_eq!((flat.value(7.0), flat.se(1.0)), (1.0, None));
         let (m, se) = mean_se(&[1.0, 3.0]);
         assert_eq!(m, 2.0);
         assert!((se - 1.0).abs() < 1e-12, "{se}");

@@ -85,6 +85,37 @@ mod tests {
     }
 
     #[test]
+    fn envs_interleaved_time_major_are_each_their_own_column() {
+        // Two envs of 3 steps, [T, N] time-major: env 0 ends an episode at step 1.
+        let (r0, r1) = ([1.0, 2.0, 3.0], [-1.0, 0.5, 4.0]);
+        let (v0, v1) = ([0.5, 0.25, 0.125], [0.1, 0.2, 0.3]);
+        let (nv0, nv1) = ([0.25, 7.0, 10.0], [0.2, 0.3, -2.0]);
+        let (t0, t1) = ([false, true, false], [false; 3]);
+        let mix =
+            |a: &[f32], b: &[f32]| -> Vec<f32> { (0..3).flat_map(|t| [a[t], b[t]]).collect() };
+        let mixb =
+            |a: &[bool], b: &[bool]| -> Vec<bool> { (0..3).flat_map(|t| [a[t], b[t]]).collect() };
+        let (mut adv, mut ret) = (vec![0.0; 6], vec![0.0; 6]);
+        gae(
+            &mix(&r0, &r1),
+            &mix(&v0, &v1),
+            &mix(&nv0, &nv1),
+            &mixb(&t0, &t1),
+            &mixb(&t0, &t1),
+            2,
+            0.9,
+            0.8,
+            &mut adv,
+            &mut ret,
+        );
+        let a0 = run(&r0, &v0, &nv0, &t0, &t0, 0.9, 0.8);
+        let a1 = run(&r1, &v1, &nv1, &t1, &t1, 0.9, 0.8);
+        assert_eq!(adv, mix(&a0, &a1));
+        // Env 0's episode end at step 1 does not cut env 1's recursion.
+        assert!((a1[0] - (r1[0] + 0.9 * nv1[0] - v1[0] + 0.9 * 0.8 * a1[1])).abs() < 1e-6);
+    }
+
+    #[test]
     fn one_step_matches_hand_computation() {
         // δ0 = 1 + 0.99*2 - 1.5 = 1.48; δ1 = 0.5 + 0.99*3 - 2 = 1.47; A0 = δ0 + 0.99*0.95*δ1.
         let a = run(

@@ -582,6 +582,60 @@ mod tests {
     }
 
     #[test]
+    fn clipped_loss_values_match_hand_computation() {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let pol = GaussianPolicy::new(2, 1, &[4], -0.5, &mut rng).expect("valid");
+        // One sample whose ratio π/π_old is `ratio`, advantage +1, no entropy bonus.
+        let run = |ratio: f32| {
+            let mut sc = Scratch {
+                obs: vec![0.3, -0.7],
+                actions: vec![0.2],
+                adv: vec![1.0],
+                ..Default::default()
+            };
+            let m = pol.mean(&sc.obs, 1, &mut sc.cache).to_vec();
+            sc.logp = vec![pol.log_prob(&m, &sc.actions) - ratio.ln()];
+            sc.grads = vec![0.0; pol.net.n_params()];
+            sc.d_log_std = vec![0.0; 1];
+            let st = policy_loss_and_grad(&pol, &mut sc, 0.2, 0.0);
+            (st, sc.grads, sc.d_log_std)
+        };
+        // ρ = 1.5 > 1 + ε with A > 0: the loss is -clip(ρ)·A = -1.2, the sample clipped,
+        // no gradient; approx KL = log π_old - log π = -ln 1.5.
+        let (st, g, gs) = run(1.5);
+        assert!((st.loss + 1.2).abs() < 1e-5, "{}", st.loss);
+        assert_eq!(st.clip_frac, 1.0);
+        assert!((st.approx_kl + 1.5f32.ln()).abs() < 1e-5);
+        assert!(g.iter().chain(&gs).all(|&v| v == 0.0));
+        // ρ = 0.5 with A > 0: min(ρA, clip(ρ)A) = 0.5, not clipped, a gradient.
+        let (st, g, _) = run(0.5);
+        assert!((st.loss + 0.5).abs() < 1e-5, "{}", st.loss);
+        assert_eq!(st.clip_frac, 0.0);
+        assert!(g.iter().any(|&v| v != 0.0));
+    }
+
+    #[test]
+    fn reward_scaler_divides_by_the_std_of_the_discounted_return() {
+        // One env, γ = 0.5, an episode ending at step 1: returns 1, 1.5, then 1 again.
+        let mut rs = RewardScaler::new();
+        let mut out = Vec::new();
+        rs.scale(&[1.0, 1.0, 1.0], &[false, true, false], 1, 0.5, &mut out);
+        // The running variance of {1, 1.5, 1} over the normalizer's prior (mean 0,
+        // variance 1, count 1e-4), by the parallel-update formula.
+        let (n, c) = (3.0f64, 1e-4f64);
+        let bm: f64 = 3.5 / 3.0;
+        let bv = ((1.0 - bm).powi(2) * 2.0 + (1.5 - bm).powi(2)) / 3.0;
+        let var = (c + bv * n + bm * bm * c * n / (c + n)) / (c + n);
+        let want = (1.0 / (var + 1e-8).sqrt()) as f32;
+        assert!(
+            out.iter().all(|&o| (o - want).abs() < 1e-5),
+            "{out:?} vs {want}"
+        );
+        // The episode that did not end carries its return into the next call.
+        assert_eq!(rs.ret, vec![1.0]);
+    }
+
+    #[test]
     fn value_loss_gradient_matches_finite_differences() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         // Tanh keeps the loss smooth for finite differences (ReLU kinks are covered in nn).

@@ -58,3 +58,23 @@ impl Adam {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_steps_move_each_parameter_by_lr_against_its_gradient_sign() {
+        // Bias-corrected, Adam's first step is lr · g / (|g| + eps') for every entry.
+        let mut a = Adam::new(3, 0.01);
+        let mut p = vec![1.0f32, -2.0, 0.5];
+        a.step(&mut p, &[4.0, -0.001, 0.0]);
+        assert!((p[0] - 0.99).abs() < 1e-6, "{p:?}");
+        assert!((p[1] - -1.99).abs() < 1e-4, "{p:?}");
+        assert_eq!(p[2], 0.5, "a zero gradient leaves the parameter");
+        // A second, equal gradient: m̂ = g, v̂ = g², the same step again.
+        a.step(&mut p, &[4.0, -0.001, 0.0]);
+        assert!((p[0] - 0.98).abs() < 1e-6, "{p:?}");
+        assert!(a.fits(3) && !a.fits(2));
+    }
+}

@@ -130,6 +130,26 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     #[test]
+    fn log_prob_and_entropy_match_the_normal_density() {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut p = GaussianPolicy::new(3, 2, &[4], 0.0, &mut rng).expect("valid");
+        let tau = std::f64::consts::TAU;
+        // At the mean with σ = 1 in 2 dims: log N = -ln 2π.
+        assert!((p.log_prob(&[0.3, -0.2], &[0.3, -0.2]) as f64 + tau.ln()).abs() < 1e-6);
+        // One σ = e^0.5 off in dim 0: -½ - 0.5 - ½ln 2π there, -½ln 2π in dim 1.
+        p.log_std = vec![0.5, 0.0];
+        let s = 0.5f64.exp();
+        let lp = p.log_prob(&[0.0, 0.0], &[s as f32, 0.0]) as f64;
+        assert!((lp - (-0.5 - 0.5 - tau.ln())).abs() < 1e-5, "{lp}");
+        // H = Σ log σ + d·(½ + ½ ln 2π).
+        let h = p.entropy() as f64;
+        assert!(
+            (h - (0.5 + 2.0 * (0.5 + 0.5 * tau.ln()))).abs() < 1e-5,
+            "{h}"
+        );
+    }
+
+    #[test]
     fn log_prob_gradient_matches_finite_differences() {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let mut p = GaussianPolicy::new(3, 2, &[4], -0.3, &mut rng).expect("valid");

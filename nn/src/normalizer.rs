@@ -145,5 +145,26 @@ mod tests {
         n.normalize(&data, &mut out);
         let z: f64 = out.iter().step_by(2).map(|&v| v as f64).sum::<f64>() / 100.0;
         assert!(z.abs() < 1e-3, "normalized mean {z}");
+        // Divided by the standard deviation, not the variance.
+        let zz: f64 = out
+            .iter()
+            .step_by(2)
+            .map(|&v| (v as f64).powi(2))
+            .sum::<f64>()
+            / 100.0;
+        assert!((zz - 1.0).abs() < 2e-3, "normalized variance {zz}");
+    }
+
+    #[test]
+    fn normalize_is_z_score_clipped_at_clip() {
+        // Mean 1, variance 4: 3 → 1, -1 → -1; 1e6 clips to exactly +clip.
+        let n = RunningNorm::from_stats(vec![1.0], vec![4.0], 1.0);
+        let mut out = [0.0f32; 3];
+        n.normalize(&[3.0, -1.0, 1e6], &mut out);
+        assert!(
+            (out[0] - 1.0).abs() < 1e-6 && (out[1] + 1.0).abs() < 1e-6,
+            "{out:?}"
+        );
+        assert_eq!(out[2], n.clip);
     }
 }

@@ -462,3 +462,28 @@ fn digest_names_the_reward_not_its_provenance() {
     assert_ne!(nudged.digest().expect("digest"), d);
     assert_ne!(hand_ensemble(0.4).digest().expect("digest"), d);
 }
+
+#[test]
+fn members_see_normalized_states_and_clamped_actions() {
+    // logit = s' + a', s' = (s - 1) / √4 by the ensemble's normalizer, a' = clamp(a, ±1).
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut d = Discriminator::new(1, 1, &DiscriminatorConfig::plain(&[]), &mut rng).expect("ok");
+    d.set_params_flat(&[1.0, 1.0, 0.0]).expect("3 params");
+    let m = Member::new(d, 0.75, 0.25, 0).expect("valid");
+    let norm = RunningNorm::from_stats(vec![1.0], vec![4.0], 1.0);
+    let e = Ensemble::new("toy", "darl", norm, vec![m], RewardForm::darl()).expect("valid");
+    let mut sc = EnsembleScratch::default();
+    let mut logits = vec![0.0; 3];
+    e.member_logits(
+        &[3.0, 1.0, -1.0],
+        &[0.0, 2.0, -0.5],
+        0..1,
+        &mut logits,
+        &mut sc,
+    )
+    .expect("logits");
+    let want = [1.0, 1.0, -1.5];
+    for (got, want) in logits.iter().zip(want) {
+        assert!((got - want).abs() < 1e-6, "{logits:?} vs {want:?}");
+    }
+}

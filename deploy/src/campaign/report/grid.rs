@@ -98,8 +98,7 @@ pub(super) fn return_grid(
                 .iter()
                 .filter_map(|m| s.methods.get(m).map(|v| (m, v)))
                 .collect();
-            let (lo, hi) = crate::transfer::range(present.iter().map(|(_, v)| v.return_mean));
-            let span = if hi > lo { hi - lo } else { 1.0 };
+            let scale = crate::transfer::BestWorst::of(present.iter().map(|(_, v)| v.return_mean));
             tasks.push(GridTask {
                 task: task.name().into(),
                 perturb: p.clone(),
@@ -113,12 +112,8 @@ pub(super) fn return_grid(
                             seeds: v.seeds.len(),
                         },
                         rc: Cell::rc(v),
-                        normalized: if hi > lo {
-                            (v.return_mean - lo) / span
-                        } else {
-                            1.0
-                        },
-                        normalized_se: v.return_se.map(|se| se / span).filter(|_| hi > lo),
+                        normalized: scale.value(v.return_mean),
+                        normalized_se: v.return_se.and_then(|se| scale.se(se)),
                     })
                     .collect(),
             });
