@@ -494,7 +494,12 @@ mod tests {
         let mut bytes = encode_policy(&h, &payload);
         let n_params_at = 4 + 4 * (4 + crate::bus::MAX_HIDDEN) + 8;
         bytes[n_params_at..n_params_at + 8].copy_from_slice(&huge.n_params.to_le_bytes());
-        assert!(decode_policy_payload(&bytes).is_err());
+        let err = decode_policy_payload(&bytes).expect_err("must refuse");
+        // Refused for the count patched in (so the offset above is n_params's).
+        assert!(
+            err.to_string().contains("header says 4611686018427387904"),
+            "{err}"
+        );
     }
 
     #[test]

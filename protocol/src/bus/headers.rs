@@ -33,6 +33,7 @@ pub struct PolicyHeader {
 
 impl PolicyHeader {
     /// Total payload length in f32s.
+    ///
     /// Saturates instead of overflowing on a header from another process: a length
     /// no message can have then fails the receiver's length check.
     pub fn payload_len(&self) -> usize {
