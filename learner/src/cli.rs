@@ -135,11 +135,22 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         a.actors >= 1 && a.envs_per_actor >= 1 && a.steps >= 1 && a.rounds >= 1,
         "--actors, --envs-per-actor, --steps and --rounds must be at least 1"
     );
-    let samples = a.actors * a.envs_per_actor * a.steps;
-    anyhow::ensure!(
-        a.ppo_epochs != Some(0) && a.ppo_minibatches.is_none_or(|m| (1..=samples).contains(&m)),
-        "--ppo-epochs must be at least 1 and --ppo-minibatches between 1 and the {samples} samples of a round"
-    );
+    let mut ppo_cfg = PpoConfig {
+        samples_per_iter: a.actors * a.envs_per_actor * a.steps,
+        ..PpoConfig::default()
+    };
+    if let Some(s) = a.init_log_std {
+        ppo_cfg.init_log_std = s;
+    }
+    if let Some(e) = a.ppo_epochs {
+        ppo_cfg.epochs = e;
+    }
+    if let Some(m) = a.ppo_minibatches {
+        ppo_cfg.minibatches = m;
+    }
+    ppo_cfg
+        .validate()
+        .context("--ppo-epochs, --ppo-minibatches")?;
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let metrics_path = a.out.join("metrics.jsonl");
     let ckpt_dir = crate::checkpoint::dir(&a.out);
@@ -158,19 +169,6 @@ fn run_main(a: LearnerArgs) -> Result<()> {
     let mut metrics = std::fs::File::create(&metrics_path)
         .with_context(|| format!("creating {}", metrics_path.display()))?;
     metrics.write_all(kept.as_bytes())?;
-    let mut ppo_cfg = PpoConfig {
-        samples_per_iter: samples,
-        ..PpoConfig::default()
-    };
-    if let Some(s) = a.init_log_std {
-        ppo_cfg.init_log_std = s;
-    }
-    if let Some(e) = a.ppo_epochs {
-        ppo_cfg.epochs = e;
-    }
-    if let Some(m) = a.ppo_minibatches {
-        ppo_cfg.minibatches = m;
-    }
     let cfg = WorkerConfig {
         task: a.task,
         n_actors: a.actors,

@@ -80,6 +80,21 @@ impl Default for PpoConfig {
     }
 }
 
+impl PpoConfig {
+    /// Checks that an update has work in it: at least one epoch, and between one
+    /// minibatch and one per sample of a round.
+    pub fn validate(&self) -> Result<(), LearnerError> {
+        if self.epochs == 0 || self.minibatches == 0 || self.samples_per_iter < self.minibatches {
+            return Err(LearnerError::Mismatch(format!(
+                "PPO config: {} epochs of {} minibatches over {} samples (want at least 1 \
+                 epoch and 1..=samples minibatches)",
+                self.epochs, self.minibatches, self.samples_per_iter
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// What one update did.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct PpoStats {
@@ -141,14 +156,7 @@ impl PpoState {
         {
             return bad("optimizer moments of other lengths than the networks".into());
         }
-        let c = &self.config;
-        if c.epochs == 0 || c.minibatches == 0 || c.samples_per_iter < c.minibatches {
-            return bad(format!(
-                "{} epochs of {} minibatches over {} samples",
-                c.epochs, c.minibatches, c.samples_per_iter
-            ));
-        }
-        Ok(())
+        self.config.validate()
     }
 }
 
@@ -612,6 +620,28 @@ mod tests {
         assert!((st.loss + 0.5).abs() < 1e-5, "{}", st.loss);
         assert_eq!(st.clip_frac, 0.0);
         assert!(g.iter().any(|&v| v != 0.0));
+    }
+
+    #[test]
+    fn a_config_without_work_in_an_update_is_refused() {
+        assert!(PpoConfig::default().validate().is_ok());
+        for bad in [
+            PpoConfig {
+                epochs: 0,
+                ..Default::default()
+            },
+            PpoConfig {
+                minibatches: 0,
+                ..Default::default()
+            },
+            PpoConfig {
+                samples_per_iter: 4,
+                minibatches: 5,
+                ..Default::default()
+            },
+        ] {
+            assert!(bad.validate().is_err(), "{bad:?}");
+        }
     }
 
     #[test]
