@@ -4,7 +4,6 @@ use crate::{ActorConfig, run};
 use clap::Parser;
 use darl_protocol::Argv;
 use darl_sim::{Perturb, Task};
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -102,17 +101,7 @@ pub fn main(a: ActorArgs) -> ExitCode {
             tracing::info!(?exit, "actor exits");
             ExitCode::SUCCESS
         }
-        Err(e) => {
-            // Not eprintln!: it panics when stderr (the role's log) cannot be written,
-            // e.g. on a full disk, and the error would be lost in a panic.
-            let _ = writeln!(
-                std::io::stderr(),
-                "darl-actor {}: error: {}",
-                cfg.actor_id,
-                darl_protocol::error_text(&e)
-            );
-            ExitCode::FAILURE
-        }
+        Err(e) => darl_protocol::failure(&format!("darl-actor {}", cfg.actor_id), &e),
     }
 }
 

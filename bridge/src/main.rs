@@ -5,11 +5,7 @@ use std::io::Write as _;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
-        .with_writer(std::io::stderr)
-        .init();
-    darl_protocol::logging::route_iceoryx2_logs_to_tracing();
+    darl_protocol::logging::init();
     let args = darl_bridge::BridgeArgs::parse();
     let span = tracing::info_span!("bridge", host = %args.host);
     let _guard = span.enter();
@@ -22,13 +18,6 @@ fn main() -> ExitCode {
             );
             ExitCode::SUCCESS
         }
-        Err(e) => {
-            let _ = writeln!(
-                std::io::stderr(),
-                "darl-bridge: error: {}",
-                darl_protocol::error_text(&e)
-            );
-            ExitCode::FAILURE
-        }
+        Err(e) => darl_protocol::failure("darl-bridge", &e),
     }
 }

@@ -7,7 +7,6 @@
 
 use clap::{Parser, Subcommand};
 use darl_deploy::cli::*;
-use std::io::Write as _;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -86,16 +85,11 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
-        .with_writer(std::io::stderr)
-        .init();
-    darl_protocol::logging::route_iceoryx2_logs_to_tracing();
+    darl_protocol::logging::init();
     // A bad DARL_NN_ISA is refused here, before any process starts (the processes
     // this one starts inherit it).
     if let Err(e) = darl_nn::Isa::from_env() {
-        let _ = writeln!(std::io::stderr(), "darl: error: {e}");
-        return ExitCode::FAILURE;
+        return darl_protocol::failure("darl", &e);
     }
     let command_line = std::env::args().collect::<Vec<_>>().join(" ");
     let done = match cli.command {
@@ -123,14 +117,6 @@ fn main() -> ExitCode {
     };
     match done {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            // Not eprintln!: it panics when stderr cannot be written.
-            let _ = writeln!(
-                std::io::stderr(),
-                "darl: error: {}",
-                darl_protocol::error_text(&*e)
-            );
-            ExitCode::FAILURE
-        }
+        Err(e) => darl_protocol::failure("darl", &*e),
     }
 }

@@ -112,16 +112,7 @@ pub fn main(a: LearnerArgs) -> ExitCode {
     let _guard = span.enter();
     match run_main(a) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            // Not eprintln!: it panics when stderr (the role's log) cannot be written,
-            // e.g. on a full disk, and the error would be lost in a panic.
-            let _ = writeln!(
-                std::io::stderr(),
-                "darl-learner: error: {}",
-                darl_protocol::error_text(&*e)
-            );
-            ExitCode::FAILURE
-        }
+        Err(e) => darl_protocol::failure("darl-learner", &*e),
     }
 }
 

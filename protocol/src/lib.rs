@@ -5,6 +5,7 @@
 //! - [`codec`]: the file codec every saved artifact (policies, demos, checkpoints,
 //!   ensembles) goes through.
 //! - [`record`]: MCAP topics, schemas and the CDR encoding of recorded messages.
+//! - [`logging`] and [`failure`]: how every binary logs and reports its final error.
 
 pub mod argv;
 pub mod bus;
@@ -33,6 +34,20 @@ pub fn error_text(e: &(dyn std::error::Error + 'static)) -> String {
     text
 }
 
+/// A binary's exit on error: `<program>: error: <error_text>` on stderr, then failure.
+/// Not `eprintln!`: it panics when stderr (the role's log) cannot be written, e.g. on
+/// a full disk, and the error would be lost in a panic.
+pub fn failure(program: &str, e: &(dyn std::error::Error + 'static)) -> std::process::ExitCode {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "{}", failure_line(program, e));
+    std::process::ExitCode::FAILURE
+}
+
+/// The line [`failure`] prints.
+fn failure_line(program: &str, e: &(dyn std::error::Error + 'static)) -> String {
+    format!("{program}: error: {}", error_text(e))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -59,5 +74,9 @@ mod tests {
         assert_eq!(error_text(&*e), "serving x: no such file");
         let e = anyhow::Error::new(Outer(io())).context("serving x");
         assert_eq!(error_text(&*e), "serving x: /some/file: no such file");
+        assert_eq!(
+            failure_line("darl-reward-server", &*e),
+            "darl-reward-server: error: serving x: /some/file: no such file"
+        );
     }
 }

@@ -1,4 +1,5 @@
-//! iceoryx2's own log lines, routed through `tracing`.
+//! Every binary's logging: [`init`] (tracing to stderr, filtered by `RUST_LOG`), and
+//! iceoryx2's own log lines routed through `tracing`.
 //!
 //! iceoryx2 logs to stderr by default, and some of its warnings print whole internal
 //! structs (kilobytes per line) into the role logs. Here each line becomes a
@@ -27,6 +28,16 @@ impl Log for ToTracing {
 }
 
 static LOGGER: ToTracing = ToTracing;
+
+/// A binary's logging, set up once at the start of `main`: `tracing` events to stderr
+/// (the role's log), filtered by `RUST_LOG`, and iceoryx2's lines routed through it.
+pub fn init() {
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
+    route_iceoryx2_logs_to_tracing();
+}
 
 /// Installs the route; call once at the start of a process (later calls, and calls
 /// after iceoryx2 logged something, keep whichever logger came first).

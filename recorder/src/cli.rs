@@ -59,16 +59,7 @@ pub fn main(a: RecorderArgs) -> ExitCode {
     let _guard = span.enter();
     match run_main(a) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            // Not eprintln!: it panics when stderr (the role's log) cannot be written,
-            // e.g. on a full disk, and the error would be lost in a panic.
-            let _ = writeln!(
-                std::io::stderr(),
-                "darl-recorder: error: {}",
-                darl_protocol::error_text(&*e)
-            );
-            ExitCode::FAILURE
-        }
+        Err(e) => darl_protocol::failure("darl-recorder", &*e),
     }
 }
 
@@ -108,10 +99,14 @@ pub struct AuditArgs {
 /// Audits (and optionally repairs) a file; the last stdout line is the JSON report.
 /// Exit code 1 on a violation, 2 when the file cannot be read at all.
 pub fn audit_main(a: AuditArgs) -> ExitCode {
+    // writeln!, not eprintln!/println!: those panic when the stream is closed
+    // (`darl audit f | head`), and the report or error would be lost in a panic.
+    let mut err = std::io::stderr();
     let target = match &a.repair {
         Some(out) => match repair(&a.file, out) {
             Ok(r) => {
-                eprintln!(
+                let _ = writeln!(
+                    err,
                     "repaired: {} messages, {} metadata records into {}{}",
                     r.messages,
                     r.metadata,
@@ -124,7 +119,8 @@ pub fn audit_main(a: AuditArgs) -> ExitCode {
                 out.clone()
             }
             Err(e) => {
-                eprintln!("darl audit: repair failed: {e}");
+                let text = darl_protocol::error_text(&e);
+                let _ = writeln!(err, "darl audit: repair failed: {text}");
                 return ExitCode::from(2);
             }
         },
@@ -133,12 +129,14 @@ pub fn audit_main(a: AuditArgs) -> ExitCode {
     match audit(&target) {
         Ok(rep) => {
             for v in &rep.violations {
-                eprintln!("violation: {v}");
+                let _ = writeln!(err, "violation: {v}");
             }
             match serde_json::to_string(&rep) {
-                Ok(s) => println!("{s}"),
+                Ok(s) => {
+                    let _ = writeln!(std::io::stdout(), "{s}");
+                }
                 Err(e) => {
-                    eprintln!("darl audit: {e}");
+                    let _ = writeln!(err, "darl audit: {e}");
                     return ExitCode::from(2);
                 }
             }
@@ -149,7 +147,7 @@ pub fn audit_main(a: AuditArgs) -> ExitCode {
             }
         }
         Err(e) => {
-            eprintln!("darl audit: {e}");
+            let _ = writeln!(err, "darl audit: {}", darl_protocol::error_text(&e));
             ExitCode::from(2)
         }
     }

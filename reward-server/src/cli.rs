@@ -4,7 +4,6 @@ use crate::server::{ServerBuilder, run};
 use anyhow::{Context, Result};
 use clap::Parser;
 use darl_protocol::Argv;
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -84,16 +83,7 @@ pub fn main(a: ServeArgs) -> ExitCode {
     let _guard = span.enter();
     match run_main(a) {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            // Not eprintln!: it panics when stderr (the role's log) cannot be written,
-            // e.g. on a full disk, and the error would be lost in a panic.
-            let _ = writeln!(
-                std::io::stderr(),
-                "darl-reward-server: error: {}",
-                darl_protocol::error_text(&*e)
-            );
-            ExitCode::FAILURE
-        }
+        Err(e) => darl_protocol::failure("darl-reward-server", &*e),
     }
 }
 

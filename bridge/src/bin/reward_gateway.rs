@@ -72,24 +72,13 @@ enum Cmd {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
-        .with_writer(std::io::stderr)
-        .init();
-    darl_protocol::logging::route_iceoryx2_logs_to_tracing();
+    darl_protocol::logging::init();
     match run(Args::parse().command) {
         Ok(line) => {
             let _ = writeln!(std::io::stdout(), "{line}");
             ExitCode::SUCCESS
         }
-        Err(e) => {
-            let _ = writeln!(
-                std::io::stderr(),
-                "darl-reward-gateway: error: {}",
-                darl_protocol::error_text(&*e)
-            );
-            ExitCode::FAILURE
-        }
+        Err(e) => darl_protocol::failure("darl-reward-gateway", &*e),
     }
 }
 
