@@ -110,6 +110,29 @@ fn bad_arguments_fail_with_a_message() {
 }
 
 #[test]
+fn a_full_stdout_is_an_error_not_a_panic() {
+    // /dev/full refuses every write: the JSON line cannot be printed.
+    let full = std::fs::File::create("/dev/full").expect("/dev/full");
+    let out = Command::new(env!("CARGO_BIN_EXE_darl"))
+        .args([
+            "rollout",
+            "--task",
+            "hopper",
+            "--policy",
+            "zero",
+            "--episodes",
+            "1",
+        ])
+        .stdout(full)
+        .output()
+        .expect("spawn darl");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("darl: error: writing to stdout"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
 fn an_expert_run_resumes_for_more_rounds() {
     let tmp = TempDir::new("expert-resume");
     let run = tmp.path().join("run");

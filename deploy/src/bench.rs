@@ -218,12 +218,11 @@ pub fn layers(rows: usize, reps: usize) -> Result<LayersBench> {
             kernel_us = kernel_us.min(time(&mut || layer.forward(&x, rows, &mut out, &[])));
         }
         let gflops = |us: f64| 2.0 * (rows * k * n) as f64 / us / 1e3;
-        println!(
-            "{}",
+        crate::cli::print_line(
             serde_json::json!({"k": k, "n": n, "rows": rows, "gemm_us": gemm_us,
                 "kernel_us": kernel_us, "gemm_gflops": gflops(gemm_us),
-                "kernel_gflops": gflops(kernel_us), "speedup": gemm_us / kernel_us})
-        );
+                "kernel_gflops": gflops(kernel_us), "speedup": gemm_us / kernel_us}),
+        )?;
         sum_gemm += gemm_us;
         sum_kernel += kernel_us;
     }
@@ -402,10 +401,9 @@ pub fn reward(
         let (l, sv): (Vec<f64>, Vec<f64>) = l?.into_iter().unzip();
         server_side.extend(sv);
         let mean = l.iter().sum::<f64>() / l.len() as f64;
-        println!(
-            "{}",
-            serde_json::json!({"client": c, "requests": l.len(), "mean_ms": mean})
-        );
+        crate::cli::print_line(
+            serde_json::json!({"client": c, "requests": l.len(), "mean_ms": mean}),
+        )?;
         all.extend(l);
     }
     all.sort_by(f64::total_cmp);
@@ -476,9 +474,9 @@ pub fn pipeline(
     cfg.eval_every = u32::MAX;
     cfg.eval_episodes = 1;
     let (_, _, logs) = darl_learner::expert::train(&cfg, |l| {
-        println!(
-            "{}",
-            serde_json::json!({"run": "in_process", "iteration": l.iteration, "seconds": l.collect_seconds + l.update_seconds})
+        // A closed stdout fails the summary line below; no `?` inside the callback.
+        let _ = crate::cli::print_line(
+            serde_json::json!({"run": "in_process", "iteration": l.iteration, "seconds": l.collect_seconds + l.update_seconds}),
         );
     })?;
     let timed = &logs[1..];
@@ -496,10 +494,9 @@ pub fn pipeline(
     let rows = round_metrics(out, rounds)?;
     let (mut secs, mut bus) = (0.0, 0.0);
     for r in &rows[1..] {
-        println!(
-            "{}",
-            serde_json::json!({"run": "bus", "iteration": r["iteration"], "seconds": r["round_seconds"], "bus_seconds": r["bus_seconds"]})
-        );
+        crate::cli::print_line(
+            serde_json::json!({"run": "bus", "iteration": r["iteration"], "seconds": r["round_seconds"], "bus_seconds": r["bus_seconds"]}),
+        )?;
         secs += r["round_seconds"].as_f64().unwrap_or(f64::NAN);
         bus += r["bus_seconds"].as_f64().unwrap_or(f64::NAN);
     }
@@ -769,14 +766,11 @@ pub fn transfer_round(
     let f = |r: &serde_json::Value, k: &str| r[k].as_f64().unwrap_or(f64::NAN);
     let (mut round, mut gather, mut bus, mut query, mut ppo) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for r in &rows[1..] {
-        println!(
-            "{}",
-            serde_json::json!({
-                "round": r["iteration"], "round_seconds": r["round_seconds"],
-                "gather_seconds": r["gather_seconds"], "bus_seconds": r["bus_seconds"],
-                "reward_seconds": r["reward_seconds"], "ppo_seconds": r["ppo_seconds"],
-            })
-        );
+        crate::cli::print_line(serde_json::json!({
+            "round": r["iteration"], "round_seconds": r["round_seconds"],
+            "gather_seconds": r["gather_seconds"], "bus_seconds": r["bus_seconds"],
+            "reward_seconds": r["reward_seconds"], "ppo_seconds": r["ppo_seconds"],
+        }))?;
         round += f(r, "round_seconds");
         gather += f(r, "gather_seconds");
         bus += f(r, "bus_seconds");

@@ -81,7 +81,9 @@ fn run_main(a: RecorderArgs) -> Result<()> {
         reward_services: a.reward_service,
     };
     let stats = run(&cfg).context("recording")?;
-    println!("{}", serde_json::to_string(&stats)?);
+    // writeln!, not println!: an error, not a panic, when stdout is closed.
+    writeln!(std::io::stdout(), "{}", serde_json::to_string(&stats)?)
+        .context("writing to stdout")?;
     Ok(())
 }
 

@@ -4,6 +4,7 @@ use crate::server::{ServerBuilder, run};
 use anyhow::{Context, Result};
 use clap::Parser;
 use darl_protocol::Argv;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -113,7 +114,9 @@ fn run_main(a: ServeArgs) -> Result<()> {
     if let Some(e) = ready_err {
         return Err(anyhow::Error::from(e).context("writing the ready file"));
     }
-    println!("{}", serde_json::to_string(&report)?);
+    // writeln!, not println!: an error, not a panic, when stdout is closed.
+    writeln!(std::io::stdout(), "{}", serde_json::to_string(&report)?)
+        .context("writing to stdout")?;
     Ok(())
 }
 

@@ -1,6 +1,6 @@
 //! `darl demo`.
 
-use super::print_json;
+use super::{print_json, print_line};
 use anyhow::Result;
 use darl_sim::Task;
 use std::path::PathBuf;
@@ -36,8 +36,7 @@ impl DemoArgs {
         if json {
             print_json(&s)
         } else {
-            println!("{}", s.human());
-            Ok(())
+            print_line(s.human())
         }
     }
 }

@@ -24,8 +24,15 @@ pub mod transfer;
 
 /// Prints `v` as one line of JSON on stdout (the last line of every command).
 pub fn print_json(v: &impl serde::Serialize) -> anyhow::Result<()> {
-    println!("{}", serde_json::to_string(v)?);
-    Ok(())
+    print_line(serde_json::to_string(v)?)
+}
+
+/// Prints one line on stdout: an error, not `println!`'s panic, when stdout is closed
+/// or full (`darl ... | head`, a full disk).
+pub fn print_line(line: impl std::fmt::Display) -> anyhow::Result<()> {
+    use anyhow::Context as _;
+    use std::io::Write as _;
+    writeln!(std::io::stdout(), "{line}").context("writing to stdout")
 }
 
 /// `label=path`.
