@@ -1,0 +1,349 @@
+//! A comparison's learned rewards: learning one where it is missing, the record
+//! of the reward each result was made on (`<out>/learn/<algo>-s<seed>.json`, with
+//! records of replaced rewards in `learn/replaced/`), and setting a result made on
+//! a stale reward aside so that it is made again.
+
+use super::{
+    CompareConfig, RewardUsed, TRANSFERRED, afresh_on_stale_checkpoint, is_learned,
+    prune_run_files, read,
+};
+use anyhow::{Context, Result};
+use darl_learner::Algo;
+use std::path::{Path, PathBuf};
+
+/// The digest of the reward that `algo` and `seed` have now (what a run made next
+/// would use), learned first if it is not there.
+pub fn current_reward(
+    cfg: &CompareConfig,
+    algo: Algo,
+    seed: u64,
+    progress: bool,
+) -> Result<String> {
+    let (dir, _) = ensure_learned(cfg, algo, seed, progress)?;
+    learned_digest(&dir)
+}
+
+/// The digest of the reward in the reward-learning run folder `dir`.
+pub fn learned_digest(dir: &Path) -> Result<String> {
+    let ens = dir.join("reward.ensemble");
+    Ok(darl_reward::Ensemble::load(&ens)
+        .with_context(|| format!("reading {}", ens.display()))?
+        .digest()?)
+}
+
+/// Moves the result of `method` and `seed` to `<out>/runs/replaced/`, named by the
+/// reward it was made on, and its run folder to `<runs_dir>/replaced/`, so that
+/// [`run`](super::run) makes it again from the start; returns where the result went.
+pub fn set_aside(cfg: &CompareConfig, method: &str, seed: u64) -> Result<PathBuf> {
+    let tag = match cfg.reward_used(method, seed)? {
+        RewardUsed::Missing => anyhow::bail!("{method} seed {seed} has no result to set aside"),
+        // The digest comes from a file: into a file name only as the hex it should be.
+        RewardUsed::Recorded(d)
+            if !d.is_empty() && d.len() <= 16 && d.bytes().all(|b| b.is_ascii_hexdigit()) =>
+        {
+            d
+        }
+        RewardUsed::Recorded(_) => "other".into(),
+        RewardUsed::Unrecorded => "unrecorded".into(),
+    };
+    let name = format!("{method}-s{seed}");
+    let kept = format!("{name}-{tag}");
+    let result = free_path(&cfg.out.join("runs").join("replaced"), &kept, ".json");
+    move_into_place(&cfg.run_json(method, seed), &result)?;
+    // The transferred policy has no run folder of its own (its policy is GAIL's).
+    let folder = cfg.runs_dir.join(&name);
+    if method != TRANSFERRED && folder.exists() {
+        move_into_place(
+            &folder,
+            &free_path(&cfg.runs_dir.join("replaced"), &kept, ""),
+        )?;
+    }
+    Ok(result)
+}
+
+/// `<dir>/<stem><ext>`, or `<stem>-2<ext>`, `-3`, ... where that is taken: what is
+/// kept aside never overwrites what was kept before.
+fn free_path(dir: &Path, stem: &str, ext: &str) -> PathBuf {
+    (1..)
+        .map(|n| {
+            let tail = if n == 1 {
+                String::new()
+            } else {
+                format!("-{n}")
+            };
+            dir.join(format!("{stem}{tail}{ext}"))
+        })
+        .find(|p| !p.exists())
+        .unwrap_or_default()
+}
+
+/// Renames `from` to `to`, making `to`'s folder first.
+fn move_into_place(from: &Path, to: &Path) -> Result<()> {
+    if let Some(dir) = to.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::rename(from, to)
+        .with_context(|| format!("moving {} to {}", from.display(), to.display()))
+}
+
+/// The reward-learning run of `algo` and `seed` and its members, learned now unless
+/// its ensemble and `learn.json` are there.
+pub(super) fn ensure_learned(
+    cfg: &CompareConfig,
+    algo: Algo,
+    seed: u64,
+    progress: bool,
+) -> Result<(PathBuf, usize)> {
+    let dir = cfg.learn_run(algo, seed)?;
+    let ens = dir.join("reward.ensemble");
+    // Another process learning this very reward: wait for it, then use what it made.
+    crate::launch::RunLock::wait_free(&dir)?;
+    if is_learned(&dir) {
+        let e = darl_reward::Ensemble::load(&ens)?;
+        // The learner writes its reward config into the provenance: a run made with
+        // other settings (e.g. before a default changed) is refused, never reused.
+        // Parsed, not compared as text: fields added later take their defaults.
+        let want = cfg.reward_config(algo)?;
+        if let Some(line) = e
+            .provenance()
+            .iter()
+            .find_map(|l| l.strip_prefix("reward config: "))
+        {
+            let found: darl_learner::RewardConfig = serde_json::from_str(line)
+                .with_context(|| format!("{}: reading its reward config", ens.display()))?;
+            anyhow::ensure!(
+                found == want,
+                "{} was learned with {line}, this comparison asks for {}: move it away or \
+                 give the comparison another --learn-dir",
+                ens.display(),
+                serde_json::to_string(&want)?
+            );
+        }
+        // This comparison's record of the reward it uses (a reward learned for another
+        // comparison, or one whose record a relearned reward would replace).
+        let learned: serde_json::Value = read(&dir.join("learn.json"))?;
+        record_learning(cfg, algo, seed, &learned)?;
+        return Ok((dir, e.len()));
+    }
+    let topo = crate::learn::topology(
+        cfg.task,
+        algo,
+        cfg.scale.learn_scale(),
+        Some(cfg.learn_iterations(algo)?),
+        seed,
+        cfg.demos.clone(),
+        cfg.overrides_for(algo),
+    )?;
+    let s = afresh_on_stale_checkpoint(
+        &dir,
+        &format!("learning the {algo} reward, seed {seed}"),
+        || crate::learn::run(&topo, &dir, progress),
+    )?;
+    if cfg.prune {
+        prune_run_files(&dir, s.audit_ok)?;
+    }
+    eprintln!(
+        "learned {algo} seed {seed}: {} members, eval true return {:.1} ({:.0} s)",
+        s.members,
+        s.eval_true_return.unwrap_or(f64::NAN),
+        s.seconds
+    );
+    record_learning(cfg, algo, seed, &serde_json::to_value(&s)?)?;
+    Ok((dir, s.members))
+}
+
+/// The record of a comparison's learned reward: `<out>/learn/<algo>-s<seed>.json`.
+pub fn learn_record(cfg: &CompareConfig, algo: Algo, seed: u64) -> PathBuf {
+    cfg.out.join("learn").join(format!("{algo}-s{seed}.json"))
+}
+
+/// Writes `learned` (a `learn.json`) as the comparison's record of the reward of
+/// `algo` and `seed`, keeping a record of another reward aside ([`keep_if_replaced`]).
+fn record_learning(
+    cfg: &CompareConfig,
+    algo: Algo,
+    seed: u64,
+    learned: &serde_json::Value,
+) -> Result<()> {
+    let file = learn_record(cfg, algo, seed);
+    if let Some(dir) = file.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    if !keep_if_replaced(&file, learned)? && file.exists() {
+        return Ok(());
+    }
+    crate::write_json(&file, learned)
+}
+
+/// Whether two learning records describe the same reward: the same digest, or,
+/// for a record made before digests were recorded, the same returns to the bit.
+fn same_reward(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    match (a["reward_digest"].as_str(), b["reward_digest"].as_str()) {
+        (Some(x), Some(y)) => x == y,
+        _ => {
+            a["eval_true_return"].as_f64() == b["eval_true_return"].as_f64()
+                && a["last_true_return"].as_f64() == b["last_true_return"].as_f64()
+        }
+    }
+}
+
+/// The learning record of the reward that `run` (a transfer run's JSON) used, among
+/// the comparison's record of `algo` and `seed` and those kept in `replaced/`: the
+/// one of the run's digest, or for a run made before digests were recorded, one
+/// made before too (where several were, the current one, else the first kept by
+/// name). Without a run, the current record. None where no record fits.
+pub fn learn_record_of(
+    cfg: &CompareConfig,
+    algo: Algo,
+    seed: u64,
+    run: Option<&serde_json::Value>,
+) -> Result<Option<serde_json::Value>> {
+    let file = learn_record(cfg, algo, seed);
+    let mut records = Vec::new();
+    if file.exists() {
+        records.push(read::<serde_json::Value>(&file)?);
+    }
+    let prefix = format!("{algo}-s{seed}-");
+    if let Ok(rd) = std::fs::read_dir(file.with_file_name("replaced")) {
+        let mut kept: Vec<PathBuf> = rd
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with(&prefix) && n.ends_with(".json"))
+            })
+            .collect();
+        kept.sort();
+        for p in kept {
+            records.push(read(&p)?);
+        }
+    }
+    let Some(run) = run else {
+        return Ok(records.into_iter().next());
+    };
+    let want = run["reward_digest"].as_str();
+    Ok(records
+        .into_iter()
+        .find(|r| r["reward_digest"].as_str() == want))
+}
+
+/// Moves the committed record `file` of a reward-learning run to `replaced/` beside
+/// it when it describes another reward than `new` (the rewards themselves are not
+/// committed: a fresh checkout learns them again, and on another CPU the same seed
+/// learns another reward), so that the transfer runs made on the old one keep the
+/// record of what they used; returns whether it did.
+fn keep_if_replaced(file: &Path, new: &serde_json::Value) -> Result<bool> {
+    let Ok(text) = std::fs::read_to_string(file) else {
+        return Ok(false);
+    };
+    let old: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("reading {}", file.display()))?;
+    if same_reward(&old, new) {
+        return Ok(false);
+    }
+    let (Some(dir), Some(stem)) = (file.parent(), file.file_stem()) else {
+        return Ok(false);
+    };
+    // Named by the old record's commit; never over an earlier kept record (the same
+    // commit can have learned on two CPUs).
+    let commit = old["commit"].as_str().unwrap_or("unknown");
+    let stem = stem.to_string_lossy();
+    let kept = free_path(&dir.join("replaced"), &format!("{stem}-{commit}"), ".json");
+    move_into_place(file, &kept)?;
+    eprintln!(
+        "{} described another reward (eval true return {}, now {}): kept as {}; the \
+         transfer runs made before on it used that one",
+        file.display(),
+        old["eval_true_return"],
+        new["eval_true_return"],
+        kept.display()
+    );
+    Ok(true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compare::{Budget, CompareScale};
+    use darl_sim::Task;
+
+    #[test]
+    fn a_record_of_another_reward_is_kept_aside_and_found_for_the_runs_made_on_it() {
+        let dir = std::env::temp_dir().join(format!("darl-replaced-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let cfg = CompareConfig {
+            task: Task::new(darl_sim::Robot::Hopper),
+            perturb: "gravity".into(),
+            algos: vec![Algo::Gail],
+            seeds: 1,
+            scale: CompareScale::Paper,
+            budget: Budget::Paper,
+            transfer_rounds: 100,
+            overrides: darl_learner::RewardOverrides::default(),
+            demos: PathBuf::from("demos.bin"),
+            out: dir.clone(),
+            learn_dir: dir.join("learn-runs"),
+            runs_dir: dir.join("transfer"),
+            command: String::new(),
+            prune: false,
+            share: None,
+        };
+        let file = learn_record(&cfg, Algo::Gail, 0);
+        let new = serde_json::json!({
+            "eval_true_return": 589.75, "last_true_return": 527.5,
+            "reward_digest": "0badcafe", "commit": "new"
+        });
+        // Same digest, or no digest and the same returns to the bit: the same reward,
+        // and the record stays as it is.
+        let same = serde_json::json!({"reward_digest": "0badcafe", "commit": "old"});
+        std::fs::create_dir_all(file.parent().expect("dir")).expect("dir");
+        std::fs::write(&file, same.to_string()).expect("write");
+        record_learning(&cfg, Algo::Gail, 0, &new).expect("same");
+        assert_eq!(read::<serde_json::Value>(&file).expect("record"), same);
+        let old_same = serde_json::json!({"eval_true_return": 589.75, "last_true_return": 527.5});
+        assert!(same_reward(&old_same, &new));
+        // Other returns (a reward learned on another CPU): moved aside, named by its
+        // commit, and the new record written.
+        let old = serde_json::json!({
+            "eval_true_return": 706.2, "last_true_return": 527.5, "commit": "77919c9"
+        });
+        std::fs::write(&file, old.to_string()).expect("write");
+        record_learning(&cfg, Algo::Gail, 0, &new).expect("moved");
+        let kept = file.with_file_name("replaced/gail-s0-77919c9.json");
+        assert_eq!(read::<serde_json::Value>(&kept).expect("kept"), old);
+        assert_eq!(read::<serde_json::Value>(&file).expect("record"), new);
+        // A run made before digests were recorded used the old reward; one with a
+        // digest, the reward of that digest; a report with no run takes the current.
+        let find = |run: Option<serde_json::Value>| {
+            learn_record_of(&cfg, Algo::Gail, 0, run.as_ref()).expect("records")
+        };
+        assert_eq!(
+            find(Some(serde_json::json!({"final_return": 1.0}))),
+            Some(old)
+        );
+        assert_eq!(
+            find(Some(serde_json::json!({"reward_digest": "0badcafe"}))),
+            Some(new.clone())
+        );
+        assert_eq!(
+            find(Some(serde_json::json!({"reward_digest": "12345678"}))),
+            None
+        );
+        assert_eq!(find(None), Some(new.clone()));
+        // Replaced again by a reward of the same commit: the first kept record stays.
+        let other = serde_json::json!({"eval_true_return": 1.5, "commit": "77919c9"});
+        std::fs::write(&file, other.to_string()).expect("write");
+        record_learning(&cfg, Algo::Gail, 0, &new).expect("moved");
+        assert_eq!(
+            read::<serde_json::Value>(&kept).expect("kept")["eval_true_return"],
+            706.2
+        );
+        assert_eq!(
+            read::<serde_json::Value>(&file.with_file_name("replaced/gail-s0-77919c9-2.json"))
+                .expect("kept too"),
+            other
+        );
+        std::fs::remove_dir_all(&dir).expect("clean up");
+    }
+}
