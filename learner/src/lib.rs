@@ -10,7 +10,8 @@
 //! - [`Collector`] / [`Rollout`]: in-process on-policy collection from a `VecEnv`.
 //! - [`Agent`] / [`PolicyFile`]: what is trained and what is saved.
 //! - [`expert`]: PPO on the true reward, evaluation, demonstrations.
-//! - [`reward_learner`]: DARL (Algorithm 2) and the GAIL family inside the PPO loop;
+//! - [`reward_learner`]: DARL (Algorithm 2) and the GAIL family inside the PPO loop,
+//!   with the knobs of [`reward_config`];
 //!   [`algo`] names the methods, [`memory`] is the buffer `R`.
 //! - [`returns`]: whole-episode returns under the true and the trained-on reward.
 //! - [`checkpoint`]: learner and actor checkpoints of bus runs, for exact resume.
@@ -29,6 +30,7 @@ pub mod gae;
 pub mod memory;
 pub mod ppo;
 pub mod returns;
+pub mod reward_config;
 pub mod reward_learner;
 mod reward_model;
 pub mod reward_overrides;
@@ -42,6 +44,7 @@ pub use error::LearnerError;
 pub use gae::gae;
 pub use ppo::{Ppo, PpoConfig, PpoState, PpoStats};
 pub use returns::{EpisodeReturns, RoundReturns};
-pub use reward_learner::{DiscData, RewardConfig, RewardLearner, RewardStats};
+pub use reward_config::{DiscData, RewardConfig};
+pub use reward_learner::{RewardLearner, RewardStats};
 pub use reward_overrides::RewardOverrides;
 pub use rollout::{Collector, CollectorState, EpisodeStats, Rollout};

@@ -3,7 +3,7 @@
 //! η = 0, another g_steps/d_steps schedule, the paper-silent ensemble choices).
 
 use crate::error::LearnerError;
-use crate::reward_learner::{DiscData, RewardConfig};
+use crate::reward_config::{DiscData, RewardConfig};
 use darl_reward::{LearnerData, NormSpace};
 use serde::{Deserialize, Serialize};
 
