@@ -109,10 +109,14 @@ fn bad_arguments_fail_with_a_message() {
     assert!(err.contains("gravity_scale"), "{err}");
 }
 
+#[cfg(target_os = "linux")]
 #[test]
 fn a_full_stdout_is_an_error_not_a_panic() {
     // /dev/full refuses every write: the JSON line cannot be printed.
-    let full = std::fs::File::create("/dev/full").expect("/dev/full");
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .expect("/dev/full");
     let out = Command::new(env!("CARGO_BIN_EXE_darl"))
         .args([
             "rollout",

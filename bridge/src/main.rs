@@ -1,7 +1,6 @@
 //! `darl-bridge`: one host's bridge of a run (normally started by `darl run --host`).
 
 use clap::Parser;
-use std::io::Write as _;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -10,14 +9,10 @@ fn main() -> ExitCode {
     let span = tracing::info_span!("bridge", host = %args.host);
     let _guard = span.enter();
     match darl_bridge::gateway::run(&args) {
-        Ok(report) => {
-            let _ = writeln!(
-                std::io::stdout(),
-                "{}",
-                darl_bridge::gateway::report_json(&report)
-            );
-            ExitCode::SUCCESS
-        }
+        Ok(report) => match darl_protocol::print_line(darl_bridge::gateway::report_json(&report)) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => darl_protocol::failure("darl-bridge", &e),
+        },
         Err(e) => darl_protocol::failure("darl-bridge", &e),
     }
 }

@@ -71,7 +71,7 @@ pub struct DemoSummary {
 const STAGES: usize = 6;
 
 fn stage(k: usize, what: &str) {
-    eprintln!("[{k}/{STAGES}] {what}");
+    crate::say!("[{k}/{STAGES}] {what}");
 }
 
 /// Runs the demo for `task` into `out`; writes `summary.json` there.
@@ -258,46 +258,47 @@ pub fn correlation(xs: &[f64], ys: &[f64]) -> f64 {
 fn plot_lengths(task: Task, results: &[EnvResult], path: &Path) -> Result<()> {
     crate::fonts::register()?;
     let e = |err: DrawingAreaErrorKind<_>| anyhow!("drawing {}: {err:?}", path.display());
-    let root = BitMapBackend::new(path, (640, 420)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let gmax = results
-        .iter()
-        .map(|r| r.gravity_scale)
-        .fold(1.0f32, f32::max)
-        * 1.05;
-    let gmin = results
-        .iter()
-        .map(|r| r.gravity_scale)
-        .fold(1.0f32, f32::min)
-        * 0.95;
-    let lmax = results
-        .iter()
-        .map(|r| r.mean_length as f32)
-        .fold(1.0, f32::max)
-        * 1.1;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{task}: zero-torque episode length (mean of 5) in 20 gravity envs"),
-            ("sans-serif", 18),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(56)
-        .build_cartesian_2d(gmin..gmax, 0f32..lmax)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("gravity scale")
-        .y_desc("steps until termination")
-        .draw()
-        .map_err(e)?;
-    chart
-        .draw_series(
-            results
-                .iter()
-                .map(|r| Circle::new((r.gravity_scale, r.mean_length as f32), 5, BLUE.filled())),
-        )
-        .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
+    crate::plot::png(path, (640, 420), |root| {
+        root.fill(&WHITE).map_err(e)?;
+        let gmax = results
+            .iter()
+            .map(|r| r.gravity_scale)
+            .fold(1.0f32, f32::max)
+            * 1.05;
+        let gmin = results
+            .iter()
+            .map(|r| r.gravity_scale)
+            .fold(1.0f32, f32::min)
+            * 0.95;
+        let lmax = results
+            .iter()
+            .map(|r| r.mean_length as f32)
+            .fold(1.0, f32::max)
+            * 1.1;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{task}: zero-torque episode length (mean of 5) in 20 gravity envs"),
+                ("sans-serif", 18),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d(gmin..gmax, 0f32..lmax)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("gravity scale")
+            .y_desc("steps until termination")
+            .draw()
+            .map_err(e)?;
+        chart
+            .draw_series(
+                results.iter().map(|r| {
+                    Circle::new((r.gravity_scale, r.mean_length as f32), 5, BLUE.filled())
+                }),
+            )
+            .map_err(e)?;
+        root.present().map_err(e)?;
+        Ok(())
+    })
 }

@@ -1,6 +1,23 @@
 //! The `darl` command's library: each subcommand is a module with a `run`-style entry
 //! point that `main.rs` calls after parsing arguments.
 
+/// `eprintln!` that cannot panic: a note to the user on stderr is dropped, not a
+/// panic, when stderr is closed or full (`darl ... 2>&1 | head`, a full disk under a
+/// campaign's log), so a long run never dies of its own progress notes.
+#[macro_export]
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// [`say!`] for text that brings its own line ends (a plan's table).
+pub fn say_text(text: &str) {
+    use std::io::Write as _;
+    let _ = std::io::stderr().write_all(text.as_bytes());
+}
+
 pub mod bench;
 pub mod campaign;
 pub mod cli;

@@ -1,8 +1,41 @@
 //! Line plots for people to look at (learning curves), drawn with plotters.
 
-use anyhow::{Result, anyhow};
+use anyhow::{Context, Result, anyhow};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
+
+/// Draws with `draw` on a `size` (width, height) canvas in memory, then writes it to
+/// `path` as a PNG through a temporary file beside it: a failed write names the
+/// file and its I/O error and leaves no half-written image, and an existing image
+/// is replaced whole.
+pub fn png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl for<'a> FnOnce(DrawingArea<BitMapBackend<'a>, Shift>) -> Result<()>,
+) -> Result<()> {
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    draw(BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area())?;
+    let name = path
+        .file_name()
+        .ok_or_else(|| anyhow!("{}: not a file name", path.display()))?;
+    let tmp = path.with_file_name(format!(".{}.tmp", name.to_string_lossy()));
+    let written = (|| -> Result<()> {
+        let file = std::fs::File::create(&tmp)?;
+        let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(&rgb)?;
+        writer.finish()?;
+        std::fs::rename(&tmp, path)?;
+        Ok(())
+    })();
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written.with_context(|| format!("writing {}", path.display()))
+}
 
 /// One named series of (x, y) points.
 pub struct Series<'a> {
@@ -40,41 +73,44 @@ pub fn lines(
     if x1 <= x0 {
         x1 = x0 + 1.0;
     }
-    let root = BitMapBackend::new(path, (800, 480)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(14)
-        .x_label_area_size(42)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .x_label_formatter(&|x| compact(*x))
-        .y_label_formatter(&|y| compact(*y))
-        .draw()
-        .map_err(e)?;
-    let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
-    for (i, s) in series.iter().enumerate() {
-        let c = colors[i % colors.len()];
+    crate::plot::png(path, (800, 480), |root| {
+        root.fill(&WHITE).map_err(e)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(14)
+            .x_label_area_size(42)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+            .map_err(e)?;
         chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
-            .map_err(e)?
-            .label(s.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .x_label_formatter(&|x| compact(*x))
+            .y_label_formatter(&|y| compact(*y))
+            .draw()
+            .map_err(e)?;
+        let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
+        for (i, s) in series.iter().enumerate() {
+            let c = colors[i % colors.len()];
+            chart
+                .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
+                .map_err(e)?
+                .label(s.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(e)?;
+        root.present().map_err(e)?;
+        Ok(())
+    })
 }
 
 /// `1500000` → `1.5M`, `2500` → `2.5k`, `12.5` → `12.5`.
@@ -111,52 +147,53 @@ pub fn heat_map(
             path.display()
         ));
     }
-    let root = BitMapBackend::new(path, (900, 760)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let (main, bar) = root.split_horizontally(820);
-    let mut chart = ChartBuilder::on(&main)
-        .caption(title, ("sans-serif", 20))
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0.5f64..cols as f64 + 0.5, 0.5f64..rows as f64 + 0.5)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(x_desc)
-        .y_desc(y_desc)
-        .draw()
-        .map_err(e)?;
-    let color = viridis;
-    chart
-        .draw_series(values.iter().enumerate().flat_map(|(r, row)| {
-            row.iter().enumerate().map(move |(c, &v)| {
-                let (x, y) = (c as f64 + 1.0, r as f64 + 1.0);
-                Rectangle::new([(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)], color(v).filled())
-            })
+    crate::plot::png(path, (900, 760), |root| {
+        root.fill(&WHITE).map_err(e)?;
+        let (main, bar) = root.split_horizontally(820);
+        let mut chart = ChartBuilder::on(&main)
+            .caption(title, ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.5f64..cols as f64 + 0.5, 0.5f64..rows as f64 + 0.5)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .draw()
+            .map_err(e)?;
+        let color = viridis;
+        chart
+            .draw_series(values.iter().enumerate().flat_map(|(r, row)| {
+                row.iter().enumerate().map(move |(c, &v)| {
+                    let (x, y) = (c as f64 + 1.0, r as f64 + 1.0);
+                    Rectangle::new([(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)], color(v).filled())
+                })
+            }))
+            .map_err(e)?;
+        // Colour bar.
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(40)
+            .margin_bottom(50)
+            .y_label_area_size(30)
+            .build_cartesian_2d(0f64..1f64, 0f64..1f64)
+            .map_err(e)?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(5)
+            .draw()
+            .map_err(e)?;
+        cb.draw_series((0..100).map(|i| {
+            let v = i as f64 / 100.0;
+            Rectangle::new([(0.0, v), (1.0, v + 0.01)], color(v).filled())
         }))
         .map_err(e)?;
-    // Colour bar.
-    let mut cb = ChartBuilder::on(&bar)
-        .margin_top(40)
-        .margin_bottom(50)
-        .y_label_area_size(30)
-        .build_cartesian_2d(0f64..1f64, 0f64..1f64)
-        .map_err(e)?;
-    cb.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_labels(5)
-        .draw()
-        .map_err(e)?;
-    cb.draw_series((0..100).map(|i| {
-        let v = i as f64 / 100.0;
-        Rectangle::new([(0.0, v), (1.0, v + 0.01)], color(v).filled())
-    }))
-    .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
+        root.present().map_err(e)?;
+        Ok(())
+    })
 }
 
 /// A five-stop approximation of the viridis colour map (perceptually ordered,
@@ -222,95 +259,96 @@ pub fn bar_grid(
     let legend_lines = labels.len().div_ceil(per_line) as u32;
     let head_h = 44 + 24 * legend_lines;
     let h = 250 * rows as u32 + head_h;
-    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let (head, body) = root.split_vertically(head_h);
-    head.draw(&Text::new(title, (12, 8), ("sans-serif", 22)))
-        .map_err(e)?;
-    let colors = bar_colors(labels.len());
-    let step = (w as i32 - 24) / per_line as i32;
-    for (i, l) in labels.iter().enumerate() {
-        let x = 12 + step * (i % per_line) as i32;
-        let y = 44 + 24 * (i / per_line) as i32;
-        head.draw(&Rectangle::new(
-            [(x, y), (x + 16, y + 16)],
-            colors[i].filled(),
-        ))
-        .map_err(e)?;
-        head.draw(&Text::new(*l, (x + 20, y), ("sans-serif", 15)))
+    crate::plot::png(path, (w, h), |root| {
+        root.fill(&WHITE).map_err(e)?;
+        let (head, body) = root.split_vertically(head_h);
+        head.draw(&Text::new(title, (12, 8), ("sans-serif", 22)))
             .map_err(e)?;
-    }
-    let n = labels.len() as f64;
-    for (area, p) in body.split_evenly((rows, cols)).iter().zip(panels) {
-        let mut chart = ChartBuilder::on(area)
-            .caption(&p.title, ("sans-serif", 16))
-            .margin(8)
-            .y_label_area_size(34)
-            .x_label_area_size(6)
-            .build_cartesian_2d(0f64..n, y_range.0..y_range.1)
+        let colors = bar_colors(labels.len());
+        let step = (w as i32 - 24) / per_line as i32;
+        for (i, l) in labels.iter().enumerate() {
+            let x = 12 + step * (i % per_line) as i32;
+            let y = 44 + 24 * (i / per_line) as i32;
+            head.draw(&Rectangle::new(
+                [(x, y), (x + 16, y + 16)],
+                colors[i].filled(),
+            ))
             .map_err(e)?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .disable_x_axis()
-            .y_labels(5)
-            .draw()
-            .map_err(e)?;
-        if p.bars.iter().all(Option::is_none) {
-            let mid = (y_range.0 + y_range.1) / 2.0;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    "no runs yet",
-                    (n * 0.3, mid),
-                    ("sans-serif", 16)
-                        .into_font()
-                        .color(&RGBColor(128, 128, 128)),
-                )))
+            head.draw(&Text::new(*l, (x + 20, y), ("sans-serif", 15)))
                 .map_err(e)?;
         }
-        // A method at 0 (the worst) still gets a sliver, so that it reads apart from
-        // a method with no runs.
-        let sliver = (y_range.1 - y_range.0) * 0.012;
-        for (i, bar) in p.bars.iter().enumerate() {
-            let Some((v, err)) = *bar else { continue };
-            let (x0, x1) = (i as f64 + 0.12, i as f64 + 0.88);
-            let top = v.max(sliver).clamp(y_range.0, y_range.1);
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(x0, y_range.0.max(0.0).min(top)), (x1, top)],
-                    colors[i].filled(),
-                )))
+        let n = labels.len() as f64;
+        for (area, p) in body.split_evenly((rows, cols)).iter().zip(panels) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(&p.title, ("sans-serif", 16))
+                .margin(8)
+                .y_label_area_size(34)
+                .x_label_area_size(6)
+                .build_cartesian_2d(0f64..n, y_range.0..y_range.1)
                 .map_err(e)?;
-            if err > 0.0 {
-                let xm = i as f64 + 0.5;
-                let (lo, hi) = (
-                    (v - err).clamp(y_range.0, y_range.1),
-                    (v + err).clamp(y_range.0, y_range.1),
-                );
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(xm, lo), (xm, hi)],
-                        BLACK.stroke_width(1),
-                    )))
-                    .map_err(e)?;
-            }
-            if p.starred.contains(&i) {
-                // Text hangs down from its anchor: anchor it above the bar (and its
-                // error bar), but never above the plot.
-                let span = y_range.1 - y_range.0;
-                let y = ((v + err).max(v) + span * 0.13).min(y_range.1 - span * 0.01);
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .disable_x_axis()
+                .y_labels(5)
+                .draw()
+                .map_err(e)?;
+            if p.bars.iter().all(Option::is_none) {
+                let mid = (y_range.0 + y_range.1) / 2.0;
                 chart
                     .draw_series(std::iter::once(Text::new(
-                        "*",
-                        (i as f64 + 0.32, y),
-                        ("sans-serif", 24),
+                        "no runs yet",
+                        (n * 0.3, mid),
+                        ("sans-serif", 16)
+                            .into_font()
+                            .color(&RGBColor(128, 128, 128)),
                     )))
                     .map_err(e)?;
             }
+            // A method at 0 (the worst) still gets a sliver, so that it reads apart from
+            // a method with no runs.
+            let sliver = (y_range.1 - y_range.0) * 0.012;
+            for (i, bar) in p.bars.iter().enumerate() {
+                let Some((v, err)) = *bar else { continue };
+                let (x0, x1) = (i as f64 + 0.12, i as f64 + 0.88);
+                let top = v.max(sliver).clamp(y_range.0, y_range.1);
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(x0, y_range.0.max(0.0).min(top)), (x1, top)],
+                        colors[i].filled(),
+                    )))
+                    .map_err(e)?;
+                if err > 0.0 {
+                    let xm = i as f64 + 0.5;
+                    let (lo, hi) = (
+                        (v - err).clamp(y_range.0, y_range.1),
+                        (v + err).clamp(y_range.0, y_range.1),
+                    );
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(xm, lo), (xm, hi)],
+                            BLACK.stroke_width(1),
+                        )))
+                        .map_err(e)?;
+                }
+                if p.starred.contains(&i) {
+                    // Text hangs down from its anchor: anchor it above the bar (and its
+                    // error bar), but never above the plot.
+                    let span = y_range.1 - y_range.0;
+                    let y = ((v + err).max(v) + span * 0.13).min(y_range.1 - span * 0.01);
+                    chart
+                        .draw_series(std::iter::once(Text::new(
+                            "*",
+                            (i as f64 + 0.32, y),
+                            ("sans-serif", 24),
+                        )))
+                        .map_err(e)?;
+                }
+            }
         }
-    }
-    root.present().map_err(e)?;
-    Ok(())
+        root.present().map_err(e)?;
+        Ok(())
+    })
 }
 
 /// Distinct colours for `n` bars: a fixed qualitative palette (Tableau 10).

@@ -5,7 +5,8 @@
 //! - [`codec`]: the file codec every saved artifact (policies, demos, checkpoints,
 //!   ensembles) goes through.
 //! - [`record`]: MCAP topics, schemas and the CDR encoding of recorded messages.
-//! - [`logging`] and [`failure`]: how every binary logs and reports its final error.
+//! - [`logging`], [`print_line`] and [`failure`]: how every binary logs, prints its
+//!   report line and reports its final error.
 
 pub mod argv;
 pub mod bus;
@@ -41,6 +42,15 @@ pub fn failure(program: &str, e: &(dyn std::error::Error + 'static)) -> std::pro
     use std::io::Write as _;
     let _ = writeln!(std::io::stderr(), "{}", failure_line(program, e));
     std::process::ExitCode::FAILURE
+}
+
+/// Writes `line` and a newline on stdout, every binary's report line: an error that
+/// says so, not `println!`'s panic, when stdout is closed or full (`... | head`, a
+/// full disk).
+pub fn print_line(line: impl std::fmt::Display) -> std::io::Result<()> {
+    use std::io::Write as _;
+    writeln!(std::io::stdout(), "{line}")
+        .map_err(|e| std::io::Error::new(e.kind(), format!("writing to stdout: {e}")))
 }
 
 /// The line [`failure`] prints.

@@ -81,10 +81,7 @@ fn run_main(a: RecorderArgs) -> Result<()> {
         reward_services: a.reward_service,
     };
     let stats = run(&cfg).context("recording")?;
-    // writeln!, not println!: an error, not a panic, when stdout is closed.
-    writeln!(std::io::stdout(), "{}", serde_json::to_string(&stats)?)
-        .context("writing to stdout")?;
-    Ok(())
+    Ok(darl_protocol::print_line(serde_json::to_string(&stats)?)?)
 }
 
 /// Arguments of `darl audit`.
@@ -135,7 +132,10 @@ pub fn audit_main(a: AuditArgs) -> ExitCode {
             }
             match serde_json::to_string(&rep) {
                 Ok(s) => {
-                    let _ = writeln!(std::io::stdout(), "{s}");
+                    if let Err(e) = darl_protocol::print_line(s) {
+                        let _ = writeln!(err, "darl audit: {e}");
+                        return ExitCode::from(2);
+                    }
                 }
                 Err(e) => {
                     let _ = writeln!(err, "darl audit: {e}");

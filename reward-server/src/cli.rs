@@ -4,7 +4,6 @@ use crate::server::{ServerBuilder, run};
 use anyhow::{Context, Result};
 use clap::Parser;
 use darl_protocol::Argv;
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -114,10 +113,7 @@ fn run_main(a: ServeArgs) -> Result<()> {
     if let Some(e) = ready_err {
         return Err(anyhow::Error::from(e).context("writing the ready file"));
     }
-    // writeln!, not println!: an error, not a panic, when stdout is closed.
-    writeln!(std::io::stdout(), "{}", serde_json::to_string(&report)?)
-        .context("writing to stdout")?;
-    Ok(())
+    Ok(darl_protocol::print_line(serde_json::to_string(&report)?)?)
 }
 
 #[cfg(test)]

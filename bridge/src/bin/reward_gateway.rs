@@ -6,7 +6,6 @@ use clap::{Parser, Subcommand};
 use darl_bridge::Credentials;
 use darl_bridge::reward::{self, RemoteRewardClient};
 use darl_bridge::session::Endpoints;
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -74,10 +73,10 @@ enum Cmd {
 fn main() -> ExitCode {
     darl_protocol::logging::init();
     match run(Args::parse().command) {
-        Ok(line) => {
-            let _ = writeln!(std::io::stdout(), "{line}");
-            ExitCode::SUCCESS
-        }
+        Ok(line) => match darl_protocol::print_line(line) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => darl_protocol::failure("darl-reward-gateway", &e),
+        },
         Err(e) => darl_protocol::failure("darl-reward-gateway", &*e),
     }
 }

@@ -372,7 +372,7 @@ pub fn run(
     let chosen = select.comparisons(campaign)?;
     let max_seeds = chosen.iter().map(|c| c.seeds).max().unwrap_or(0);
     let p = plan::Plan::of_linked(&campaign.all_configs(command), &campaign.links())?;
-    eprint!("{}", p.text());
+    crate::say_text(&p.text());
     if crate::COMMIT.ends_with("-dirty") {
         tracing::warn!(
             commit = crate::COMMIT,
@@ -401,7 +401,7 @@ pub fn run(
                         Ok(r) => r.unwrap_or_default(),
                         Err(e) => {
                             let what = format!("{}: {task} {perturb}, seed {}", c.name, n - 1);
-                            eprintln!(
+                            crate::say!(
                                 "campaign: {what}: checking its rewards failed: {e:#}; going on"
                             );
                             failed.push(format!("{what}: {e:#}"));
@@ -424,7 +424,7 @@ pub fn run(
                         let (secs, none) = est.seconds(&cfg, &jobs);
                         match block_estimate(secs, jobs.len(), none) {
                             Some(s) if !fits(t0.elapsed(), s, limit) => {
-                                eprintln!(
+                                crate::say!(
                                     "campaign: skipping {} {task} {perturb} seed {}: its {} \
                                      runs take about {:.0} min, and {:.0} min of --stop-after are left",
                                     c.name,
@@ -440,7 +440,7 @@ pub fn run(
                             // Once time has run short, a block of unknown length could
                             // run far past the limit: skipped too.
                             None if skipped > 0 => {
-                                eprintln!(
+                                crate::say!(
                                     "campaign: skipping {} {task} {perturb} seed {}: no estimate \
                                      yet, and blocks before it did not fit",
                                     c.name,
@@ -449,7 +449,7 @@ pub fn run(
                                 skipped += 1;
                                 continue;
                             }
-                            None => eprintln!(
+                            None => crate::say!(
                                 "campaign: {} {task} {perturb} seed {} has no estimate yet: \
                                  starting it despite --stop-after",
                                 c.name,
@@ -457,7 +457,7 @@ pub fn run(
                             ),
                         }
                     }
-                    eprintln!(
+                    crate::say!(
                         "campaign: {} {task} {perturb} seed {}: {} runs{}",
                         c.name,
                         n - 1,
@@ -483,7 +483,7 @@ pub fn run(
                             return Err(e.context("campaign stopped"));
                         }
                         let what = format!("{}: {task} {perturb}, seeds 0..{n}", c.name);
-                        eprintln!("campaign: {what} failed: {e:#}; going on with the rest");
+                        crate::say!("campaign: {what} failed: {e:#}; going on with the rest");
                         failed.push(format!("{what}: {e:#}"));
                     }
                     if let Some(readme) = &campaign.plan_in {
@@ -495,7 +495,7 @@ pub fn run(
         }
     }
     if skipped > 0 {
-        eprintln!(
+        crate::say!(
             "campaign: {skipped} block(s) skipped: they would not have ended within --stop-after"
         );
     }

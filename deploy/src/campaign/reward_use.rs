@@ -281,7 +281,7 @@ impl Redo {
             RewardUsed::Recorded(d) => d.as_str(),
             _ => "a reward not recorded",
         };
-        eprintln!(
+        crate::say!(
             "campaign: {} seed {} in {} {} was made on {was}, its reward is now {current}: \
              kept aside as {}, making it again",
             self.method,

@@ -93,7 +93,7 @@ impl CampaignCommand {
                     tasks,
                 };
                 let p = Plan::of_linked(&select.configs(&c, command_line)?, &c.links())?;
-                eprint!("{}", p.text());
+                crate::say_text(&p.text());
                 if write {
                     let Some(readme) = &c.plan_in else {
                         anyhow::bail!("{}: --write needs plan_in = \"<file.md>\"", file.display());
@@ -128,7 +128,7 @@ impl CampaignCommand {
                 let c = Campaign::load(&file)?;
                 let files = crate::campaign::report::write(&c, command_line)?;
                 for f in &files {
-                    eprintln!("wrote {}", f.display());
+                    crate::say!("wrote {}", f.display());
                 }
                 print_json(&files)
             }

@@ -131,7 +131,7 @@ impl CompareArgs {
         };
         if plan {
             let p = crate::campaign::plan::Plan::of(&[("compare".into(), cfg)])?;
-            eprint!("{}", p.text());
+            crate::say_text(&p.text());
             return print_json(&p);
         }
         if learn_only {

@@ -27,12 +27,10 @@ pub fn print_json(v: &impl serde::Serialize) -> anyhow::Result<()> {
     print_line(serde_json::to_string(v)?)
 }
 
-/// Prints one line on stdout: an error, not `println!`'s panic, when stdout is closed
-/// or full (`darl ... | head`, a full disk).
+/// Prints one line on stdout ([`darl_protocol::print_line`]: an error, not a panic,
+/// when stdout is closed or full).
 pub fn print_line(line: impl std::fmt::Display) -> anyhow::Result<()> {
-    use anyhow::Context as _;
-    use std::io::Write as _;
-    writeln!(std::io::stdout(), "{line}").context("writing to stdout")
+    Ok(darl_protocol::print_line(line)?)
 }
 
 /// `label=path`.

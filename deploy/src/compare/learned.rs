@@ -142,7 +142,7 @@ pub(super) fn ensure_learned(
     if cfg.prune {
         prune_run_files(&dir, s.audit_ok)?;
     }
-    eprintln!(
+    crate::say!(
         "learned {algo} seed {seed}: {} members, eval true return {:.1} ({:.0} s)",
         s.members,
         s.eval_true_return.unwrap_or(f64::NAN),
@@ -251,7 +251,7 @@ fn keep_if_replaced(file: &Path, new: &serde_json::Value) -> Result<bool> {
     let stem = stem.to_string_lossy();
     let kept = free_path(&dir.join("replaced"), &format!("{stem}-{commit}"), ".json");
     move_into_place(file, &kept)?;
-    eprintln!(
+    crate::say!(
         "{} described another reward (eval true return {}, now {}): kept as {}; the \
          transfer runs made before on it used that one",
         file.display(),

@@ -583,7 +583,7 @@ pub fn run(cfg: &CompareConfig, progress: bool) -> Result<Summary> {
 }
 
 fn note((done, total): (usize, usize), method: &str, seed: u64, r: &TransferReport) {
-    eprintln!(
+    crate::say!(
         "[{done}/{total}] {method} seed {seed}: RC {}, final return {:.1} ({:.0} s)",
         r.rc.map_or("n/a".into(), |v| format!("{v:.3}")),
         r.final_return,
@@ -630,7 +630,7 @@ fn afresh_on_stale_checkpoint<T>(
     match run() {
         Ok(r) => Ok(r),
         Err(e) if dir.join("checkpoints").exists() && !crate::launch::Interrupted::is_in(&e) => {
-            eprintln!("{what}: could not go on from its checkpoint ({e:#}); starting it afresh");
+            crate::say!("{what}: could not go on from its checkpoint ({e:#}); starting it afresh");
             std::fs::remove_dir_all(dir.join("checkpoints"))
                 .with_context(|| format!("deleting {}", dir.join("checkpoints").display()))?;
             run().with_context(|| what.to_string())
@@ -649,7 +649,7 @@ fn transferred_policy(
     let policy = crate::policy::load_for(cfg.task, &path)?;
     let e = evaluate_in_transfer(&policy.agent, cfg.task, &cfg.perturb, seed, 1)?;
     let (m, se) = mean_se(&e.returns);
-    eprintln!("{TRANSFERRED} seed {seed}: final return {m:.1}");
+    crate::say!("{TRANSFERRED} seed {seed}: final return {m:.1}");
     crate::write_json(
         &cfg.run_json(TRANSFERRED, seed),
         &TransferredPolicy {

@@ -57,7 +57,7 @@ impl RunLock {
         if is_free(&file, &path)? {
             return Ok(());
         }
-        eprintln!(
+        crate::say!(
             "{} is in use by another run ({}): waiting for it to finish",
             out.display(),
             holder(&path)

@@ -230,7 +230,7 @@ fn start(topo: &Topology, out: &Path, opts: RunOptions, host: Option<&str>) -> R
             "the checkpoint is at round {r}, the topology ends at {}: nothing to resume",
             topo.rounds
         );
-        eprintln!(
+        crate::say!(
             "{}: going on from its checkpoint at round {r} of {}",
             out.display(),
             topo.rounds
@@ -284,7 +284,7 @@ fn record_part(out: &Path, resume_round: Option<u32>) -> Result<()> {
             .filter(|c| *c != crate::COMMIT)
             .collect();
         if !others.is_empty() {
-            eprintln!(
+            crate::say!(
                 "warning: {}: its rounds before {r} were made by {}, the rest will be by {} \
                  (parts.jsonl keeps the record)",
                 out.display(),

@@ -18,7 +18,8 @@ mod inertia;
 mod model;
 
 use inertia::{BodyInertia, body_inertia, combined, moved, parallel_axis, scaled};
-pub(crate) use model::{ACTUATOR_TO_DOF, CTRL_RANGE, KNEE_INIT, N_BODIES, N_HINGES, collides};
+pub(crate) use model::CTRL_RANGE;
+use model::{ACTUATOR_TO_DOF, KNEE_INIT, N_BODIES, N_HINGES, collides};
 use model::{BODIES, DEG, FLOOR_FRICTION, FRAME_SKIP, Hinge, Shape, TIMESTEP, quat, v3, weld_root};
 
 /// One hinge as built: the multibody dof, its link, the rapier bodies it joins,
