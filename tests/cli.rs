@@ -1040,6 +1040,19 @@ out = "{d}/res"
                 < at("campaign: table1 hopper gravity seed 1"),
         "{err}"
     );
+    // The first block has nothing to estimate from; seed 1's blocks have seed 0's runs.
+    let line = |what: &str| {
+        let from = at(what);
+        err[from..].lines().next().unwrap_or_default().to_string()
+    };
+    assert!(
+        !line("campaign: table1 hopper gravity seed 0").contains("by the runs done"),
+        "{err}"
+    );
+    assert!(
+        line("campaign: table1 hopper gravity seed 1").contains("by the runs done (until about"),
+        "{err}"
+    );
     let readme = std::fs::read_to_string(dir.join("res/README.md")).expect("readme");
     assert!(readme.starts_with("# Results\n"), "{readme}");
     assert!(readme.contains("0 runs missing"), "{readme}");

@@ -419,10 +419,19 @@ pub fn run(
                             jobs.push(job);
                         }
                     }
-                    if let Some(limit) = stop_after {
+                    let estimate = {
                         let est = plan::Estimator::of(&campaign.all_configs(command))?;
                         let (secs, none) = est.seconds(&cfg, &jobs);
-                        match block_estimate(secs, jobs.len(), none) {
+                        // A transferred policy's evaluation is always "estimated" (at 0
+                        // s): the mean of the other runs must not count it.
+                        let policies = jobs
+                            .iter()
+                            .filter(|j| j.kind == crate::compare::RunKind::Policy)
+                            .count();
+                        block_estimate(secs, jobs.len() - policies, none)
+                    };
+                    if let Some(limit) = stop_after {
+                        match estimate {
                             Some(s) if !fits(t0.elapsed(), s, limit) => {
                                 crate::say!(
                                     "campaign: skipping {} {task} {perturb} seed {}: its {} \
@@ -458,10 +467,19 @@ pub fn run(
                         }
                     }
                     crate::say!(
-                        "campaign: {} {task} {perturb} seed {}: {} runs{}",
+                        "campaign: {} {task} {perturb} seed {}: {} runs{}{}",
                         c.name,
                         n - 1,
                         jobs.len(),
+                        estimate.map_or(String::new(), |s| format!(
+                            ", about {} by the runs done (until about {} UTC)",
+                            if s < 60.0 {
+                                format!("{s:.0} s")
+                            } else {
+                                plan::hours(s)
+                            },
+                            clock_after(s)
+                        )),
                         if redo.is_empty() {
                             String::new()
                         } else {
@@ -509,10 +527,22 @@ pub fn run(
 }
 
 /// A block's estimated seconds: `secs` for its estimated runs, and each of its
-/// `none` unestimated runs of `len` counted as their mean; `None` when no run of it
-/// has an estimate.
+/// `none` unestimated runs of `len` (learning and transfer runs) counted as their
+/// mean; `None` when no run of it has an estimate; `secs` for a block of no such run.
 fn block_estimate(secs: f64, len: usize, none: usize) -> Option<f64> {
-    (none < len).then(|| secs * len as f64 / (len - none) as f64)
+    match len {
+        0 => Some(secs),
+        _ => (none < len).then(|| secs * len as f64 / (len - none) as f64),
+    }
+}
+
+/// The UTC time of day `secs` from now, `HH:MM`.
+fn clock_after(secs: f64) -> String {
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    let minute = ((now + secs.max(0.0)) / 60.0) as u64 % (24 * 60);
+    format!("{:02}:{:02}", minute / 60, minute % 60)
 }
 
 /// Whether a block estimated at `secs`, started `elapsed` into the campaign, ends
@@ -575,6 +605,11 @@ mod tests {
         assert_eq!(block_estimate(600.0, 4, 1), Some(800.0));
         assert_eq!(block_estimate(600.0, 4, 0), Some(600.0));
         assert_eq!(block_estimate(0.0, 3, 3), None);
+        assert_eq!(
+            block_estimate(0.0, 0, 0),
+            Some(0.0),
+            "a policy evaluation alone"
+        );
     }
 
     const FILE: &str = r#"

@@ -494,7 +494,7 @@ impl PlanRow {
 }
 
 /// `3.2 h`, `45 min`.
-fn hours(s: f64) -> String {
+pub(crate) fn hours(s: f64) -> String {
     if s >= 5400.0 {
         format!("{:.1} h", s / 3600.0)
     } else {
