@@ -419,17 +419,8 @@ pub fn run(
                             jobs.push(job);
                         }
                     }
-                    let estimate = {
-                        let est = plan::Estimator::of(&campaign.all_configs(command))?;
-                        let (secs, none) = est.seconds(&cfg, &jobs);
-                        // A transferred policy's evaluation is always "estimated" (at 0
-                        // s): the mean of the other runs must not count it.
-                        let policies = jobs
-                            .iter()
-                            .filter(|j| j.kind == crate::compare::RunKind::Policy)
-                            .count();
-                        block_estimate(secs, jobs.len() - policies, none)
-                    };
+                    let estimate = plan::Estimator::of(&campaign.all_configs(command))?
+                        .block_seconds(&cfg, &jobs);
                     if let Some(limit) = stop_after {
                         match estimate {
                             Some(s) if !fits(t0.elapsed(), s, limit) => {
@@ -473,11 +464,7 @@ pub fn run(
                         jobs.len(),
                         estimate.map_or(String::new(), |s| format!(
                             ", about {} by the runs done (until about {} UTC)",
-                            if s < 60.0 {
-                                format!("{s:.0} s")
-                            } else {
-                                plan::hours(s)
-                            },
+                            plan::hours(s),
                             clock_after(s)
                         )),
                         if redo.is_empty() {
@@ -524,16 +511,6 @@ pub fn run(
         failed.join("\n")
     );
     Ok(())
-}
-
-/// A block's estimated seconds: `secs` for its estimated runs, and each of its
-/// `none` unestimated runs of `len` (learning and transfer runs) counted as their
-/// mean; `None` when no run of it has an estimate; `secs` for a block of no such run.
-fn block_estimate(secs: f64, len: usize, none: usize) -> Option<f64> {
-    match len {
-        0 => Some(secs),
-        _ => (none < len).then(|| secs * len as f64 / (len - none) as f64),
-    }
 }
 
 /// The UTC time of day `secs` from now, `HH:MM`.
@@ -601,15 +578,6 @@ mod tests {
         // 10 min done, a 40-minute block fits, a 51-minute one does not.
         assert!(fits(Duration::from_secs(600), 2400.0, limit));
         assert!(!fits(Duration::from_secs(600), 3060.0, limit));
-        // Unestimated runs count as the mean of the estimated ones.
-        assert_eq!(block_estimate(600.0, 4, 1), Some(800.0));
-        assert_eq!(block_estimate(600.0, 4, 0), Some(600.0));
-        assert_eq!(block_estimate(0.0, 3, 3), None);
-        assert_eq!(
-            block_estimate(0.0, 0, 0),
-            Some(0.0),
-            "a policy evaluation alone"
-        );
     }
 
     const FILE: &str = r#"

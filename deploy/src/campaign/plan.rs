@@ -229,14 +229,29 @@ impl Estimator {
         Ok(Self(History::gather(configs)?))
     }
 
-    /// The estimated seconds of `todo` (runs of `cfg`) and how many of them have no
-    /// estimate.
-    pub fn seconds(&self, cfg: &CompareConfig, todo: &[Missing]) -> (f64, usize) {
-        todo.iter()
+    /// The estimated seconds of the block `todo` (runs of `cfg`), its unestimated
+    /// learning and transfer runs counted as the mean of its estimated ones; `None`
+    /// when none of them has an estimate. A transferred policy's evaluation (seconds,
+    /// always estimated at 0) is left out of that mean.
+    pub fn block_seconds(&self, cfg: &CompareConfig, todo: &[Missing]) -> Option<f64> {
+        let runs: Vec<&Missing> = todo.iter().filter(|j| j.kind != RunKind::Policy).collect();
+        let (secs, none) = runs
+            .iter()
             .fold((0.0, 0), |(s, none), job| match self.0.of(cfg, job) {
                 Estimate::Same(x) | Estimate::Rough(x) => (s + x, none),
                 Estimate::None => (s, none + 1),
-            })
+            });
+        block_estimate(secs, runs.len(), none)
+    }
+}
+
+/// A block's estimated seconds: `secs` for its estimated runs, and each of its
+/// `none` unestimated runs of `len` counted as their mean; `None` when no run of it
+/// has an estimate; `secs` for a block of no run.
+fn block_estimate(secs: f64, len: usize, none: usize) -> Option<f64> {
+    match len {
+        0 => Some(secs),
+        _ => (none < len).then(|| secs * len as f64 / (len - none) as f64),
     }
 }
 
@@ -493,12 +508,14 @@ impl PlanRow {
     }
 }
 
-/// `3.2 h`, `45 min`.
+/// `3.2 h`, `45 min`, `12 s`.
 pub(crate) fn hours(s: f64) -> String {
     if s >= 5400.0 {
         format!("{:.1} h", s / 3600.0)
-    } else {
+    } else if s >= 60.0 {
         format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{s:.0} s")
     }
 }
 
@@ -539,6 +556,26 @@ fn json_files(dir: &Path) -> Result<Vec<PathBuf>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_block_counts_its_unestimated_runs_as_the_mean_of_the_others() {
+        assert_eq!(block_estimate(600.0, 4, 1), Some(800.0));
+        assert_eq!(block_estimate(600.0, 4, 0), Some(600.0));
+        assert_eq!(block_estimate(0.0, 3, 3), None);
+        assert_eq!(
+            block_estimate(0.0, 0, 0),
+            Some(0.0),
+            "a policy evaluation alone"
+        );
+        assert_eq!(
+            (hours(7200.0), hours(600.0), hours(12.0)),
+            (
+                "2.0 h".to_string(),
+                "10 min".to_string(),
+                "12 s".to_string()
+            )
+        );
+    }
 
     #[test]
     fn learning_runs_are_keyed_by_their_settings_not_their_seed() {
