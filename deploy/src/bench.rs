@@ -218,7 +218,7 @@ pub fn layers(rows: usize, reps: usize) -> Result<LayersBench> {
             kernel_us = kernel_us.min(time(&mut || layer.forward(&x, rows, &mut out, &[])));
         }
         let gflops = |us: f64| 2.0 * (rows * k * n) as f64 / us / 1e3;
-        crate::cli::print_line(
+        darl_protocol::print_line(
             serde_json::json!({"k": k, "n": n, "rows": rows, "gemm_us": gemm_us,
                 "kernel_us": kernel_us, "gemm_gflops": gflops(gemm_us),
                 "kernel_gflops": gflops(kernel_us), "speedup": gemm_us / kernel_us}),
@@ -401,7 +401,7 @@ pub fn reward(
         let (l, sv): (Vec<f64>, Vec<f64>) = l?.into_iter().unzip();
         server_side.extend(sv);
         let mean = l.iter().sum::<f64>() / l.len() as f64;
-        crate::cli::print_line(
+        darl_protocol::print_line(
             serde_json::json!({"client": c, "requests": l.len(), "mean_ms": mean}),
         )?;
         all.extend(l);
@@ -475,7 +475,7 @@ pub fn pipeline(
     cfg.eval_episodes = 1;
     let (_, _, logs) = darl_learner::expert::train(&cfg, |l| {
         // A closed stdout fails the summary line below; no `?` inside the callback.
-        let _ = crate::cli::print_line(
+        let _ = darl_protocol::print_line(
             serde_json::json!({"run": "in_process", "iteration": l.iteration, "seconds": l.collect_seconds + l.update_seconds}),
         );
     })?;
@@ -494,7 +494,7 @@ pub fn pipeline(
     let rows = round_metrics(out, rounds)?;
     let (mut secs, mut bus) = (0.0, 0.0);
     for r in &rows[1..] {
-        crate::cli::print_line(
+        darl_protocol::print_line(
             serde_json::json!({"run": "bus", "iteration": r["iteration"], "seconds": r["round_seconds"], "bus_seconds": r["bus_seconds"]}),
         )?;
         secs += r["round_seconds"].as_f64().unwrap_or(f64::NAN);
@@ -766,7 +766,7 @@ pub fn transfer_round(
     let f = |r: &serde_json::Value, k: &str| r[k].as_f64().unwrap_or(f64::NAN);
     let (mut round, mut gather, mut bus, mut query, mut ppo) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for r in &rows[1..] {
-        crate::cli::print_line(serde_json::json!({
+        darl_protocol::print_line(serde_json::json!({
             "round": r["iteration"], "round_seconds": r["round_seconds"],
             "gather_seconds": r["gather_seconds"], "bus_seconds": r["bus_seconds"],
             "reward_seconds": r["reward_seconds"], "ppo_seconds": r["ppo_seconds"],

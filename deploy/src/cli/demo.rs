@@ -1,6 +1,6 @@
 //! `darl demo`.
 
-use super::{print_json, print_line};
+use super::print_json;
 use anyhow::Result;
 use darl_sim::Task;
 use std::path::PathBuf;
@@ -36,7 +36,7 @@ impl DemoArgs {
         if json {
             print_json(&s)
         } else {
-            print_line(s.human())
+            Ok(darl_protocol::print_line(s.human())?)
         }
     }
 }

@@ -24,13 +24,7 @@ pub mod transfer;
 
 /// Prints `v` as one line of JSON on stdout (the last line of every command).
 pub fn print_json(v: &impl serde::Serialize) -> anyhow::Result<()> {
-    print_line(serde_json::to_string(v)?)
-}
-
-/// Prints one line on stdout ([`darl_protocol::print_line`]: an error, not a panic,
-/// when stdout is closed or full).
-pub fn print_line(line: impl std::fmt::Display) -> anyhow::Result<()> {
-    Ok(darl_protocol::print_line(line)?)
+    Ok(darl_protocol::print_line(serde_json::to_string(v)?)?)
 }
 
 /// `label=path`.
