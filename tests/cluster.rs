@@ -47,10 +47,11 @@ impl Hosts {
         self.0.set_link("b", up).expect("link");
     }
 
-    /// `darl run <topology> --host <host> --out <out>` inside `host`'s namespace.
-    fn run(&self, host: &str, topology: &Path, out: &Path) -> Child {
+    /// `darl run <topology> --host <host> --out <out> <extra>` inside `host`'s
+    /// namespace.
+    fn run_with(&self, host: &str, topology: &Path, out: &Path, extra: &[&str]) -> Child {
         let darl = env!("CARGO_BIN_EXE_darl");
-        let args: Vec<&std::ffi::OsStr> = vec![
+        let mut args: Vec<&std::ffi::OsStr> = vec![
             "run".as_ref(),
             topology.as_os_str(),
             "--host".as_ref(),
@@ -59,6 +60,7 @@ impl Hosts {
             out.as_os_str(),
             "--quiet".as_ref(),
         ];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
         self.0
             .command(host, darl.as_ref(), &args)
             .env("DARL_BRIDGE", bridge_binary())
@@ -114,13 +116,18 @@ fn write_secret(path: &Path, text: impl AsRef<[u8]>) {
 
 /// The same run across hosts: learner on a, actor 0 on b, actor 1 on c.
 fn cluster_topology(dir: &Path, rounds: u32, seed: u64, secret: &str) -> PathBuf {
+    cluster_topology_with(dir, rounds, seed, secret, "")
+}
+
+/// [`cluster_topology`] with `extra` topology lines (`checkpoint_every = 2\n`, ...).
+fn cluster_topology_with(dir: &Path, rounds: u32, seed: u64, secret: &str, extra: &str) -> PathBuf {
     let cred = dir.join(format!("secret-{secret}"));
     write_secret(&cred, format!("darl:{secret}\n"));
-    let p = dir.join(format!("cluster-{secret}.toml"));
+    let p = dir.join(format!("cluster-{secret}-{rounds}.toml"));
     std::fs::write(
         &p,
         format!(
-            "{TOPOLOGY}rounds = {rounds}\nseed = {seed}\ncredentials = \"{}\"\n\
+            "{TOPOLOGY}{extra}rounds = {rounds}\nseed = {seed}\ncredentials = \"{}\"\n\
              [[hosts]]\nname = \"a\"\nendpoint = \"tcp/198.18.1.1:7447\"\n\
              [[hosts]]\nname = \"b\"\nendpoint = \"tcp/198.18.1.2:7447\"\n\
              [[hosts]]\nname = \"c\"\nendpoint = \"tcp/198.18.2.2:7447\"\n\
@@ -164,14 +171,25 @@ fn run_three(
     dir: &Path,
     during: impl FnOnce(&Path),
 ) -> (PathBuf, serde_json::Value, serde_json::Value) {
-    let outs: Vec<PathBuf> = ["a", "b", "c"]
-        .iter()
-        .map(|h| dir.join(format!("run-{h}")))
-        .collect();
+    run_three_with(hosts, topo, dir, &[], during).0
+}
+
+/// [`run_three`] with `extra` arguments on every host; also returns a's summary.
+fn run_three_with(
+    hosts: &Hosts,
+    topo: &Path,
+    dir: &Path,
+    extra: &[&str],
+    during: impl FnOnce(&Path),
+) -> (
+    (PathBuf, serde_json::Value, serde_json::Value),
+    serde_json::Value,
+) {
+    let outs = host_folders(dir);
     // The other hosts first: they wait for the learner's host.
-    let b = hosts.run("b", topo, &outs[1]);
-    let c = hosts.run("c", topo, &outs[2]);
-    let a = hosts.run("a", topo, &outs[0]);
+    let b = hosts.run_with("b", topo, &outs[1], extra);
+    let c = hosts.run_with("c", topo, &outs[2], extra);
+    let a = hosts.run_with("a", topo, &outs[0], extra);
     during(&outs[0]);
     let (_, sa) = finish(a, "host a");
     let (_, sb) = finish(b, "host b");
@@ -181,13 +199,22 @@ fn run_three(
     assert_eq!(sa["audit"]["ok"], true, "{sa}");
     // Each remote bridge sent (at least) its actor's chunk of every round, and
     // ended on the stop.
-    let rounds = sa["rounds"].as_u64().expect("rounds");
+    // (rounds counts the metrics' lines, which a resumed run continues).
+    let rounds = sa["rounds"].as_u64().expect("rounds") - sa["resumed_from"].as_u64().unwrap_or(0);
     for s in [&sb, &sc] {
         assert!(s["bridge"]["chunks"].as_u64() >= Some(rounds), "{s}");
         assert_eq!(s["bridge"]["stopped"], true, "{s}");
     }
     eprintln!("bridges: b {} / c {}", sb["bridge"], sc["bridge"]);
-    (outs[0].clone(), sb, sc)
+    ((outs[0].clone(), sb, sc), sa)
+}
+
+/// Each host's folder of a test's run: a's is the run folder.
+fn host_folders(dir: &Path) -> Vec<PathBuf> {
+    ["a", "b", "c"]
+        .iter()
+        .map(|h| dir.join(format!("run-{h}")))
+        .collect()
 }
 
 #[test]
@@ -301,6 +328,101 @@ fn a_killed_remote_actor_is_restarted_by_its_own_host() {
     common::assert_rounds_whole(&m, 1000);
     assert_eq!(sc["actor_restarts"].as_u64(), Some(1), "{sc}");
     assert_eq!(sb["actor_restarts"].as_u64(), Some(0), "{sb}");
+}
+
+/// A run across hosts continues from its checkpoints with `--resume` on every host
+/// (each host keeps its own processes' files) and ends as the one-host run that was
+/// never stopped; hosts resumed from different rounds refuse to go on, and say from
+/// which round to resume them all.
+#[test]
+fn a_run_across_hosts_resumed_on_every_host_matches_the_one_host_run() {
+    let Some(hosts) = Hosts::new("resume") else {
+        return;
+    };
+    let dir = Dir::new("resume");
+    let (rounds, stop, seed) = (6, 4, 4);
+    let (ok, stdout, stderr) = common::darl(&[
+        "run",
+        one_host_topology(&dir.0, rounds, seed)
+            .to_str()
+            .expect("utf8"),
+        "--out",
+        dir.0.join("one").to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    assert!(ok, "one-host run: {stderr}\n{stdout}");
+    let every_2 = "checkpoint_every = 2\n";
+    let part = cluster_topology_with(&dir.0, stop, seed, "s3cret", every_2);
+    run_three(&hosts, &part, &dir.0, |_| {});
+    let outs = host_folders(&dir.0);
+    // Each host holds only its own processes' files.
+    let files = |out: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(out.join("checkpoints"))
+            .expect("checkpoints")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(
+        files(&outs[0]),
+        ["learner-000002.ckpt", "learner-000004.ckpt"]
+    );
+    assert_eq!(
+        files(&outs[1]),
+        ["actor-0-000002.ckpt", "actor-0-000004.ckpt"]
+    );
+    assert_eq!(
+        files(&outs[2]),
+        ["actor-1-000002.ckpt", "actor-1-000004.ckpt"]
+    );
+
+    let whole = cluster_topology_with(&dir.0, rounds, seed, "s3cret", every_2);
+    let ((a, sb, sc), sa) = run_three_with(&hosts, &whole, &dir.0, &["--resume"], |_| {});
+    assert_eq!(sa["resumed_from"], stop, "{sa}");
+    assert_eq!(sa["rounds"], rounds, "{sa}");
+    for s in [&sb, &sc] {
+        assert_eq!(s["resumed_from"], stop, "{s}");
+        assert_eq!(
+            s["bridge"]["chunks"].as_u64(),
+            Some(u64::from(rounds - stop)),
+            "{s}"
+        );
+    }
+    assert_eq!(
+        common::fingerprint(&common::metrics(&dir.0.join("one"))),
+        common::fingerprint(&common::metrics(&a)),
+        "the resumed run across hosts differs from the one-host run"
+    );
+
+    // Now a at round 4 and b and c at their newest, 6: their actors meet policy 5
+    // instead of 7, refuse to go on, and name the round every host still holds;
+    // a hears no more heartbeats from them and ends too.
+    let longer = cluster_topology_with(
+        &dir.0,
+        rounds + 2,
+        seed,
+        "s3cret",
+        "checkpoint_every = 2\nheartbeat_timeout_s = 2\n",
+    );
+    let b = hosts.run_with("b", &longer, &outs[1], &["--resume"]);
+    let c = hosts.run_with("c", &longer, &outs[2], &["--resume"]);
+    let a = hosts.run_with("a", &longer, &outs[0], &["--resume-round", "4"]);
+    for (child, host) in [(b, "b"), (c, "c"), (a, "a")] {
+        let out = child.wait_with_output().expect("wait");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success(),
+            "host {host} went on out of step: {err}"
+        );
+        eprintln!("host {host}: {}", err.trim());
+        let want = if host == "a" {
+            "has sent no heartbeat"
+        } else {
+            "start every host with `--resume-round 4`"
+        };
+        assert!(err.contains(want), "host {host}: {err}");
+    }
 }
 
 /// `darl-reward-gateway`, built next to `darl` like the bridge.

@@ -170,7 +170,16 @@ fn whole_and_resumed(
 #[test]
 fn a_resumed_run_matches_an_uninterrupted_one() {
     let tmp = TempDir::new("e2e-resume");
-    whole_and_resumed(tmp.path(), 6, 4, 3, "checkpoint_every = 2\n");
+    let (_, part) = whole_and_resumed(tmp.path(), 6, 4, 3, "checkpoint_every = 2\n");
+    // --resume-round picks one of the kept rounds (4 and 6 now), and only those.
+    let topo = topology_with(tmp.path(), 8, 3, "checkpoint_every = 2\n");
+    let (topo, part_s) = (topo.to_str().expect("utf8"), part.to_str().expect("utf8"));
+    let (ok, _, err) = common::darl(&["run", topo, "--out", part_s, "--resume-round", "5"]);
+    assert!(!ok);
+    assert!(
+        err.contains("no complete checkpoint of round 5") && err.contains("[4, 6]"),
+        "{err}"
+    );
 }
 
 /// Reward learning resumes exactly too: DARL (g_steps 5) stopped at round 6, in the

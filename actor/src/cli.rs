@@ -1,6 +1,6 @@
 //! The actor's command line, shared by `darl-actor` and `darl actor`.
 
-use crate::{ActorConfig, run};
+use crate::{ActorConfig, ActorError, EXIT_OUT_OF_STEP, run};
 use clap::Parser;
 use darl_protocol::Argv;
 use darl_sim::{Perturb, Task};
@@ -54,6 +54,10 @@ pub struct ActorArgs {
     /// Resume from this actor's checkpoint of that round.
     #[arg(long)]
     pub resume_round: Option<u32>,
+    /// A restart after a crash: take the learner's current policy, whatever its
+    /// version (otherwise the first policy must follow the starting round).
+    #[arg(long)]
+    pub restart: bool,
 }
 
 impl ActorArgs {
@@ -72,7 +76,8 @@ impl ActorArgs {
             .flag("checkpoint-every", self.checkpoint_every)
             .flag("keep-checkpoints", self.keep_checkpoints)
             .path("checkpoint-dir", &self.checkpoint_dir)
-            .opt("resume-round", self.resume_round);
+            .opt("resume-round", self.resume_round)
+            .switch("restart", self.restart);
         v
     }
 }
@@ -95,13 +100,20 @@ pub fn main(a: ActorArgs) -> ExitCode {
         keep_checkpoints: a.keep_checkpoints,
         checkpoint_dir: a.checkpoint_dir,
         resume_round: a.resume_round,
+        restart: a.restart,
     };
     match run(&cfg) {
         Ok(exit) => {
             tracing::info!(?exit, "actor exits");
             ExitCode::SUCCESS
         }
-        Err(e) => darl_protocol::failure(&format!("darl-actor {}", cfg.actor_id), &e),
+        Err(e) => {
+            let code = darl_protocol::failure(&format!("darl-actor {}", cfg.actor_id), &e);
+            match e {
+                ActorError::OutOfStep { .. } => ExitCode::from(EXIT_OUT_OF_STEP),
+                _ => code,
+            }
+        }
     }
 }
 
@@ -127,6 +139,7 @@ mod tests {
             keep_checkpoints: 3,
             checkpoint_dir: "/tmp/ck".into(),
             resume_round: Some(8),
+            restart: true,
         };
         assert_eq!(
             ActorArgs::try_parse_from(a.argv().with_program("darl-actor")).expect("parses"),

@@ -45,6 +45,12 @@ pub struct ActorConfig {
     pub checkpoint_dir: PathBuf,
     /// Continue from this actor's checkpoint of that round.
     pub resume_round: Option<u32>,
+    /// A restart after a crash: take whatever policy the learner is at. Otherwise the
+    /// first policy must be the round after `resume_round` (version 1 for a fresh
+    /// start), so that an actor out of step with the learner (a host of a run across
+    /// hosts resumed at another round, or not resumed) fails instead of going on
+    /// from the wrong state.
+    pub restart: bool,
 }
 
 /// Why an actor stopped with an error.
@@ -84,6 +90,43 @@ pub enum ActorError {
         /// The timeout.
         timeout: Duration,
     },
+    /// The learner's first policy is not the one after this actor's starting round.
+    #[error("{}", out_of_step(*.resumed_from, *.version))]
+    OutOfStep {
+        /// The checkpoint round this actor resumed from (None: a fresh start).
+        resumed_from: Option<u32>,
+        /// The version of the learner's first policy.
+        version: u64,
+    },
+}
+
+/// Exit code of an actor that is out of step with the learner ([`ActorError::OutOfStep`]):
+/// a launcher must not restart it, the run cannot go on exactly.
+pub const EXIT_OUT_OF_STEP: u8 = 3;
+
+fn out_of_step(resumed_from: Option<u32>, version: u64) -> String {
+    let this = match resumed_from {
+        Some(r) => format!("this actor resumed from its checkpoint of round {r}"),
+        None => "this actor started afresh".into(),
+    };
+    // The learner cannot pass its first round without this actor's chunk.
+    let learner = match version {
+        0 | 1 => "the learner started afresh".to_string(),
+        v => format!("the learner resumed from round {}", v - 1),
+    };
+    let fix = match resumed_from {
+        // Each process keeps its newest two checkpoints, and no process is more than
+        // one ahead of another: the older of the two rounds is on every host.
+        Some(r) if version > 1 => format!(
+            "the hosts' newest checkpoints differ: stop the run and start every host with \
+             `--resume-round {}`",
+            u64::from(r).min(version - 1)
+        ),
+        _ => "stop the run and start every host the same way: all with `--resume` \
+              (or `--resume-round <round>`), or all without"
+            .into(),
+    };
+    format!("out of step with the learner: {this}, but {learner}; {fix}")
 }
 
 /// How the actor ended.
@@ -189,6 +232,9 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
 
     let env_begin = cfg.actor_id * cfg.n_envs as u32;
     let mut env_steps = 0u64;
+    // The learner cannot pass this version without our chunk, so its first policy
+    // is exactly it when both started from the same round.
+    let mut first_version = (!cfg.restart).then(|| last_version + 1);
     loop {
         heartbeat.beat(env_steps, last_version);
         if let Err(NodeWaitFailure::TerminationRequest | NodeWaitFailure::Interrupt) =
@@ -206,6 +252,14 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         let mut newest = None;
         while let Some(s) = policy_sub.receive().map_err(bus::ipc("policy receive"))? {
             let h = *s.user_header();
+            if let Some(want) = first_version.take()
+                && h.policy_version != want
+            {
+                return Err(ActorError::OutOfStep {
+                    resumed_from: cfg.resume_round,
+                    version: h.policy_version,
+                });
+            }
             if h.policy_version > last_version {
                 newest = Some(unpack_policy(&h, s.payload()).map(|p| (h, p)));
             }
@@ -292,5 +346,39 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
                 cfg.keep_checkpoints,
             )?;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_actor_out_of_step_says_which_round_to_resume_at() {
+        let msg = |resumed_from, version| {
+            ActorError::OutOfStep {
+                resumed_from,
+                version,
+            }
+            .to_string()
+        };
+        // This host's actor missed the newest checkpoint the learner's host has.
+        let m = msg(Some(20), 31);
+        assert!(m.contains("resumed from its checkpoint of round 20"), "{m}");
+        assert!(m.contains("the learner resumed from round 30"), "{m}");
+        assert!(m.contains("`--resume-round 20`"), "{m}");
+        // A host started afresh while the learner resumed, and the other way round.
+        let m = msg(None, 31);
+        assert!(
+            m.contains("started afresh, but the learner resumed from round 30"),
+            "{m}"
+        );
+        assert!(m.contains("all with `--resume`"), "{m}");
+        let m = msg(Some(20), 1);
+        assert!(m.contains("but the learner started afresh"), "{m}");
+        assert!(!m.contains("--resume-round 20"), "{m}");
+        // The learner's host resumed from an older checkpoint than this host.
+        let m = msg(Some(30), 21);
+        assert!(m.contains("`--resume-round 20`"), "{m}");
     }
 }

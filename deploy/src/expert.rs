@@ -170,7 +170,15 @@ pub fn run_bus(
     resume: bool,
 ) -> Result<ExpertSummary> {
     let t0 = std::time::Instant::now();
-    let summary = crate::launch::run(topo, out, crate::launch::RunOptions { progress, resume })?;
+    let summary = crate::launch::run(
+        topo,
+        out,
+        crate::launch::RunOptions {
+            progress,
+            resume,
+            resume_round: None,
+        },
+    )?;
     if let Some(a) = &summary.audit {
         anyhow::ensure!(
             a.ok,

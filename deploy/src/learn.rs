@@ -94,7 +94,15 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
     let _ = std::fs::remove_file(&ens_path);
     let _ = std::fs::remove_file(out.join("learn.json"));
     let resume = crate::launch::resumable(topo, out);
-    let summary = crate::launch::run_locked(topo, out, RunOptions { progress, resume })?;
+    let summary = crate::launch::run_locked(
+        topo,
+        out,
+        RunOptions {
+            progress,
+            resume,
+            resume_round: None,
+        },
+    )?;
     let ens = darl_reward::Ensemble::load_for(
         &ens_path,
         topo.task.name(),

@@ -118,7 +118,7 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
             &ppo_dir,
             RunOptions {
                 progress,
-                resume: false,
+                ..RunOptions::default()
             },
         )?;
     }

@@ -219,7 +219,15 @@ pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferR
     } else {
         0
     };
-    let summary = crate::launch::run_locked(&topo, out, RunOptions { progress, resume })?;
+    let summary = crate::launch::run_locked(
+        &topo,
+        out,
+        RunOptions {
+            progress,
+            resume,
+            resume_round: None,
+        },
+    )?;
     let rounds = round_returns(out)?;
     let w = windows(&rounds, cfg.window_steps);
     let policy = darl_learner::PolicyFile::load(&out.join("policy.bin"))

@@ -218,10 +218,23 @@ fn prune(dir: &Path, prefix: &str, keep: u32) -> Result<(), LearnerError> {
 
 /// The newest round with a learner file and all `n_actors` actor files in `dir`.
 pub fn latest_complete(dir: &Path, n_actors: usize) -> Option<u32> {
-    learner_rounds(dir)
+    let actors: Vec<u32> = (0..n_actors as u32).collect();
+    complete_rounds(dir, true, &actors).last().copied()
+}
+
+/// The rounds, ascending, at which `dir` holds the learner's file (if `learner`) and
+/// the file of every actor in `actors`: on one host the whole run's, on a host of a
+/// run across hosts the part of it that host keeps (none when it keeps nothing).
+pub fn complete_rounds(dir: &Path, learner: bool, actors: &[u32]) -> Vec<u32> {
+    let candidates = match (learner, actors.first()) {
+        (true, _) => learner_rounds(dir),
+        (false, Some(&a)) => rounds_of(dir, &actor_prefix(a)),
+        (false, None) => Vec::new(),
+    };
+    candidates
         .into_iter()
-        .filter(|&r| (0..n_actors as u32).all(|i| actor_path(dir, i, r).exists()))
-        .max()
+        .filter(|&r| actors.iter().all(|&i| actor_path(dir, i, r).exists()))
+        .collect()
 }
 
 #[cfg(test)]
@@ -252,6 +265,12 @@ mod tests {
         // Actor 10's files are not actor 1's.
         assert_eq!(rounds_of(&dir, &actor_prefix(10)), vec![10, 20, 30]);
         assert_eq!(latest_complete(&dir, 2), Some(20));
+        // A host of a run across hosts keeps some actors' files and maybe no learner's.
+        assert_eq!(complete_rounds(&dir, false, &[0]), vec![20, 30]);
+        assert_eq!(complete_rounds(&dir, false, &[0, 1]), vec![20]);
+        assert_eq!(complete_rounds(&dir, true, &[10]), vec![20, 30]);
+        assert_eq!(complete_rounds(&dir, false, &[]), Vec::<u32>::new());
+        assert_eq!(complete_rounds(&dir, false, &[2]), Vec::<u32>::new());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

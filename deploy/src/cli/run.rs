@@ -15,9 +15,14 @@ pub struct RunArgs {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Continue from the newest complete checkpoint in the run folder.
+    /// Continue from the newest complete checkpoint in the run folder (in a run
+    /// across hosts: start every host with it).
     #[arg(long)]
     pub resume: bool,
+    /// Continue from the checkpoint of this round (implies --resume): where the
+    /// hosts of a run across hosts hold different newest ones.
+    #[arg(long, value_name = "ROUND")]
+    pub resume_round: Option<u32>,
     /// This machine's name in a topology across hosts (`[[hosts]]`): start only
     /// its roles. Every host runs the same topology file.
     #[arg(long)]
@@ -32,6 +37,7 @@ impl RunArgs {
             out,
             quiet,
             resume,
+            resume_round,
             host,
         } = self;
         let topo = crate::launch::Topology::load(&topology)?;
@@ -41,7 +47,8 @@ impl RunArgs {
         let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/run-{name}")));
         let opts = crate::launch::RunOptions {
             progress: !quiet,
-            resume,
+            resume: resume || resume_round.is_some(),
+            resume_round,
         };
         match host {
             Some(h) => print_json(&crate::launch::run_host(&topo, &out, opts, &h)?),

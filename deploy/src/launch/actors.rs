@@ -3,7 +3,7 @@
 //! on any other host of a run.
 
 use super::roles::{Roles, spawn};
-use super::supervise::{Watch, wait_or_kill};
+use super::supervise::{Watch, last_error, wait_or_kill};
 use anyhow::{Result, bail};
 use darl_protocol::bus::role;
 use std::path::Path;
@@ -65,6 +65,15 @@ impl Actors {
             if let Some(st) = a.try_wait()?
                 && !st.success()
             {
+                if st.code() == Some(i32::from(darl_actor::EXIT_OUT_OF_STEP)) {
+                    // A restart would go on from the wrong state.
+                    let log = log(out, i);
+                    bail!(
+                        "actor {i} cannot continue this run{}; see {}",
+                        last_error(&log),
+                        log.display()
+                    );
+                }
                 self.restarts += 1;
                 if self.restarts > max_restarts {
                     bail!(

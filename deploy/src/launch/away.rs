@@ -24,13 +24,22 @@ pub struct HostSummary {
     pub actors: Vec<usize>,
     /// Crashed or silent actors it restarted.
     pub actor_restarts: u32,
+    /// The checkpoint round its actors resumed from.
+    pub resumed_from: Option<u32>,
     /// What its bridge reported (chunks sent, resends, ...), if it printed it.
     pub bridge: Option<serde_json::Value>,
     /// Wall-clock seconds.
     pub seconds: f64,
 }
 
-pub(super) async fn supervise_away(topo: &Topology, out: &Path, host: &str) -> Result<HostSummary> {
+/// Runs this host's bridge and actors; `resume`: the checkpoint round its actors
+/// start from (the one the learner's host resumed from, or they fail as out of step).
+pub(super) async fn supervise_away(
+    topo: &Topology,
+    out: &Path,
+    host: &str,
+    resume: Option<u32>,
+) -> Result<HostSummary> {
     let t0 = Instant::now();
     let bus = BusDir::new();
     let exe = this_binary()?;
@@ -38,7 +47,7 @@ pub(super) async fn supervise_away(topo: &Topology, out: &Path, host: &str) -> R
         topo,
         out,
         bus: &bus,
-        resume: None,
+        resume,
         exe: &exe,
     };
     let mut watch = Watch::new(&bus)?;
@@ -105,6 +114,7 @@ pub(super) async fn supervise_away(topo: &Topology, out: &Path, host: &str) -> R
         out: out.display().to_string(),
         actors: actors.ids.clone(),
         actor_restarts: actors.restarts,
+        resumed_from: resume,
         bridge: bridge_report,
         seconds: t0.elapsed().as_secs_f64(),
     })

@@ -39,6 +39,8 @@ pub struct RunOptions {
     pub progress: bool,
     /// Continue from the newest complete checkpoint in the run folder.
     pub resume: bool,
+    /// With `resume`: from this checkpoint round instead of the newest.
+    pub resume_round: Option<u32>,
 }
 
 /// A run stopped by a signal (Ctrl-C, SIGTERM). Callers that retry a failed run
@@ -193,68 +195,108 @@ pub fn run_host(topo: &Topology, out: &Path, opts: RunOptions, host: &str) -> Re
         )
     })?;
     topo.host(host)?;
-    anyhow::ensure!(
-        !opts.resume,
-        "--resume of a run across hosts is not supported yet: start it afresh"
-    );
     let _lock = RunLock::acquire(out)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     if host == p.learner {
         start(topo, out, opts, Some(host)).map(HostOutcome::Run)
     } else {
+        // This host's actors resume from their own files; each actor checks that the
+        // learner's host resumed from the same round (`darl_actor::ActorError::OutOfStep`).
+        let resume = resume_round(topo, out, opts, Some(host))?;
         std::fs::write(out.join("topology.toml"), toml::to_string(topo)?)?;
         let rt = tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build()?;
-        rt.block_on(away::supervise_away(topo, out, host))
+        rt.block_on(away::supervise_away(topo, out, host, resume))
             .map(HostOutcome::Host)
     }
 }
 
-/// Starts this host's roles of `topo` (all of them for `host` None) and supervises
-/// them to the end.
-fn start(topo: &Topology, out: &Path, opts: RunOptions, host: Option<&str>) -> Result<RunSummary> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let resume_round = if opts.resume {
-        let dir = darl_learner::checkpoint::dir(out);
-        let r =
-            darl_learner::checkpoint::latest_complete(&dir, topo.actors).with_context(|| {
-                format!(
-                    "--resume: no complete checkpoint (learner and all {} actors) in {}",
-                    topo.actors,
-                    dir.display()
-                )
-            })?;
-        anyhow::ensure!(
-            r < topo.rounds,
-            "the checkpoint is at round {r}, the topology ends at {}: nothing to resume",
-            topo.rounds
-        );
-        crate::say!(
-            "{}: going on from its checkpoint at round {r} of {}",
-            out.display(),
-            topo.rounds
-        );
-        Some(r)
-    } else {
+/// The checkpoint round this host's roles start from (None: a fresh run, whose
+/// folder's older checkpoints are deleted): the newest round, or `opts.resume_round`,
+/// at which the run folder holds every file this host keeps (the learner's on its
+/// host, and this host's actors').
+fn resume_round(
+    topo: &Topology,
+    out: &Path,
+    opts: RunOptions,
+    host: Option<&str>,
+) -> Result<Option<u32>> {
+    let dir = darl_learner::checkpoint::dir(out);
+    if !opts.resume {
         // A fresh run owns the folder: an older run's checkpoints (another topology,
         // say) must neither outrank this run's files when they are pruned nor be
         // taken for this run's when it is resumed.
-        let dir = darl_learner::checkpoint::dir(out);
         match std::fs::remove_dir_all(&dir) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
                 return Err(e).with_context(|| format!("deleting {}", dir.display()));
             }
             _ => {}
         }
-        None
+        return Ok(None);
+    }
+    let (learner, actors) = kept_on(topo, host);
+    let rounds = complete_on(topo, out, host);
+    let whose = match (learner, actors.len()) {
+        (true, n) if n == topo.actors => format!("learner and all {n} actors"),
+        (true, _) => format!("the learner and actors {actors:?}"),
+        (false, _) => format!("actors {actors:?}"),
     };
+    let r = match opts.resume_round {
+        Some(r) => {
+            anyhow::ensure!(
+                rounds.contains(&r),
+                "--resume-round {r}: no complete checkpoint of round {r} ({whose}) in {}; \
+                 complete rounds there: {rounds:?}",
+                dir.display()
+            );
+            r
+        }
+        None => *rounds.last().with_context(|| {
+            format!(
+                "--resume: no complete checkpoint ({whose}) in {}",
+                dir.display()
+            )
+        })?,
+    };
+    anyhow::ensure!(
+        r < topo.rounds,
+        "the checkpoint is at round {r}, the topology ends at {}: nothing to resume",
+        topo.rounds
+    );
+    crate::say!(
+        "{}: going on from its checkpoint at round {r} of {}",
+        out.display(),
+        topo.rounds
+    );
+    Ok(Some(r))
+}
+
+/// Starts this host's roles of `topo` (all of them for `host` None) and supervises
+/// them to the end.
+fn start(topo: &Topology, out: &Path, opts: RunOptions, host: Option<&str>) -> Result<RunSummary> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let resume_round = resume_round(topo, out, opts, host)?;
     record_part(out, resume_round)?;
     std::fs::write(out.join("topology.toml"), toml::to_string(topo)?)?;
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
     rt.block_on(supervise::supervise(topo, out, opts, resume_round, host))
+}
+
+/// Whose checkpoint files `host` keeps in its run folder (`None`: the one host of
+/// the run): whether the learner's, and which actors'.
+fn kept_on(topo: &Topology, host: Option<&str>) -> (bool, Vec<u32>) {
+    let learner = host.is_none_or(|h| topo.placement.as_ref().is_some_and(|p| p.learner == h));
+    let actors = topo.actors_on(host).iter().map(|&i| i as u32).collect();
+    (learner, actors)
+}
+
+/// The checkpoint rounds, ascending, at which `out` holds every file `host` keeps.
+pub(super) fn complete_on(topo: &Topology, out: &Path, host: Option<&str>) -> Vec<u32> {
+    let (learner, actors) = kept_on(topo, host);
+    darl_learner::checkpoint::complete_rounds(&darl_learner::checkpoint::dir(out), learner, &actors)
 }
 
 /// A run folder's `parts.jsonl`: one line per invocation that made rounds of it, its

@@ -61,8 +61,9 @@ impl Roles<'_> {
         subcommand("learner", args.argv())
     }
 
-    /// Actor `i`; `fresh` (a restart after a crash) ignores the resume round.
-    pub fn actor(&self, i: usize, fresh: bool) -> Argv {
+    /// Actor `i`; `restart` (after a crash) ignores the resume round and takes the
+    /// learner's current policy.
+    pub fn actor(&self, i: usize, restart: bool) -> Argv {
         let t = self.topo;
         let args = ActorArgs {
             actor_id: i as u32,
@@ -77,7 +78,8 @@ impl Roles<'_> {
             checkpoint_every: t.checkpoint_every,
             keep_checkpoints: t.keep_checkpoints,
             checkpoint_dir: darl_learner::checkpoint::dir(self.out),
-            resume_round: self.resume.filter(|_| !fresh),
+            resume_round: self.resume.filter(|_| !restart),
+            restart,
         };
         subcommand("actor", args.argv())
     }
@@ -200,9 +202,11 @@ mod tests {
             assert_eq!((l.ppo_epochs, l.ppo_minibatches), (None, Some(20)));
             let a: ActorArgs = parse(r.actor(1, true), "actor");
             assert_eq!(
-                (a.actor_id, a.perturb, a.resume_round),
-                (1, t.perturb, None)
+                (a.actor_id, a.perturb, a.resume_round, a.restart),
+                (1, t.perturb, None, true)
             );
+            let a: ActorArgs = parse(r.actor(0, false), "actor");
+            assert_eq!((a.resume_round, a.restart), (Some(4), false));
             let s: ServeArgs = parse(
                 r.reward_server(Path::new("r.ensemble"), Path::new("ready")),
                 "serve",

@@ -124,18 +124,24 @@ async fn wait_ready(
 }
 
 /// Ends a run early: the stop command to everyone, then the actors and the learner
-/// killed; the recorder gets a moment to close its file.
+/// killed; the recorder gets a moment to close its file, and the bridge (in a run
+/// across hosts) to pass the stop on to the other hosts, which then end too.
 async fn abort(
     watch: &Watch,
     actors: &mut Actors,
     learner: &mut Child,
     recorder: Option<&mut Child>,
+    bridge: Option<&mut Child>,
 ) {
     watch.stop_everyone();
     actors.kill().await;
     let _ = learner.kill().await;
     if let Some(r) = recorder {
         wait_or_kill(r, Duration::from_secs(3)).await;
+    }
+    if let Some(b) = bridge {
+        // It repeats the stop for 3 s (darl-bridge's LINGER), then exits.
+        wait_or_kill(b, Duration::from_secs(6)).await;
     }
 }
 
@@ -226,11 +232,28 @@ pub(super) async fn supervise(
     });
     let first_round = resume.unwrap_or(0) as usize;
     let silence = Duration::from_secs_f64(topo.heartbeat_timeout_s);
+    // The other hosts' actors, whose silence ends the run ([`silent_remote`]).
+    let remote: Vec<(usize, &str)> = match host {
+        Some(h) => topo
+            .actor_hosts()
+            .into_iter()
+            .enumerate()
+            .filter_map(|(i, a)| a.filter(|&a| a != h).map(|a| (i, a)))
+            .collect(),
+        None => Vec::new(),
+    };
     let mut signals = super::signals::Signals::new()?;
     let status = loop {
         if let Some(why) = signals.next().await {
             tracing::warn!("{why}: stopping every process");
-            abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
+            abort(
+                &watch,
+                &mut actors,
+                &mut learner,
+                recorder.as_mut(),
+                bridge.as_mut(),
+            )
+            .await;
             return Err(super::Interrupted {
                 why,
                 detail: format!("partial results are in {}", out.display()),
@@ -268,7 +291,14 @@ pub(super) async fn supervise(
         if let Some(r) = reward_server.as_mut()
             && let Some(st) = r.try_wait()?
         {
-            abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
+            abort(
+                &watch,
+                &mut actors,
+                &mut learner,
+                recorder.as_mut(),
+                bridge.as_mut(),
+            )
+            .await;
             bail!(
                 "the reward server died ({st}); see {}",
                 out.join("reward-server.log").display()
@@ -278,13 +308,24 @@ pub(super) async fn supervise(
         if let Some(b) = bridge.as_mut()
             && let Some(st) = b.try_wait()?
         {
-            abort(&watch, &mut actors, &mut learner, recorder.as_mut()).await;
+            abort(&watch, &mut actors, &mut learner, recorder.as_mut(), None).await;
             let log = out.join("bridge.log");
             bail!(
                 "the bridge died ({st}){}; see {}",
                 last_error(&log),
                 log.display()
             );
+        }
+        if let Some(why) = silent_remote(&remote, &watch, t0, silence) {
+            abort(
+                &watch,
+                &mut actors,
+                &mut learner,
+                recorder.as_mut(),
+                bridge.as_mut(),
+            )
+            .await;
+            bail!("{why}; {}", resume_hint(topo, out, host));
         }
         if restarted {
             write_pids(
@@ -331,15 +372,7 @@ pub(super) async fn supervise(
         wait_or_kill(&mut r, Duration::from_secs(5)).await;
     }
     if !status.success() {
-        let dir = darl_learner::checkpoint::dir(out);
-        let hint = match darl_learner::checkpoint::latest_complete(&dir, topo.actors) {
-            Some(r) => format!(
-                "its last checkpoint is round {r} in {}; continue with `darl run <topology> --out {} --resume`",
-                dir.display(),
-                out.display()
-            ),
-            None => "it left no complete checkpoint".into(),
-        };
+        let hint = resume_hint(topo, out, host);
         if let Some(full) = disk_full(out) {
             bail!("the learner failed ({status}): {full}; {hint}");
         }
@@ -375,6 +408,53 @@ pub(super) async fn supervise(
         audit,
         seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// Why the run cannot go on, if an actor of another host (`remote`: ids and hosts)
+/// has gone quiet: its own host restarts it after `silence`, so twice that without a
+/// heartbeat means that host's run has ended (an actor out of step, say) or its
+/// link is down, and one never heard from in 5 × `silence` (300 s by default, the
+/// other hosts' bridges' own wait for this one) that its host was never started.
+/// Without this the learner would wait for their chunks forever.
+fn silent_remote(
+    remote: &[(usize, &str)],
+    watch: &Watch,
+    start: Instant,
+    silence: Duration,
+) -> Option<String> {
+    remote.iter().find_map(|&(i, h)| {
+        match watch.last_beat.get(&(bus::role::ACTOR_BASE + i as u32)) {
+            Some(t) if t.elapsed() > 2 * silence => Some(format!(
+                "actor {i} on host {h} has sent no heartbeat for {:?}: that host's run has \
+                 ended or the link to it is down (see its output and logs)",
+                2 * silence
+            )),
+            None if start.elapsed() > 5 * silence => Some(format!(
+                "actor {i} on host {h} has sent no heartbeat in the {:?} since this host \
+                 started: is `darl run <topology> --host {h}` running there, and can it \
+                 reach this host?",
+                5 * silence
+            )),
+            _ => None,
+        }
+    })
+}
+
+/// How to continue a failed run from this host's newest complete checkpoint.
+fn resume_hint(topo: &Topology, out: &Path, host: Option<&str>) -> String {
+    match super::complete_on(topo, out, host).last() {
+        Some(r) => format!(
+            "its last checkpoint is round {r} in {}; continue with `darl run <topology> --out {} --resume`{}",
+            darl_learner::checkpoint::dir(out).display(),
+            out.display(),
+            if host.is_some() {
+                " here, and `--resume` on every other host"
+            } else {
+                ""
+            }
+        ),
+        None => "it left no complete checkpoint".into(),
+    }
 }
 
 /// Starts `host`'s bridge (logging to `bridge.log` in `out`) and waits until its
