@@ -61,8 +61,12 @@ impl Hosts {
             "--quiet".as_ref(),
         ];
         args.extend(extra.iter().map(std::ffi::OsStr::new));
+        use std::os::unix::process::CommandExt as _;
         self.0
             .command(host, darl.as_ref(), &args)
+            // Its own process group, as a terminal gives a command: `kill -INT
+            // -<pid>` is then a Ctrl-C on that host.
+            .process_group(0)
             .env("DARL_BRIDGE", bridge_binary())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -403,7 +407,7 @@ fn a_run_across_hosts_resumed_on_every_host_matches_the_one_host_run() {
         rounds + 2,
         seed,
         "s3cret",
-        "checkpoint_every = 2\nheartbeat_timeout_s = 2\n",
+        "checkpoint_every = 2\nheartbeat_timeout_s = 5\n",
     );
     let b = hosts.run_with("b", &longer, &outs[1], &["--resume"]);
     let c = hosts.run_with("c", &longer, &outs[2], &["--resume"]);
@@ -423,6 +427,66 @@ fn a_run_across_hosts_resumed_on_every_host_matches_the_one_host_run() {
         };
         assert!(err.contains(want), "host {host}: {err}");
     }
+
+    // A host started afresh (without --resume) sets its checkpoints aside, so that
+    // the run's files survive the slip.
+    let mut b = hosts.run_with("b", &longer, &outs[1], &[]);
+    let kept = outs[1].join("checkpoints.prev/actor-0-000006.ckpt");
+    let t0 = Instant::now();
+    while !kept.exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "no {}",
+            kept.display()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    ctrl_c(&b);
+    let _ = b.wait();
+}
+
+/// SIGINT to `child`'s process group ([`Hosts::run_with`] gives it its own), as a
+/// terminal's Ctrl-C: the launcher and every role it started hear it.
+fn ctrl_c(child: &Child) {
+    let group = format!("-{}", child.id());
+    let ok = std::process::Command::new("kill")
+        .args(["-INT", "--", &group])
+        .status()
+        .expect("kill runs")
+        .success();
+    assert!(ok, "kill -INT -- {group}");
+}
+
+/// Ctrl-C on the learner's host (SIGINT to its whole process group, bridge
+/// included) stops the other hosts too: its bridge passes a stop on before it ends.
+#[test]
+fn ctrl_c_on_the_learners_host_stops_every_host() {
+    let Some(hosts) = Hosts::new("ctrlc") else {
+        return;
+    };
+    let dir = Dir::new("ctrlc");
+    let topo = cluster_topology(&dir.0, 1000, 1, "s3cret");
+    let outs = host_folders(&dir.0);
+    let b = hosts.run_with("b", &topo, &outs[1], &[]);
+    let c = hosts.run_with("c", &topo, &outs[2], &[]);
+    let a = hosts.run_with("a", &topo, &outs[0], &[]);
+    common::wait_for_rounds(&outs[0], 2, Duration::from_secs(120));
+    ctrl_c(&a);
+    let t0 = Instant::now();
+    for (mut child, host) in [(b, "b"), (c, "c")] {
+        // Their bridges would otherwise wait 300 s for the learner's host.
+        while child.try_wait().expect("wait").is_none() {
+            assert!(
+                t0.elapsed() < Duration::from_secs(60),
+                "host {host} did not stop after a Ctrl-C on a"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        let (_, summary) = finish(child, host);
+        assert_eq!(summary["bridge"]["stopped"], true, "{summary}");
+    }
+    let out = a.wait_with_output().expect("a");
+    assert!(!out.status.success(), "a was interrupted");
 }
 
 /// `darl-reward-gateway`, built next to `darl` like the bridge.

@@ -109,21 +109,23 @@ fn out_of_step(resumed_from: Option<u32>, version: u64) -> String {
         Some(r) => format!("this actor resumed from its checkpoint of round {r}"),
         None => "this actor started afresh".into(),
     };
-    // The learner cannot pass its first round without this actor's chunk.
     let learner = match version {
         0 | 1 => "the learner started afresh".to_string(),
-        v => format!("the learner resumed from round {}", v - 1),
+        v => format!("the learner is at round {v}"),
     };
     let fix = match resumed_from {
-        // Each process keeps its newest two checkpoints, and no process is more than
-        // one ahead of another: the older of the two rounds is on every host.
+        // Each process keeps its newest two checkpoints (runs across hosts refuse
+        // fewer), and no process is more than one ahead of another: the older of the
+        // two rounds is on every host.
         Some(r) if version > 1 => format!(
             "the hosts' newest checkpoints differ: stop the run and start every host with \
              `--resume-round {}`",
             u64::from(r).min(version - 1)
         ),
         _ => "stop the run and start every host the same way: all with `--resume` \
-              (or `--resume-round <round>`), or all without"
+              (or `--resume-round <round>`), or all without (a host of a run across \
+              hosts started without them set its older checkpoints aside in \
+              checkpoints.prev/: move them back to checkpoints/ to resume)"
             .into(),
     };
     format!("out of step with the learner: {this}, but {learner}; {fix}")
@@ -331,6 +333,9 @@ pub fn run(cfg: &ActorConfig) -> Result<ActorExit, ActorError> {
         last_version = version;
         seq += 1;
         env_steps += (cfg.steps * cfg.n_envs) as u64;
+        // The launcher restarts a crashed actor from its checkpoint while it has
+        // taken no policy since, and as a plain restart once it has: it must know.
+        heartbeat.beat_now(env_steps, last_version);
         if cfg.checkpoint_every > 0 && version % cfg.checkpoint_every as u64 == 0 {
             ActorCheckpoint {
                 task: task.name().into(),
@@ -365,12 +370,12 @@ mod tests {
         // This host's actor missed the newest checkpoint the learner's host has.
         let m = msg(Some(20), 31);
         assert!(m.contains("resumed from its checkpoint of round 20"), "{m}");
-        assert!(m.contains("the learner resumed from round 30"), "{m}");
+        assert!(m.contains("the learner is at round 31"), "{m}");
         assert!(m.contains("`--resume-round 20`"), "{m}");
         // A host started afresh while the learner resumed, and the other way round.
         let m = msg(None, 31);
         assert!(
-            m.contains("started afresh, but the learner resumed from round 30"),
+            m.contains("started afresh, but the learner is at round 31"),
             "{m}"
         );
         assert!(m.contains("all with `--resume`"), "{m}");

@@ -14,7 +14,8 @@
 //!   Only chunks block; policies, control and acks drop when a link is congested
 //!   (they are repeated), so one dead link cannot stall the learner's host.
 //! - Control commands (stop) go like policies, and the home bridge lingers a few
-//!   seconds after a stop so that every host hears it.
+//!   seconds after a stop so that every host hears it; a signal to the home bridge
+//!   (Ctrl-C on the learner's host) sends a stop first.
 
 use crate::credentials::Credentials;
 use crate::keys::Keys;
@@ -188,9 +189,28 @@ fn home(
     let mut control_seq = 0u64;
     let mut last_repeat = Instant::now();
     let mut stop_at = None::<Instant>;
+    let mut interrupted = false;
     loop {
-        if signalled(node) {
-            return Ok(());
+        if !interrupted && signalled(node) {
+            interrupted = true;
+            if stop_at.is_none() {
+                // Ctrl-C on the learner's host reaches this bridge as well as the
+                // launcher: tell the other hosts to stop, as the learner's stop would,
+                // so that they end now instead of after their wait for this host.
+                tracing::info!("signal: telling every host to stop");
+                let h = ControlHeader {
+                    wire_version: bus::WIRE_VERSION,
+                    command: Command::Stop as u32,
+                };
+                let m = wire::control(epoch, control_seq, &h);
+                control_seq += 1;
+                z_control
+                    .put(m.clone())
+                    .wait()
+                    .map_err(zerr("control put"))?;
+                newest_control = Some(m);
+                stop_at = Some(Instant::now());
+            }
         }
         let mut busy = false;
         while let Some(s) = policy_sub.receive().map_err(bus::ipc("policy receive"))? {
@@ -281,7 +301,7 @@ fn home(
             report.heartbeats += 1;
         }
         if stop_at.is_some_and(|t| t.elapsed() >= LINGER) {
-            report.stopped = true;
+            report.stopped = !interrupted;
             return Ok(());
         }
         if !busy {

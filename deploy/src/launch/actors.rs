@@ -82,8 +82,13 @@ impl Actors {
                         out.display()
                     );
                 }
-                tracing::warn!(actor = i, %st, "actor crashed; restarting");
-                *a = spawn(roles.exe, roles.actor(i, true), &log(out, i))?;
+                // Until it takes a policy its state is its starting checkpoint's, so
+                // it starts from that again, exactly and with the same check; after,
+                // it takes whatever policy the learner is at.
+                let start = u64::from(roles.resume.unwrap_or(0));
+                let restart = watch.version.get(&role).is_some_and(|&v| v > start);
+                tracing::warn!(actor = i, %st, restart, "actor crashed; restarting");
+                *a = spawn(roles.exe, roles.actor(i, restart), &log(out, i))?;
                 self.started[k] = Instant::now();
                 watch.last_beat.remove(&role);
                 restarted = true;

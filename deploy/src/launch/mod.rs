@@ -224,21 +224,19 @@ fn resume_round(
 ) -> Result<Option<u32>> {
     let dir = darl_learner::checkpoint::dir(out);
     if !opts.resume {
-        // A fresh run owns the folder: an older run's checkpoints (another topology,
-        // say) must neither outrank this run's files when they are pruned nor be
-        // taken for this run's when it is resumed.
-        match std::fs::remove_dir_all(&dir) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(e).with_context(|| format!("deleting {}", dir.display()));
-            }
-            _ => {}
-        }
+        clear_checkpoints(&dir, host.is_some())?;
         return Ok(None);
     }
     let (learner, actors) = kept_on(topo, host);
-    let rounds = complete_on(topo, out, host);
+    let mut rounds = complete_on(topo, out, host);
+    if !learner {
+        // The learner's host may hold an older round only (the learner stopped in its
+        // last round's update), never a newer one: the end is nothing to go on from.
+        rounds.retain(|&r| r < topo.rounds);
+    }
     let whose = match (learner, actors.len()) {
         (true, n) if n == topo.actors => format!("learner and all {n} actors"),
+        (true, 0) => "the learner".to_string(),
         (true, _) => format!("the learner and actors {actors:?}"),
         (false, _) => format!("actors {actors:?}"),
     };
@@ -270,6 +268,32 @@ fn resume_round(
         topo.rounds
     );
     Ok(Some(r))
+}
+
+/// A fresh run owns its folder: an older run's checkpoints (another topology, say)
+/// must neither outrank this run's files when they are pruned nor be taken for this
+/// run's when it is resumed. On one host they are deleted; a host of a run across
+/// hosts sets them aside in `checkpoints.prev/` (replacing an older one), because
+/// one host started without `--resume` while the others resume must not lose the
+/// run.
+fn clear_checkpoints(dir: &Path, across_hosts: bool) -> Result<()> {
+    let gone = |r: std::io::Result<()>, what: &str, p: &Path| match r {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(e).with_context(|| format!("{what} {}", p.display()))
+        }
+        _ => Ok(()),
+    };
+    if !across_hosts || !dir.exists() {
+        return gone(std::fs::remove_dir_all(dir), "deleting", dir);
+    }
+    let prev = dir.with_file_name("checkpoints.prev");
+    gone(std::fs::remove_dir_all(&prev), "deleting", &prev)?;
+    gone(std::fs::rename(dir, &prev), "moving aside", dir)?;
+    crate::say!(
+        "a fresh run: the folder's earlier checkpoints are set aside in {}",
+        prev.display()
+    );
+    Ok(())
 }
 
 /// Starts this host's roles of `topo` (all of them for `host` None) and supervises

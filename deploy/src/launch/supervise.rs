@@ -30,6 +30,8 @@ pub(super) struct Watch {
         darl_protocol::bus::ControlHeader,
     >,
     pub(super) last_beat: HashMap<u32, Instant>,
+    /// The newest policy version each role's heartbeat reported.
+    pub(super) version: HashMap<u32, u64>,
 }
 
 impl Watch {
@@ -53,6 +55,7 @@ impl Watch {
             heartbeats,
             control_in,
             last_beat: HashMap::new(),
+            version: HashMap::new(),
         })
     }
 
@@ -73,7 +76,9 @@ impl Watch {
 
     pub(super) fn drain(&mut self) {
         while let Ok(Some(s)) = self.heartbeats.receive() {
-            self.last_beat.insert(s.user_header().role, Instant::now());
+            let h = s.user_header();
+            self.last_beat.insert(h.role, Instant::now());
+            self.version.insert(h.role, h.policy_version);
         }
     }
 }
@@ -233,6 +238,7 @@ pub(super) async fn supervise(
     let first_round = resume.unwrap_or(0) as usize;
     let silence = Duration::from_secs_f64(topo.heartbeat_timeout_s);
     // The other hosts' actors, whose silence ends the run ([`silent_remote`]).
+    let mut stopping = false;
     let remote: Vec<(usize, &str)> = match host {
         Some(h) => topo
             .actor_hosts()
@@ -316,7 +322,10 @@ pub(super) async fn supervise(
                 log.display()
             );
         }
-        if let Some(why) = silent_remote(&remote, &watch, t0, silence) {
+        // After the learner's stop the other hosts' actors end while the learner
+        // still writes its files: their silence is then no failure.
+        stopping |= watch.stop_heard();
+        if !stopping && let Some(why) = silent_remote(&remote, &watch, t0, silence) {
             abort(
                 &watch,
                 &mut actors,
@@ -413,8 +422,9 @@ pub(super) async fn supervise(
 /// Why the run cannot go on, if an actor of another host (`remote`: ids and hosts)
 /// has gone quiet: its own host restarts it after `silence`, so twice that without a
 /// heartbeat means that host's run has ended (an actor out of step, say) or its
-/// link is down, and one never heard from in 5 × `silence` (300 s by default, the
-/// other hosts' bridges' own wait for this one) that its host was never started.
+/// link is down, and one never heard from in 5 × `silence` (300 s by default, as
+/// long as the other hosts' bridges wait for this one) that its host was never
+/// started.
 /// Without this the learner would wait for their chunks forever.
 fn silent_remote(
     remote: &[(usize, &str)],
@@ -440,20 +450,24 @@ fn silent_remote(
     })
 }
 
-/// How to continue a failed run from this host's newest complete checkpoint.
+/// How to continue a failed run from this host's complete checkpoints.
 fn resume_hint(topo: &Topology, out: &Path, host: Option<&str>) -> String {
-    match super::complete_on(topo, out, host).last() {
-        Some(r) => format!(
-            "its last checkpoint is round {r} in {}; continue with `darl run <topology> --out {} --resume`{}",
-            darl_learner::checkpoint::dir(out).display(),
+    let rounds = super::complete_on(topo, out, host);
+    let dir = darl_learner::checkpoint::dir(out);
+    match (rounds.last(), host) {
+        (Some(r), None) => format!(
+            "its last checkpoint is round {r} in {}; continue with `darl run <topology> --out {} --resume`",
+            dir.display(),
             out.display(),
-            if host.is_some() {
-                " here, and `--resume` on every other host"
-            } else {
-                ""
-            }
         ),
-        None => "it left no complete checkpoint".into(),
+        // The other hosts may hold other rounds: their errors name the one to take.
+        (Some(_), Some(_)) => format!(
+            "this host's checkpoints in {} are complete at rounds {rounds:?}; continue with \
+             `--resume` on every host, or `--resume-round <round>` on every host with a round \
+             they all hold (an actor out of step names it)",
+            dir.display()
+        ),
+        (None, _) => "it left no complete checkpoint".into(),
     }
 }
 

@@ -324,6 +324,13 @@ impl Topology {
             "a run across hosts has at most {} actors",
             bus::MAX_PORTS - 1
         );
+        // With one file each, hosts stopped a checkpoint apart share no round.
+        anyhow::ensure!(
+            self.keep_checkpoints != 1,
+            "a run across hosts keeps at least 2 checkpoint files per process \
+             (keep_checkpoints = 0 or >= 2, not 1): hosts stopped a checkpoint apart must \
+             share a round to resume from"
+        );
         Ok(())
     }
 
@@ -452,6 +459,21 @@ mod tests {
             .expect_err("typo")
             .to_string();
         assert!(e.contains("gial"), "{e}");
+    }
+
+    #[test]
+    fn a_run_across_hosts_keeping_one_checkpoint_file_is_refused() {
+        let text = "task = \"hopper\"\nactors = 1\nsteps = 10\nrounds = 4\n\
+                    [[hosts]]\nname = \"a\"\nendpoint = \"tcp/10.0.0.1:7447\"\n\
+                    [[hosts]]\nname = \"b\"\nendpoint = \"tcp/10.0.0.2:7447\"\n\
+                    [placement]\nlearner = \"a\"\nactors = [{ host = \"b\", count = 1 }]\n";
+        let mut t: Topology = toml::from_str(text).expect("topology");
+        t.validate().expect("the default keeps 2");
+        t.keep_checkpoints = 1;
+        let e = t.validate().expect_err("one file").to_string();
+        assert!(e.contains("keep_checkpoints = 0 or >= 2"), "{e}");
+        t.keep_checkpoints = 0;
+        t.validate().expect("all kept");
     }
 
     #[test]

@@ -37,6 +37,12 @@ impl Heartbeat {
         if self.last.is_some_and(|t| t.elapsed() < self.period) {
             return;
         }
+        self.beat_now(env_steps, policy_version);
+    }
+
+    /// Sends a beat now, whatever the period (news the launcher should have at
+    /// once, such as a new policy version taken).
+    pub fn beat_now(&mut self, env_steps: u64, policy_version: u64) {
         self.last = Some(std::time::Instant::now());
         if let Ok(mut s) = self.publisher.loan_slice_uninit(0) {
             *s.user_header_mut() = HeartbeatHeader {
