@@ -224,19 +224,20 @@ fn mean_curve(curves: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
 }
 
 fn markdown(s: &Summary, order: &[String]) -> String {
+    // Under the paper's budget the scale sets nothing but tiny test runs' sizes.
+    let scale = serde_json::to_string(&s.scale).unwrap_or_default();
+    let setting = match (s.budget, s.scale) {
+        (Budget::Paper, CompareScale::Small | CompareScale::Paper) => {
+            format!("budget {}", s.budget)
+        }
+        _ => format!("{} scale, budget {}", scale.trim_matches('"'), s.budget),
+    };
     let mut t = format!(
-        "# {} with {} transfer ({} scale, budget {})\n\nFresh PPO {} rounds ({} env steps) in the 20-env transfer task. \
+        "# {} with {} transfer ({setting})\n\nFresh PPO {} rounds ({} env steps) in the 20-env transfer task. \
 RC: reward consistency (Eq. 12) ± standard error over seeds; return: the final policy's deterministic true return in the 20 envs ± standard error; \
 normalized: best method 1, worst 0; learning: iterations of Algorithm 2 / env steps of reward learning / ensemble members.\n\n\
 | method | RC | return | normalized | seeds | learning |\n|---|---|---|---|---|---|\n",
-        s.task,
-        s.perturb,
-        serde_json::to_string(&s.scale)
-            .unwrap_or_default()
-            .trim_matches('"'),
-        s.budget,
-        s.transfer_rounds,
-        s.transfer_env_steps
+        s.task, s.perturb, s.transfer_rounds, s.transfer_env_steps
     );
     for m in order {
         let Some(r) = s.methods.get(m) else { continue };
