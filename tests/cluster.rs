@@ -26,8 +26,15 @@ impl Hosts {
             eprintln!("skipped {test}: {why}");
             return None;
         }
-        // Short and unique per test and process.
-        let tag = format!("{:x}{}", std::process::id() % 0xfffff, &test[..1]);
+        // Short (link names have 15 bytes) and unique per test and process: the
+        // tests of one binary run in parallel, so not from their names' letters.
+        static NEXT: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+        let n = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tag = format!(
+            "{:x}{}",
+            std::process::id() % 0xfffff,
+            char::from(b'a' + n % 26)
+        );
         // Each host mounts its own /tmp, which would hide binaries built under it.
         if Path::new(env!("CARGO_BIN_EXE_darl")).starts_with("/tmp") {
             eprintln!("skipped {test}: the build is under /tmp, which each host replaces");
