@@ -213,7 +213,7 @@ pub fn run_host(topo: &Topology, out: &Path, opts: RunOptions, host: &str) -> Re
 }
 
 /// The checkpoint round this host's roles start from (None: a fresh run, whose
-/// folder's older checkpoints are deleted): the newest round, or `opts.resume_round`,
+/// folder's older checkpoints [`clear_checkpoints`] clears): the newest round, or `opts.resume_round`,
 /// at which the run folder holds every file this host keeps (the learner's on its
 /// host, and this host's actors').
 fn resume_round(
