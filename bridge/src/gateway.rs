@@ -110,6 +110,23 @@ fn ready(a: &BridgeArgs) -> Result<(), BridgeError> {
     Ok(())
 }
 
+/// Puts control command `h` to the other hosts as message `seq` (then the next
+/// number); returns the message, which the home bridge repeats.
+fn put_control(
+    z_control: &zenoh::pubsub::Publisher<'_>,
+    epoch: u64,
+    seq: &mut u64,
+    h: &ControlHeader,
+) -> Result<Vec<u8>, BridgeError> {
+    let m = wire::control(epoch, *seq, h);
+    *seq += 1;
+    z_control
+        .put(m.clone())
+        .wait()
+        .map_err(zerr("control put"))?;
+    Ok(m)
+}
+
 /// Whether the process was asked to end (SIGINT, SIGTERM).
 fn signalled(node: &Node<ipc::Service>) -> bool {
     matches!(
@@ -202,13 +219,7 @@ fn home(
                     wire_version: bus::WIRE_VERSION,
                     command: Command::Stop as u32,
                 };
-                let m = wire::control(epoch, control_seq, &h);
-                control_seq += 1;
-                z_control
-                    .put(m.clone())
-                    .wait()
-                    .map_err(zerr("control put"))?;
-                newest_control = Some(m);
+                newest_control = Some(put_control(&z_control, epoch, &mut control_seq, &h)?);
                 stop_at = Some(Instant::now());
             }
         }
@@ -222,13 +233,7 @@ fn home(
         }
         while let Some(s) = control_sub.receive().map_err(bus::ipc("control receive"))? {
             let h = *s.user_header();
-            let m = wire::control(epoch, control_seq, &h);
-            control_seq += 1;
-            z_control
-                .put(m.clone())
-                .wait()
-                .map_err(zerr("control put"))?;
-            newest_control = Some(m);
+            newest_control = Some(put_control(&z_control, epoch, &mut control_seq, &h)?);
             if h.command == Command::Stop as u32 && stop_at.is_none() {
                 tracing::info!("stop: telling every host");
                 stop_at = Some(Instant::now());
