@@ -176,7 +176,7 @@ pub fn run_bus(
         crate::launch::RunOptions {
             progress,
             resume,
-            resume_round: None,
+            ..crate::launch::RunOptions::default()
         },
     )?;
     if let Some(a) = &summary.audit {

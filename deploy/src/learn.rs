@@ -100,7 +100,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         RunOptions {
             progress,
             resume,
-            resume_round: None,
+            ..RunOptions::default()
         },
     )?;
     let ens = darl_reward::Ensemble::load_for(

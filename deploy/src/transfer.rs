@@ -225,7 +225,7 @@ pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferR
         RunOptions {
             progress,
             resume,
-            resume_round: None,
+            ..RunOptions::default()
         },
     )?;
     let rounds = round_returns(out)?;
