@@ -1072,7 +1072,11 @@ out = "{d}/res"
 
     let (files, _) = campaign(&["report"]);
     let files: Vec<String> = serde_json::from_value(files).expect("file list");
-    assert!(files.iter().any(|f| f.ends_with("fig3.png")), "{files:?}");
+    for png in ["fig3.png", "table1.png"] {
+        assert!(files.iter().any(|f| f.ends_with(png)), "{files:?}");
+        let head = std::fs::read(dir.join("res").join(png)).expect("png");
+        assert!(head.starts_with(b"\x89PNG"), "{png}");
+    }
     let t1: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("res/table1.json")).expect("table1.json"),
     )

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Copies the campaign's Table 1 (table and claims) and Fig. 3 (claims and picture) from
+"""Copies the campaign's Table 1 (table, claims and picture) and Fig. 3 (claims and picture) from
 results/transfer/table1.md and fig3.md (written by `darl campaign report
 results/transfer/campaign.toml`) into the README block between the campaign markers.
 Usage: python3 deploy/bench/readme_campaign.py"""
@@ -24,6 +24,8 @@ Table 1 (`results/transfer/table1.md`): RC in gravity transfer, B = 200, ± stan
 error over seeds, the paper's MuJoCo value in brackets:
 
 {table}
+
+![Table 1 on our robots: RC per method, the paper's value as a black tick](results/transfer/table1.png)
 
 The learning runs' own final policies (true return in the original robot; in
 parentheses as a fraction of our expert's, in brackets the paper's learned policy

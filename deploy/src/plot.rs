@@ -227,15 +227,19 @@ pub struct BarPanel {
     pub bars: Vec<Option<(f64, f64)>>,
     /// Bars to mark with a star above them.
     pub starred: Vec<usize>,
+    /// A reference value per bar (the paper's), drawn as a black tick across it; empty
+    /// or None: no tick.
+    pub marks: Vec<Option<f64>>,
 }
 
 /// Draws `panels` as a grid of bar charts (`cols` panels per row, left to right,
-/// then top to bottom) into a PNG at `path`, with one colour per bar label and a
-/// legend across the top; the y axis runs from `y_range.0` to `y_range.1`.
+/// then top to bottom) into a PNG at `path`, with one colour per bar label
+/// (`labels`: each label and its [`palette`] slot) and a legend across the top; the
+/// y axis runs from `y_range.0` to `y_range.1`.
 pub fn bar_grid(
     path: &Path,
     title: &str,
-    labels: &[&str],
+    labels: &[(&str, usize)],
     panels: &[BarPanel],
     cols: usize,
     y_range: (f64, f64),
@@ -257,6 +261,18 @@ pub fn bar_grid(
             labels.len()
         ));
     }
+    if let Some(p) = panels
+        .iter()
+        .find(|p| !p.marks.is_empty() && p.marks.len() != labels.len())
+    {
+        return Err(anyhow!(
+            "{}: panel {:?} has {} ticks for {} labels",
+            path.display(),
+            p.title,
+            p.marks.len(),
+            labels.len()
+        ));
+    }
     let rows = panels.len().div_ceil(cols);
     // The legend: as many labels a line as fit at 150 px each, then more lines.
     let w = 330 * cols as u32;
@@ -269,9 +285,9 @@ pub fn bar_grid(
         let (head, body) = root.split_vertically(head_h);
         head.draw(&Text::new(title, (12, 8), ("sans-serif", 22)))
             .map_err(e)?;
-        let colors = bar_colors(labels.len());
+        let colors: Vec<RGBColor> = labels.iter().map(|&(_, slot)| palette(slot)).collect();
         let step = (w as i32 - 24) / per_line as i32;
-        for (i, l) in labels.iter().enumerate() {
+        for (i, (l, _)) in labels.iter().enumerate() {
             let x = 12 + step * (i % per_line) as i32;
             let y = 44 + 24 * (i / per_line) as i32;
             head.draw(&Rectangle::new(
@@ -350,14 +366,26 @@ pub fn bar_grid(
                         .map_err(e)?;
                 }
             }
+            // The ticks last, over the bars; also where a bar has no runs yet.
+            for (i, m) in p.marks.iter().enumerate() {
+                let Some(m) = *m else { continue };
+                if (y_range.0..=y_range.1).contains(&m) {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(i as f64 + 0.04, m), (i as f64 + 0.96, m)],
+                            BLACK.stroke_width(3),
+                        )))
+                        .map_err(e)?;
+                }
+            }
         }
         root.present().map_err(e)?;
         Ok(())
     })
 }
 
-/// Distinct colours for `n` bars: a fixed qualitative palette (Tableau 10).
-fn bar_colors(n: usize) -> Vec<RGBColor> {
+/// Colour `slot` of a fixed qualitative palette (Tableau 10; slots wrap around).
+pub fn palette(slot: usize) -> RGBColor {
     const PALETTE: [(u8, u8, u8); 10] = [
         (78, 121, 167),
         (242, 142, 43),
@@ -370,10 +398,6 @@ fn bar_colors(n: usize) -> Vec<RGBColor> {
         (156, 117, 95),
         (186, 176, 172),
     ];
-    (0..n)
-        .map(|i| {
-            let c = PALETTE[i % PALETTE.len()];
-            RGBColor(c.0, c.1, c.2)
-        })
-        .collect()
+    let c = PALETTE[slot % PALETTE.len()];
+    RGBColor(c.0, c.1, c.2)
 }

@@ -84,14 +84,8 @@ impl GridTask {
     /// "robot · setting", and the seeds where a bar has fewer than the `seeds` asked
     /// for: such a panel's bars are not yet the means the figure's title names.
     fn panel_title(&self, seeds: u64) -> String {
-        let fewest = self.methods.iter().map(|c| c.ret.seeds).min();
-        let most = self.methods.iter().map(|c| c.ret.seeds).max();
-        let note = match (fewest, most) {
-            (Some(lo), Some(hi)) if lo < hi => format!(" ({lo}-{hi} seeds)"),
-            (Some(n), _) if (n as u64) < seeds => seeds_note(n),
-            _ => String::new(),
-        };
-        format!("{} · {}{note}", self.task, self.perturb)
+        let counts = self.methods.iter().map(|c| c.ret.seeds);
+        super::panel_title(&self.task, &self.perturb, counts, seeds)
     }
 }
 
@@ -300,6 +294,11 @@ fn grid_claims(
 }
 
 impl ReturnGrid {
+    /// Whether any task has a run (else there is nothing to draw).
+    pub(super) fn has_runs(&self) -> bool {
+        self.tasks.iter().any(|t| !t.methods.is_empty())
+    }
+
     /// The learned rewards' RC per task, and the figure's consistency table beside
     /// DARL's where it has one.
     fn rc_markdown(&self) -> String {
@@ -359,7 +358,7 @@ impl ReturnGrid {
     }
 
     pub(super) fn draw(&self, path: &Path) -> Result<()> {
-        let labels: Vec<&str> = self.methods.iter().map(String::as_str).collect();
+        let labels = super::legend(&self.methods);
         let panels: Vec<BarPanel> = self
             .tasks
             .iter()
@@ -387,6 +386,7 @@ impl ReturnGrid {
                     title: t.panel_title(self.seeds),
                     bars,
                     starred: best.into_iter().collect(),
+                    marks: Vec::new(),
                 }
             })
             .collect();
@@ -420,7 +420,7 @@ impl ReturnGrid {
             self.comparison,
             self.transfer_rounds,
             self.samples_per_round,
-            if self.tasks.iter().any(|t| !t.methods.is_empty()) {
+            if self.has_runs() {
                 format!(" ![grid]({}.png)", self.comparison)
             } else {
                 String::new()

@@ -1,6 +1,6 @@
 //! The reports of a campaign, from the per-run JSON of its comparisons (each
 //! comparison's summaries are rewritten on the way): `<report_dir>/<name>.md` and
-//! `.json` for every comparison, plus `<name>.png` for a return grid.
+//! `.json` for every comparison, plus `<name>.png` for a return grid or an RC table.
 //!
 //! - `rc-table` (the paper's Table 1): RC ± standard error per robot and method,
 //!   the paper's value beside, and the table's claims checked.
@@ -35,12 +35,17 @@ pub fn write(campaign: &Campaign, command: &str) -> Result<Vec<PathBuf>> {
         let (json, md) = match c.report {
             ReportKind::RcTable => {
                 let t = rc_table::rc_table(campaign, c, command)?;
+                let png = stem.with_extension("png");
+                if t.has_runs() {
+                    t.draw(&png)?;
+                    files.push(png);
+                }
                 (serde_json::to_value(&t)?, t.markdown())
             }
             ReportKind::ReturnGrid => {
                 let g = grid::return_grid(campaign, c, command)?;
                 let png = stem.with_extension("png");
-                if g.tasks.iter().any(|t| !t.methods.is_empty()) {
+                if g.has_runs() {
                     g.draw(&png)?;
                     files.push(png);
                 }
@@ -118,9 +123,50 @@ fn footer(commits: &[String], command: &str) -> String {
     )
 }
 
+/// Each method with its colour slot ([`crate::plot::palette`]), the same in every
+/// figure (Fig. 3's eight first, in the order it drew them before Table 1 had a picture).
+fn legend(methods: &[String]) -> Vec<(&str, usize)> {
+    const SLOTS: [&str; 10] = [
+        "darl",
+        "gail",
+        "gail-dac",
+        "gail-e",
+        "vail",
+        "airl-so",
+        crate::compare::ORACLE,
+        TRANSFERRED,
+        "gail-b",
+        "airl-sa",
+    ];
+    methods
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let slot = SLOTS.iter().position(|s| s == m);
+            (m.as_str(), slot.unwrap_or(SLOTS.len() + i))
+        })
+        .collect()
+}
+
 /// ` (1 seed)`, ` (2 seeds)`: a cell with fewer seeds than asked for.
 fn seeds_note(n: usize) -> String {
     format!(" ({n} seed{})", if n == 1 { "" } else { "s" })
+}
+
+/// A figure panel's title, `task · perturb`, with a note where its bars stand on fewer
+/// seeds than `seeds` (`counts`: the seeds behind each bar).
+fn panel_title(
+    task: &str,
+    perturb: &str,
+    counts: impl Iterator<Item = usize> + Clone,
+    seeds: u64,
+) -> String {
+    let note = match (counts.clone().min(), counts.max()) {
+        (Some(lo), Some(hi)) if lo < hi => format!(" ({lo}-{hi} seeds)"),
+        (Some(n), _) if (n as u64) < seeds => seeds_note(n),
+        _ => String::new(),
+    };
+    format!("{task} · {perturb}{note}")
 }
 
 /// A claim of the paper, and on how many of our rows it holds.
@@ -168,6 +214,44 @@ impl Claim {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_method_keeps_its_colour_in_every_figure() {
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let table1 = names(&["darl", "gail", "gail-b", "gail-e", "airl-sa", "new-method"]);
+        let humanoid = names(&["darl", "gail-e", "transferred_policy"]);
+        assert_eq!(
+            legend(&table1),
+            [
+                ("darl", 0),
+                ("gail", 1),
+                ("gail-b", 8),
+                ("gail-e", 3),
+                ("airl-sa", 9),
+                ("new-method", 15)
+            ]
+        );
+        assert_eq!(
+            legend(&humanoid),
+            [("darl", 0), ("gail-e", 3), ("transferred_policy", 7)]
+        );
+    }
+
+    #[test]
+    fn a_panel_title_notes_fewer_seeds() {
+        assert_eq!(
+            panel_title("ant", "none", [3, 3].into_iter(), 3),
+            "ant · none"
+        );
+        assert_eq!(
+            panel_title("ant", "none", [2, 2].into_iter(), 3),
+            "ant · none (2 seeds)"
+        );
+        assert_eq!(
+            panel_title("ant", "none", [1, 3].into_iter(), 3),
+            "ant · none (1-3 seeds)"
+        );
+    }
 
     #[test]
     fn a_claim_lists_the_rows_left_out_only_when_some_are_counted() {

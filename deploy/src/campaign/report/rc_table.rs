@@ -5,9 +5,11 @@ use super::{Cell, Claim, commits, footer, seeds_note, summary};
 use crate::campaign::paper;
 use crate::campaign::{Campaign, Comparison};
 use crate::compare::CompareConfig;
+use crate::plot::{BarPanel, bar_grid};
 use anyhow::Result;
 use serde::Serialize;
 use std::collections::BTreeSet;
+use std::path::Path;
 
 /// The RC table of a comparison (the paper's Table 1).
 #[derive(Debug, Clone, Serialize)]
@@ -241,6 +243,59 @@ fn rc_claims(methods: &[String], rows: &[RcRow], seeds: u64) -> Vec<Claim> {
 }
 
 impl RcTable {
+    /// Whether any cell has a run (else there is nothing to draw).
+    pub(super) fn has_runs(&self) -> bool {
+        self.rows
+            .iter()
+            .any(|r| r.cells.iter().any(|c| c.ours.is_some()))
+    }
+
+    /// One panel per robot and setting: each method's RC ± se, the paper's value as a
+    /// black tick across its bar, a star on the highest of ours.
+    pub(super) fn draw(&self, path: &Path) -> Result<()> {
+        let labels = super::legend(&self.methods);
+        let panels: Vec<BarPanel> = self
+            .rows
+            .iter()
+            .map(|r| {
+                let bars: Vec<Option<(f64, f64)>> = r
+                    .cells
+                    .iter()
+                    .map(|c| c.ours.as_ref().map(|o| (o.mean, o.se.unwrap_or(0.0))))
+                    .collect();
+                let best = bars
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, b)| b.map(|b| (i, b.0)))
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|(i, _)| i);
+                let counts = r
+                    .cells
+                    .iter()
+                    .filter_map(|c| c.ours.as_ref())
+                    .map(|o| o.seeds);
+                BarPanel {
+                    title: super::panel_title(&r.task, &r.perturb, counts, self.seeds),
+                    bars,
+                    starred: best.into_iter().collect(),
+                    marks: r.cells.iter().map(|c| c.paper.map(|p| p.0)).collect(),
+                }
+            })
+            .collect();
+        bar_grid(
+            path,
+            &format!(
+                "Reward consistency RC (Eq. 12) ± se, B = {}, {} seeds (unless a panel says \
+                 fewer); black tick: the paper's value (MuJoCo); * our highest",
+                self.transfer_rounds, self.seeds
+            ),
+            &labels,
+            &panels,
+            self.rows.len().clamp(1, 4),
+            (0.0, 1.15),
+        )
+    }
+
     pub(super) fn markdown(&self) -> String {
         let mut t = format!(
             "# Reward consistency in {} transfer (the paper's Table 1)\n\n\
@@ -248,12 +303,17 @@ impl RcTable {
              Algorithm 2, each method its own g_steps), then a fresh PPO policy for B = {} rounds \
              of {} samples in the 20 perturbed envs. RC (Eq. 12) ± standard error over seeds, \
              the paper's MuJoCo value in brackets; the best of a row in bold; a cell with fewer \
-             than {} seeds says how many.\n\n| robot | {} |\n|---|{}\n",
+             than {} seeds says how many.{}\n\n| robot | {} |\n|---|{}\n",
             self.perturbs.join(", "),
             self.comparison,
             self.transfer_rounds,
             self.samples_per_round,
             self.seeds,
+            if self.has_runs() {
+                format!(" ![RC per method]({}.png)", self.comparison)
+            } else {
+                String::new()
+            },
             self.methods.join(" | "),
             "---|".repeat(self.methods.len())
         );
