@@ -1069,6 +1069,27 @@ out = "{d}/res"
     // The finished runs now estimate each other: a fresh plan has times, no gaps.
     let (again, _) = campaign(&["plan"]);
     assert_eq!(again["missing_runs"], 0);
+    // A selection's plan estimates from every comparison's runs: with fig3's DARL
+    // results gone, `--only fig3` times them by table1's DARL runs of the robot.
+    let fig3_darl = [
+        "res/hopper-none/runs/darl-s0.json",
+        "res/hopper-gravity/runs/darl-s0.json",
+    ]
+    .map(|p| dir.join(p));
+    let saved = fig3_darl.clone().map(|p| std::fs::read(&p).expect("run"));
+    for p in &fig3_darl {
+        std::fs::remove_file(p).expect("remove");
+    }
+    let (only, _) = campaign(&["plan", "--only", "fig3"]);
+    assert_eq!(only["rows"].as_array().map(Vec::len), Some(2), "{only}");
+    assert_eq!(
+        (only["missing_runs"].clone(), only["unestimated"].clone()),
+        (2.into(), 0.into()),
+        "{only}"
+    );
+    for (p, b) in fig3_darl.iter().zip(&saved) {
+        std::fs::write(p, b).expect("restore");
+    }
 
     let (files, _) = campaign(&["report"]);
     let files: Vec<String> = serde_json::from_value(files).expect("file list");

@@ -5,7 +5,11 @@
 //! A campaign is a list of [`Comparison`]s, each a set of `darl compare` runs
 //! (robots × transfer settings × methods × seeds at one `B`). All comparisons of a
 //! robot share its learned rewards (`<runs>/<task>-learn`): one reward per (robot,
-//! method, seed) serves every setting and every `B`. Everything resumes: rerunning
+//! method, seed) serves every setting and every `B`. Whether results were made on one
+//! reward is checked within a comparison and the comparisons linked to it (a scale
+//! check and its baseline, [`reward_use`]); Table 1 and Fig. 3 are checked apart, so
+//! after a lost reward is learned again, one may stand on the earlier reward and the
+//! other on the new one. Everything resumes: rerunning
 //! makes only what is missing ([`plan`] lists it), and an interrupted run goes on
 //! from its newest checkpoint.
 
@@ -326,19 +330,10 @@ impl Select {
         self.tasks.is_empty() || self.tasks.contains(&task)
     }
 
-    /// The configurations of [`Campaign::all_configs`] this selection keeps (checked as
-    /// in [`Select::comparisons`]).
-    pub fn configs(
-        &self,
-        campaign: &Campaign,
-        command: &str,
-    ) -> Result<Vec<(String, CompareConfig)>> {
-        self.comparisons(campaign)?;
-        Ok(campaign
-            .all_configs(command)
-            .into_iter()
-            .filter(|(name, cfg)| self.takes_comparison(name) && self.takes(cfg.task))
-            .collect())
+    /// Whether the configuration `cfg` of comparison `name` is chosen (its
+    /// comparison and its robot).
+    pub fn keeps(&self, name: &str, cfg: &CompareConfig) -> bool {
+        self.takes_comparison(name) && self.takes(cfg.task)
     }
 }
 
@@ -666,13 +661,15 @@ out = "res/scale"
         };
         assert!(typo.comparisons(&c).is_err());
         // The plan's view: table1's Ant row only.
-        let configs = ant.configs(&c, "cmd").expect("configs");
-        assert_eq!(configs.len(), 1);
-        assert_eq!(
-            (configs[0].0.as_str(), configs[0].1.task),
-            ("table1", ant_task)
-        );
-        assert_eq!(all.configs(&c, "cmd").expect("all").len(), 3);
+        let kept = |s: &Select| -> Vec<(String, Task)> {
+            c.all_configs("cmd")
+                .into_iter()
+                .filter(|(n, cfg)| s.keeps(n, cfg))
+                .map(|(n, cfg)| (n, cfg.task))
+                .collect()
+        };
+        assert_eq!(kept(&ant), [("table1".to_string(), ant_task)]);
+        assert_eq!(kept(&all).len(), 3);
     }
 
     #[test]

@@ -268,6 +268,19 @@ impl Plan {
         configs: &[(String, CompareConfig)],
         links: &[(String, String)],
     ) -> Result<Self> {
+        Self::of_rows(configs, links, |_, _| true)
+    }
+
+    /// [`Plan::of_linked`] with rows for the configurations `keep` takes only: the
+    /// others still count as history for the estimates and as members of the reward
+    /// groups (a selection sees the same mixed results and times as the whole plan).
+    pub fn of_rows(
+        configs: &[(String, CompareConfig)],
+        links: &[(String, String)],
+        keep: impl Fn(&str, &CompareConfig) -> bool,
+    ) -> Result<Self> {
+        let kept: Vec<&(String, CompareConfig)> =
+            configs.iter().filter(|(n, c)| keep(n, c)).collect();
         let history = History::gather(configs)?;
         let groups = super::reward_use::Groups::of(configs, links)?;
         let mut learned_once: HashSet<PathBuf> = HashSet::new();
@@ -281,7 +294,7 @@ impl Plan {
             redo: 0,
             redo_s: 0.0,
         };
-        for (name, cfg) in configs {
+        for &(name, cfg) in &kept {
             let todo = crate::compare::missing(cfg)
                 .with_context(|| format!("{name}: {} {}", cfg.task, cfg.perturb))?;
             let wanted = cfg.seeds as usize * cfg.methods().len();
@@ -338,7 +351,7 @@ impl Plan {
         }
         // Then what --redo-mixed adds: the rewards the missing runs learn anyway are
         // counted above.
-        for ((name, cfg), row) in configs.iter().zip(plan.rows.iter_mut()) {
+        for (&(name, cfg), row) in kept.iter().zip(plan.rows.iter_mut()) {
             for seed in 0..cfg.seeds {
                 for r in super::reward_use::Redo::of(&groups, name, cfg, seed)? {
                     row.redo += 1;

@@ -92,7 +92,10 @@ impl CampaignCommand {
                     comparisons: only,
                     tasks,
                 };
-                let p = Plan::of_linked(&select.configs(&c, command_line)?, &c.links())?;
+                select.comparisons(&c)?;
+                let p = Plan::of_rows(&c.all_configs(command_line), &c.links(), |n, cfg| {
+                    select.keeps(n, cfg)
+                })?;
                 crate::say_text(&p.text());
                 if write {
                     let Some(readme) = &c.plan_in else {
