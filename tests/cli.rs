@@ -1185,6 +1185,26 @@ out = "{d}/res"
         dir.join("runs/hopper-none-paper-b3/replaced/darl-s0-0badcafe")
             .is_dir()
     );
+    // Two stale results in one block: each is set aside just before it is made again,
+    // so a campaign stopped in between lacks one result at most.
+    let policy_run = dir.join("res/hopper-none/runs/transferred_policy-s0.json");
+    for p in [&none_run, &policy_run] {
+        let mut run: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p).expect("run")).expect("JSON");
+        run["reward_digest"] = "0badf00d".into();
+        std::fs::write(p, run.to_string()).expect("patch");
+    }
+    let (_, err) = campaign(&["run", "--quiet", "--redo-mixed", "--only", "fig3"]);
+    let (first, last) = (err.find("kept aside as"), err.rfind("kept aside as"));
+    let (Some(first), Some(last)) = (first, last) else {
+        panic!("{err}")
+    };
+    assert!(first < last, "two set aside: {err}");
+    let between = &err[first..last];
+    assert!(
+        between.contains("darl seed 0: RC") || between.contains("transferred_policy seed 0: final"),
+        "the first made again before the second is set aside: {err}"
+    );
 
     // --stop-after skips a block that would not end in time and goes on to a later
     // one that would: DARL's transfer runs made to look slow (a run's seconds feed the

@@ -472,11 +472,17 @@ pub fn run(
                         }
                     );
                     // One failed comparison does not stop the others; the campaign
-                    // ends with the list of what failed.
-                    let made = redo
-                        .iter()
-                        .try_for_each(|r| r.set_aside_if_stale(&cfg, progress))
-                        .and_then(|()| crate::compare::run(&cfg, progress).map(|_| ()));
+                    // ends with the list of what failed. Each stale result is set aside
+                    // just before it is made again (with the first, what is missing), so
+                    // that a campaign stopped mid-block lacks one result at most.
+                    let made = if redo.is_empty() {
+                        crate::compare::run(&cfg, progress).map(|_| ())
+                    } else {
+                        redo.iter().try_for_each(|r| {
+                            r.set_aside_if_stale(&cfg, progress)?;
+                            crate::compare::run(&cfg, progress).map(|_| ())
+                        })
+                    };
                     if let Err(e) = made {
                         // Ctrl-C or SIGTERM ends the whole campaign, not one comparison.
                         if crate::launch::Interrupted::is_in(&e) {
