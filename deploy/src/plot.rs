@@ -252,26 +252,19 @@ pub fn bar_grid(
             path.display()
         ));
     }
-    if let Some(p) = panels.iter().find(|p| p.bars.len() != labels.len()) {
-        return Err(anyhow!(
-            "{}: panel {:?} has {} bars for {} labels",
-            path.display(),
-            p.title,
-            p.bars.len(),
-            labels.len()
-        ));
-    }
-    if let Some(p) = panels
-        .iter()
-        .find(|p| !p.marks.is_empty() && p.marks.len() != labels.len())
-    {
-        return Err(anyhow!(
-            "{}: panel {:?} has {} ticks for {} labels",
-            path.display(),
-            p.title,
-            p.marks.len(),
-            labels.len()
-        ));
+    for p in panels {
+        // Ticks are optional: none, or one per bar.
+        let ticks = (!p.marks.is_empty()).then_some(("ticks", p.marks.len()));
+        for (what, n) in std::iter::once(("bars", p.bars.len())).chain(ticks) {
+            if n != labels.len() {
+                return Err(anyhow!(
+                    "{}: panel {:?} has {n} {what} for {} labels",
+                    path.display(),
+                    p.title,
+                    labels.len()
+                ));
+            }
+        }
     }
     let rows = panels.len().div_ceil(cols);
     // The legend: as many labels a line as fit at 150 px each, then more lines.

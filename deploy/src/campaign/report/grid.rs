@@ -374,14 +374,7 @@ impl ReturnGrid {
                     })
                     .collect();
                 // The star: the best method but for the oracle, as the paper marks it.
-                let best = self
-                    .methods
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, m)| m.as_str() != ORACLE)
-                    .filter_map(|(i, _)| bars[i].map(|b| (i, b.0)))
-                    .max_by(|a, b| a.1.total_cmp(&b.1))
-                    .map(|(i, _)| i);
+                let best = super::highest(&bars, |i| self.methods[i] != ORACLE);
                 BarPanel {
                     title: t.panel_title(self.seeds),
                     bars,

@@ -148,6 +148,16 @@ fn legend(methods: &[String]) -> Vec<(&str, usize)> {
         .collect()
 }
 
+/// The index of the highest bar that `counts` admits (the star of a figure's panel).
+fn highest(bars: &[Option<(f64, f64)>], counts: impl Fn(usize) -> bool) -> Option<usize> {
+    bars.iter()
+        .enumerate()
+        .filter(|&(i, _)| counts(i))
+        .filter_map(|(i, b)| b.map(|b| (i, b.0)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
+}
+
 /// ` (1 seed)`, ` (2 seeds)`: a cell with fewer seeds than asked for.
 fn seeds_note(n: usize) -> String {
     format!(" ({n} seed{})", if n == 1 { "" } else { "s" })

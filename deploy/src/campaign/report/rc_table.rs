@@ -263,12 +263,7 @@ impl RcTable {
                     .iter()
                     .map(|c| c.ours.as_ref().map(|o| (o.mean, o.se.unwrap_or(0.0))))
                     .collect();
-                let best = bars
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(i, b)| b.map(|b| (i, b.0)))
-                    .max_by(|a, b| a.1.total_cmp(&b.1))
-                    .map(|(i, _)| i);
+                let best = super::highest(&bars, |_| true);
                 let counts = r
                     .cells
                     .iter()
