@@ -964,12 +964,12 @@ fn campaign_file(dir: &std::path::Path, comparisons: &str) -> std::path::PathBuf
     file
 }
 
-/// `darl campaign` at tiny scale: one rc-table and one return-grid comparison that
+/// `darl campaign` at tiny scale: an rc-table, a return-grid and a scale comparison that
 /// share their learned rewards; the plan lists what is missing, `run` makes it and
-/// rewrites the plan block, a second plan finds nothing, `report` writes the tables
-/// and the bar grid.
+/// rewrites the plan block, a second plan finds nothing, `report` writes the tables,
+/// the bar grids and the scale check's curves.
 #[test]
-fn campaign_plans_runs_and_reports_two_comparisons_on_one_set_of_rewards() {
+fn campaign_plans_runs_and_reports_three_comparisons_on_one_set_of_rewards() {
     let tmp = TempDir::new("campaign");
     let dir = tmp.path().to_path_buf();
     let file = campaign_file(
@@ -992,6 +992,16 @@ methods = ["darl"]
 seeds = 1
 transfer_rounds = 3
 out = "{d}/res"
+[[comparison]]
+name = "scale"
+report = "scale"
+baseline = "table1"
+tasks = ["hopper"]
+perturbs = ["gravity"]
+methods = ["darl"]
+seeds = 1
+transfer_rounds = 6
+out = "{d}/res/scale"
 "#,
     );
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
@@ -1010,10 +1020,10 @@ out = "{d}/res"
     let (plan, _) = campaign(&["plan"]);
     // Rewards (darl, gail) learned once per seed for both comparisons: table1 has
     // 2 seeds, fig3 1; transfer runs: table1 darl, gail and the oracle per seed, fig3
-    // darl and the oracle per setting.
-    assert_eq!(plan["missing_runs"], 2 * 2 + 3 * 2 + 2 * 2, "{plan}");
+    // darl and the oracle per setting, the scale check darl and the oracle at its B.
+    assert_eq!(plan["missing_runs"], 2 * 2 + 3 * 2 + 2 * 2 + 2, "{plan}");
     let rows = plan["rows"].as_array().expect("rows");
-    assert_eq!(rows.len(), 3);
+    assert_eq!(rows.len(), 4);
     assert_eq!(
         (rows[0]["learn"].clone(), rows[0]["transfer"].clone()),
         (4.into(), 6.into())
@@ -1026,7 +1036,7 @@ out = "{d}/res"
         rows[0]["wanted"], 8,
         "darl, gail, oracle, transferred policy"
     );
-    assert_eq!(plan["unestimated"], 14, "nothing done yet to estimate from");
+    assert_eq!(plan["unestimated"], 16, "nothing done yet to estimate from");
 
     let (after, err) = campaign(&["run", "--quiet"]);
     assert_eq!(after["missing_runs"], 0, "{err}");
@@ -1093,7 +1103,7 @@ out = "{d}/res"
 
     let (files, _) = campaign(&["report"]);
     let files: Vec<String> = serde_json::from_value(files).expect("file list");
-    for png in ["fig3.png", "table1.png"] {
+    for png in ["fig3.png", "table1.png", "scale.png"] {
         assert!(files.iter().any(|f| f.ends_with(png)), "{files:?}");
         let head = std::fs::read(dir.join("res").join(png)).expect("png");
         assert!(head.starts_with(b"\x89PNG"), "{png}");
@@ -1138,6 +1148,29 @@ out = "{d}/res"
         "DARL against the transferred policy in both"
     );
     assert_eq!(g["mixed_rewards"][0]["mixed"], 0, "{}", g["mixed_rewards"]);
+    // The scale check pairs each method's seed-0 run at B = 6 with table1's at B = 4,
+    // on the one reward they share.
+    let sc: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("res/scale.json")).expect("scale.json"),
+    )
+    .expect("JSON");
+    assert_eq!(sc["transfer_rounds"], serde_json::json!([4, 6]), "{sc}");
+    let pairs: Vec<(String, bool)> = sc["rows"]
+        .as_array()
+        .expect("rows")
+        .iter()
+        .map(|r| {
+            (
+                r["method"].as_str().unwrap_or("?").into(),
+                r["same_reward"] == true,
+            )
+        })
+        .collect();
+    assert_eq!(
+        pairs,
+        [("darl".into(), true), ("oracle".into(), true)],
+        "{sc}"
+    );
 
     // A result made on another reward than its method and seed's in the other
     // setting (as after a reward lost and learned again): the plan counts both of the

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Copies the campaign's Table 1 (table, claims and picture) and Fig. 3 (claims and picture) from
-results/transfer/table1.md and fig3.md (written by `darl campaign report
-results/transfer/campaign.toml`) into the README block between the campaign markers.
+"""Copies the campaign's Table 1 (table, claims and picture), Fig. 3 (claims and picture) and
+the scale check (table and picture, once it has runs) from results/transfer/table1.md, fig3.md
+and scale.md (written by `darl campaign report results/transfer/campaign.toml`) into the
+README block between the campaign markers.
 Usage: python3 deploy/bench/readme_campaign.py"""
 BEGIN = "<!-- campaign-report:begin (python3 deploy/bench/readme_campaign.py) -->"
 END = "<!-- campaign-report:end -->"
@@ -19,6 +20,17 @@ def part(path, start, stop=None):
 table = part("results/transfer/table1.md", "| robot |", "The reward-learning runs")
 learning = part("results/transfer/table1.md", "| robot | expert |", "Commits")
 counts = part("results/transfer/fig3.md", "The paper's counts", "Commits")
+scale = part("results/transfer/scale.md", "| task | method |", "Report")
+scale_block = ""
+if len(scale.splitlines()) > 2:  # a header and its rule, then the pairs of runs
+    scale_block = f"""
+
+The scale check (`results/transfer/scale.md`): seed 0, fresh policies at B = 1,000 (the
+paper's 1e7 env steps) against Table 1's B = 200 on the same reward:
+
+{scale}
+
+![training curves at B = 1,000 and B = 200](results/transfer/scale.png)"""
 block = f"""{BEGIN}
 Table 1 (`results/transfer/table1.md`): RC in gravity transfer, B = 200, ± standard
 error over seeds, the paper's MuJoCo value in brackets:
@@ -36,7 +48,7 @@ GAIL-E):
 
 Fig. 3 (`results/transfer/fig3.md`, B = 100): {counts[0].lower() + counts[1:]}
 
-![Fig. 3 on our robots](results/transfer/fig3.png)
+![Fig. 3 on our robots](results/transfer/fig3.png){scale_block}
 {END}"""
 p = "README.md"
 s = open(p).read()

@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result, anyhow};
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -368,6 +369,143 @@ pub fn bar_grid(
                             vec![(i as f64 + 0.04, m), (i as f64 + 0.96, m)],
                             BLACK.stroke_width(3),
                         )))
+                        .map_err(e)?;
+                }
+            }
+        }
+        root.present().map_err(e)?;
+        Ok(())
+    })
+}
+
+/// One line of a [`curve_grid`] panel.
+pub struct Curve {
+    /// Its label's index in the grid's `labels` (which sets its colour).
+    pub label: usize,
+    /// `(x, y)` points, in drawing order.
+    pub points: Vec<(f64, f64)>,
+    /// Drawn dashed (the grid's `styles.1`) rather than solid (`styles.0`).
+    pub dashed: bool,
+}
+
+/// One panel of a [`curve_grid`]: a title and its lines (its own y range).
+pub struct CurvePanel {
+    /// Panel title.
+    pub title: String,
+    /// The lines.
+    pub curves: Vec<Curve>,
+}
+
+/// Draws `panels` as a grid of line charts (`cols` per row) into a PNG at `path`,
+/// one colour per label (`labels`: each label and its [`palette`] slot), with a legend
+/// across the top that also says what a solid and a dashed line are (`styles`). Every
+/// panel's x axis starts at 0 and is labelled `x_desc`; its y range fits its lines.
+pub fn curve_grid(
+    path: &Path,
+    title: &str,
+    labels: &[(&str, usize)],
+    styles: (&str, &str),
+    x_desc: &str,
+    panels: &[CurvePanel],
+    cols: usize,
+) -> Result<()> {
+    crate::fonts::register()?;
+    let e = |err: DrawingAreaErrorKind<_>| anyhow!("drawing {}: {err:?}", path.display());
+    if panels.is_empty() || labels.is_empty() || cols == 0 {
+        return Err(anyhow!(
+            "{}: a curve grid needs panels and labels",
+            path.display()
+        ));
+    }
+    for p in panels {
+        if let Some(c) = p.curves.iter().find(|c| c.label >= labels.len()) {
+            return Err(anyhow!(
+                "{}: panel {:?} has a line of label {} for {} labels",
+                path.display(),
+                p.title,
+                c.label,
+                labels.len()
+            ));
+        }
+    }
+    let rows = panels.len().div_ceil(cols);
+    let w = 560 * cols as u32;
+    // The legend: the labels at 150 px each, then the two line styles, 230 px each.
+    let entries = labels.len() + 2;
+    let per_line = ((w as usize - 24) / 150).clamp(1, entries);
+    let legend_lines = entries.div_ceil(per_line) as u32;
+    let head_h = 44 + 24 * legend_lines;
+    let h = 330 * rows as u32 + head_h;
+    let colors: Vec<RGBColor> = labels.iter().map(|&(_, slot)| palette(slot)).collect();
+    crate::plot::png(path, (w, h), |root| {
+        root.fill(&WHITE).map_err(e)?;
+        let (head, body) = root.split_vertically(head_h);
+        head.draw(&Text::new(title, (12, 8), ("sans-serif", 22)))
+            .map_err(e)?;
+        let step = (w as i32 - 24) / per_line as i32;
+        let at = |i: usize| {
+            (
+                12 + step * (i % per_line) as i32,
+                44 + 24 * (i / per_line) as i32,
+            )
+        };
+        for (i, (l, _)) in labels.iter().enumerate() {
+            let (x, y) = at(i);
+            head.draw(&Rectangle::new(
+                [(x, y), (x + 16, y + 16)],
+                colors[i].filled(),
+            ))
+            .map_err(e)?;
+            head.draw(&Text::new(*l, (x + 20, y), ("sans-serif", 15)))
+                .map_err(e)?;
+        }
+        for (k, (name, dashed)) in [(styles.0, false), (styles.1, true)]
+            .into_iter()
+            .enumerate()
+        {
+            let (x, y) = at(labels.len() + k);
+            let line = [(x, y + 8), (x + 24, y + 8)];
+            if dashed {
+                head.draw(&DashedPathElement::new(line, 5, 3, BLACK.stroke_width(2)))
+                    .map_err(e)?;
+            } else {
+                head.draw(&PathElement::new(line, BLACK.stroke_width(2)))
+                    .map_err(e)?;
+            }
+            head.draw(&Text::new(name, (x + 30, y), ("sans-serif", 15)))
+                .map_err(e)?;
+        }
+        for (area, p) in body.split_evenly((rows, cols)).iter().zip(panels) {
+            let pts = || p.curves.iter().flat_map(|c| c.points.iter().copied());
+            let x1 = pts().map(|q| q.0).fold(1.0, f64::max);
+            let (y0, y1) = pts().fold((f64::MAX, f64::MIN), |(a, b), q| (a.min(q.1), b.max(q.1)));
+            let (y0, y1) = if y0 <= y1 { (y0, y1) } else { (0.0, 1.0) };
+            let pad = ((y1 - y0) * 0.05).max(1e-6);
+            let mut chart = ChartBuilder::on(area)
+                .caption(&p.title, ("sans-serif", 16))
+                .margin(8)
+                .x_label_area_size(36)
+                .y_label_area_size(52)
+                .build_cartesian_2d(0f64..x1, (y0 - pad)..(y1 + pad))
+                .map_err(e)?;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .x_labels(6)
+                .y_labels(6)
+                .x_label_formatter(&|x| compact(*x))
+                .y_label_formatter(&|y| compact(*y))
+                .draw()
+                .map_err(e)?;
+            for c in &p.curves {
+                let style = colors[c.label].stroke_width(2);
+                if c.dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(c.points.iter().copied(), 6, 4, style))
+                        .map_err(e)?;
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(c.points.iter().copied(), style))
                         .map_err(e)?;
                 }
             }

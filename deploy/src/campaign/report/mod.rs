@@ -1,6 +1,6 @@
 //! The reports of a campaign, from the per-run JSON of its comparisons (each
 //! comparison's summaries are rewritten on the way): `<report_dir>/<name>.md` and
-//! `.json` for every comparison, plus `<name>.png` for a return grid or an RC table.
+//! `.json` for every comparison, plus `<name>.png` (its picture) once it has runs.
 //!
 //! - `rc-table` (the paper's Table 1): RC ± standard error per robot and method,
 //!   the paper's value beside, and the table's claims checked.
@@ -8,7 +8,7 @@
 //!   normalized over the methods shown (best 1, worst 0, as the paper), as bars;
 //!   the counts of the paper's claims.
 //! - `scale`: RC and final return at this comparison's `B` beside the baseline's,
-//!   per robot, method and seed.
+//!   per robot, method and seed; the training curves at both `B` as lines.
 
 mod grid;
 mod rc_table;
@@ -53,6 +53,11 @@ pub fn write(campaign: &Campaign, command: &str) -> Result<Vec<PathBuf>> {
             }
             ReportKind::Scale => {
                 let s = scale::scale(campaign, c, command)?;
+                let png = stem.with_extension("png");
+                if s.has_runs() {
+                    s.draw(&png)?;
+                    files.push(png);
+                }
                 (serde_json::to_value(&s)?, s.markdown())
             }
         };

@@ -3,8 +3,16 @@
 
 use crate::campaign::{Campaign, Comparison};
 use crate::compare::{CompareConfig, CompareRun, TRANSFERRED};
+use crate::plot::{Curve, CurvePanel, curve_grid};
 use anyhow::Result;
 use serde::Serialize;
+use std::path::Path;
+
+/// `(env steps, mean true return)` per RC window of a run.
+type TrainingCurve = Vec<(f64, f64)>;
+
+/// Windows averaged into each point of the picture's curves.
+const SMOOTH_WINDOWS: usize = 5;
 
 /// This comparison's `B` against its baseline's, per run.
 #[derive(Debug, Clone, Serialize)]
@@ -41,9 +49,30 @@ pub struct ScaleRow {
     /// Whether both runs were made on one reward: their digests are equal (the
     /// oracle's true reward is one), or None where a run did not record it.
     pub same_reward: Option<bool>,
+    /// RC windows of both runs.
+    pub windows: (usize, usize),
+    /// Whether the longer run began as the shorter one, bit for bit: the shorter's RC
+    /// windows are the longer's first ones (each run's PPO does not depend on its `B`,
+    /// so one seed on one reward gives one trajectory, cut at either length). This also
+    /// pairs runs made before rewards' digests were recorded.
+    pub same_start: bool,
+    /// The training curves at both `B`: `(env steps, mean true return)` per RC window
+    /// (the picture's; the runs' files have them).
+    #[serde(skip)]
+    pub curves: (TrainingCurve, TrainingCurve),
 }
 
 impl ScaleRow {
+    /// Whether the shorter of runs `a` and `b` is the start of the longer.
+    fn same_start(a: &CompareRun, b: &CompareRun) -> bool {
+        let (a, b) = (&a.report.windows, &b.report.windows);
+        if a.len() <= b.len() {
+            b.starts_with(a)
+        } else {
+            a.starts_with(b)
+        }
+    }
+
     /// The check of `same_reward` of runs `a` (baseline) and `b`.
     fn same(method: &str, a: &CompareRun, b: &CompareRun) -> Option<bool> {
         if method == crate::compare::ORACLE {
@@ -78,6 +107,9 @@ pub(super) fn scale(campaign: &Campaign, c: &Comparison, command: &str) -> Resul
                         rc: (a.report.rc, b.report.rc),
                         final_return: (a.report.final_return, b.report.final_return),
                         same_reward: ScaleRow::same(m, &a, &b),
+                        windows: (a.report.windows.len(), b.report.windows.len()),
+                        same_start: ScaleRow::same_start(&a, &b),
+                        curves: (curve(&a), curve(&b)),
                     });
                 }
             }
@@ -93,6 +125,25 @@ pub(super) fn scale(campaign: &Campaign, c: &Comparison, command: &str) -> Resul
     })
 }
 
+/// A run's true return per RC window against env steps.
+fn curve(r: &CompareRun) -> TrainingCurve {
+    let w = &r.report.windows;
+    w.iter()
+        .map(|w| (w.env_steps as f64, w.true_return))
+        .collect()
+}
+
+/// The trailing mean of each point's `k` last values (fewer at the start), at its x.
+fn smoothed(points: &[(f64, f64)], k: usize) -> Vec<(f64, f64)> {
+    (0..points.len())
+        .map(|i| {
+            let last = &points[(i + 1).saturating_sub(k.max(1))..=i];
+            let y = last.iter().map(|p| p.1).sum::<f64>() / last.len() as f64;
+            (points[i].0, y)
+        })
+        .collect()
+}
+
 fn read_run(cfg: &CompareConfig, method: &str, seed: u64) -> Result<Option<CompareRun>> {
     let p = cfg.run_json(method, seed);
     if !p.exists() {
@@ -102,6 +153,58 @@ fn read_run(cfg: &CompareConfig, method: &str, seed: u64) -> Result<Option<Compa
 }
 
 impl ScaleCheck {
+    /// Whether any pair of runs is there (else there is nothing to draw).
+    pub(super) fn has_runs(&self) -> bool {
+        !self.rows.is_empty()
+    }
+
+    /// One panel per robot and setting: each method's training curve (true return per
+    /// window, smoothed) at this `B`, solid, over the baseline's, dashed.
+    pub(super) fn draw(&self, path: &Path) -> Result<()> {
+        let mut methods: Vec<String> = Vec::new();
+        for r in &self.rows {
+            if !methods.contains(&r.method) {
+                methods.push(r.method.clone());
+            }
+        }
+        let labels = super::legend(&methods);
+        let mut panels: Vec<CurvePanel> = Vec::new();
+        for r in &self.rows {
+            let title = format!("{} · {}", r.task, r.perturb);
+            let i = match panels.iter().position(|p| p.title == title) {
+                Some(i) => i,
+                None => {
+                    panels.push(CurvePanel {
+                        title,
+                        curves: Vec::new(),
+                    });
+                    panels.len() - 1
+                }
+            };
+            let label = methods.iter().position(|m| *m == r.method).unwrap_or(0);
+            let panel = &mut panels[i];
+            for (points, dashed) in [(&r.curves.1, false), (&r.curves.0, true)] {
+                panel.curves.push(Curve {
+                    label,
+                    points: smoothed(points, SMOOTH_WINDOWS),
+                    dashed,
+                });
+            }
+        }
+        let (a, b) = self.transfer_rounds;
+        curve_grid(
+            path,
+            &format!(
+                "Fresh policies' true return in training (mean of {SMOOTH_WINDOWS} RC windows)"
+            ),
+            &labels,
+            (&format!("B = {b}"), &format!("B = {a}")),
+            "env steps",
+            &panels,
+            panels.len().clamp(1, 2),
+        )
+    }
+
     pub(super) fn markdown(&self) -> String {
         let (a, b) = self.transfer_rounds;
         let n = self.samples_per_round;
@@ -110,15 +213,23 @@ impl ScaleCheck {
              Comparison `{}` against `{}`: fresh PPO policies for B = {a} and B = {b} rounds of \
              {n} samples on one learned reward per method and seed (the paper's B = 1,000 is 1e7 \
              env steps); \"same reward\" checks that both runs name its digest (`darl campaign \
-             run --only <baseline>,<this> --redo-mixed` makes a pair again on one).\n\n\
-             | task | method | seed | same reward | RC at {a} | RC at {b} | final return at {a} | at {b} |\n\
-             |---|---|---|---|---|---|---|---|\n",
-            self.comparison, self.baseline
+             run --only <baseline>,<this> --redo-mixed` makes a pair again on one); \"same start\" checks \
+             that the longer run began as the shorter one, bit for bit (its first RC windows are \
+             the shorter's: one seed on one reward is one trajectory, cut at either B).\n\n\
+             {}| task | method | seed | same reward | same start | RC at {a} | RC at {b} | final return at {a} | at {b} |\n\
+             |---|---|---|---|---|---|---|---|---|\n",
+            self.comparison,
+            self.baseline,
+            if self.has_runs() {
+                "![training curves at both B](scale.png)\n\n"
+            } else {
+                ""
+            }
         );
         let f = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.3}"));
         for r in &self.rows {
             t += &format!(
-                "| {} {} | {} | {} | {} | {} | {} | {:.0} | {:.0} |\n",
+                "| {} {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.0} |\n",
                 r.task,
                 r.perturb,
                 r.method,
@@ -128,6 +239,7 @@ impl ScaleCheck {
                     Some(false) => "**no**",
                     None => "not recorded",
                 },
+                if r.same_start { "yes" } else { "**no**" },
                 f(r.rc.0),
                 f(r.rc.1),
                 r.final_return.0,
@@ -142,6 +254,17 @@ impl ScaleCheck {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_curve_point_is_the_mean_of_its_last_windows() {
+        let p = [(1.0, 2.0), (2.0, 4.0), (3.0, 9.0), (4.0, 0.0)];
+        assert_eq!(
+            smoothed(&p, 2),
+            [(1.0, 2.0), (2.0, 3.0), (3.0, 6.5), (4.0, 4.5)]
+        );
+        assert_eq!(smoothed(&p, 1), p);
+        assert!(smoothed(&[], 5).is_empty());
+    }
 
     #[test]
     fn a_pair_is_on_one_reward_only_when_both_digests_say_so() {
@@ -161,5 +284,13 @@ mod tests {
         assert_eq!(ScaleRow::same("darl", &unrecorded, &a), None);
         // The oracle's reward is the true one at every B.
         assert_eq!(ScaleRow::same("oracle", &unrecorded, &other), Some(true));
+        // A run cut short is the start of the whole one; a changed window is not.
+        let mut short = a.clone();
+        short.report.windows.truncate(a.report.windows.len() / 2);
+        assert!(short.report.windows.len() > 1);
+        assert!(ScaleRow::same_start(&short, &a) && ScaleRow::same_start(&a, &short));
+        let mut changed = short.clone();
+        changed.report.windows[1].true_return += 1e-9;
+        assert!(!ScaleRow::same_start(&changed, &a));
     }
 }
