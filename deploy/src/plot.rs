@@ -220,6 +220,54 @@ fn viridis(v: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
+/// The head of a grid figure: its title, then a legend whose entries go as many a line
+/// as fit at 150 px each.
+struct GridHead {
+    per_line: usize,
+    /// Pixels from one entry to the next on a line.
+    step: i32,
+    /// The head's height in pixels.
+    height: u32,
+}
+
+impl GridHead {
+    /// The head of a figure `width` pixels wide with `entries` legend entries.
+    fn new(width: u32, entries: usize) -> Self {
+        let per_line = ((width as usize).saturating_sub(24) / 150).clamp(1, entries.max(1));
+        GridHead {
+            per_line,
+            step: (width as i32 - 24) / per_line as i32,
+            height: 44 + 24 * entries.div_ceil(per_line) as u32,
+        }
+    }
+
+    /// The top left corner of legend entry `i`.
+    fn at(&self, i: usize) -> (i32, i32) {
+        (
+            12 + self.step * (i % self.per_line) as i32,
+            44 + 24 * (i / self.per_line) as i32,
+        )
+    }
+
+    /// Draws the title, and `labels` as entries `0..labels.len()`: a square of each
+    /// one's colour (`colors`) and its name.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        head: &DrawingArea<DB, Shift>,
+        title: &str,
+        labels: &[(&str, usize)],
+        colors: &[RGBColor],
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        head.draw(&Text::new(title, (12, 8), ("sans-serif", 22)))?;
+        for (i, ((l, _), c)) in labels.iter().zip(colors).enumerate() {
+            let (x, y) = self.at(i);
+            head.draw(&Rectangle::new([(x, y), (x + 16, y + 16)], c.filled()))?;
+            head.draw(&Text::new(*l, (x + 20, y), ("sans-serif", 15)))?;
+        }
+        Ok(())
+    }
+}
+
 /// One panel of a bar grid: a title and one `(value, error)` per bar (None: no bar).
 pub struct BarPanel {
     /// Panel title.
@@ -268,30 +316,14 @@ pub fn bar_grid(
         }
     }
     let rows = panels.len().div_ceil(cols);
-    // The legend: as many labels a line as fit at 150 px each, then more lines.
     let w = 330 * cols as u32;
-    let per_line = ((w as usize - 24) / 150).clamp(1, labels.len());
-    let legend_lines = labels.len().div_ceil(per_line) as u32;
-    let head_h = 44 + 24 * legend_lines;
-    let h = 250 * rows as u32 + head_h;
+    let legend = GridHead::new(w, labels.len());
+    let h = 250 * rows as u32 + legend.height;
+    let colors: Vec<RGBColor> = labels.iter().map(|&(_, slot)| palette(slot)).collect();
     crate::plot::png(path, (w, h), |root| {
         root.fill(&WHITE).map_err(e)?;
-        let (head, body) = root.split_vertically(head_h);
-        head.draw(&Text::new(title, (12, 8), ("sans-serif", 22)))
-            .map_err(e)?;
-        let colors: Vec<RGBColor> = labels.iter().map(|&(_, slot)| palette(slot)).collect();
-        let step = (w as i32 - 24) / per_line as i32;
-        for (i, (l, _)) in labels.iter().enumerate() {
-            let x = 12 + step * (i % per_line) as i32;
-            let y = 44 + 24 * (i / per_line) as i32;
-            head.draw(&Rectangle::new(
-                [(x, y), (x + 16, y + 16)],
-                colors[i].filled(),
-            ))
-            .map_err(e)?;
-            head.draw(&Text::new(*l, (x + 20, y), ("sans-serif", 15)))
-                .map_err(e)?;
-        }
+        let (head, body) = root.split_vertically(legend.height);
+        legend.draw(&head, title, labels, &colors).map_err(e)?;
         let n = labels.len() as f64;
         for (area, p) in body.split_evenly((rows, cols)).iter().zip(panels) {
             let mut chart = ChartBuilder::on(area)
@@ -430,40 +462,19 @@ pub fn curve_grid(
     }
     let rows = panels.len().div_ceil(cols);
     let w = 560 * cols as u32;
-    // The legend: the labels at 150 px each, then the two line styles, 230 px each.
-    let entries = labels.len() + 2;
-    let per_line = ((w as usize - 24) / 150).clamp(1, entries);
-    let legend_lines = entries.div_ceil(per_line) as u32;
-    let head_h = 44 + 24 * legend_lines;
-    let h = 330 * rows as u32 + head_h;
+    // The labels, then the two line styles.
+    let legend = GridHead::new(w, labels.len() + 2);
+    let h = 330 * rows as u32 + legend.height;
     let colors: Vec<RGBColor> = labels.iter().map(|&(_, slot)| palette(slot)).collect();
     crate::plot::png(path, (w, h), |root| {
         root.fill(&WHITE).map_err(e)?;
-        let (head, body) = root.split_vertically(head_h);
-        head.draw(&Text::new(title, (12, 8), ("sans-serif", 22)))
-            .map_err(e)?;
-        let step = (w as i32 - 24) / per_line as i32;
-        let at = |i: usize| {
-            (
-                12 + step * (i % per_line) as i32,
-                44 + 24 * (i / per_line) as i32,
-            )
-        };
-        for (i, (l, _)) in labels.iter().enumerate() {
-            let (x, y) = at(i);
-            head.draw(&Rectangle::new(
-                [(x, y), (x + 16, y + 16)],
-                colors[i].filled(),
-            ))
-            .map_err(e)?;
-            head.draw(&Text::new(*l, (x + 20, y), ("sans-serif", 15)))
-                .map_err(e)?;
-        }
+        let (head, body) = root.split_vertically(legend.height);
+        legend.draw(&head, title, labels, &colors).map_err(e)?;
         for (k, (name, dashed)) in [(styles.0, false), (styles.1, true)]
             .into_iter()
             .enumerate()
         {
-            let (x, y) = at(labels.len() + k);
+            let (x, y) = legend.at(labels.len() + k);
             let line = [(x, y + 8), (x + 24, y + 8)];
             if dashed {
                 head.draw(&DashedPathElement::new(line, 5, 3, BLACK.stroke_width(2)))
