@@ -543,3 +543,45 @@ pub fn palette(slot: usize) -> RGBColor {
     let c = PALETTE[slot % PALETTE.len()];
     RGBColor(c.0, c.1, c.2)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_legend_wraps_its_entries_at_150_px() {
+        // 660 px: 4 entries a line, 159 px apart; 9 entries take 3 lines.
+        let h = GridHead::new(660, 9);
+        assert_eq!((h.per_line, h.step, h.height), (4, 159, 44 + 24 * 3));
+        assert_eq!(h.at(0), (12, 44));
+        assert_eq!(h.at(5), (12 + 159, 44 + 24));
+        // Fewer entries than fit: spread over the width, one line.
+        let h = GridHead::new(1120, 2);
+        assert_eq!((h.per_line, h.step, h.height), (2, 548, 68));
+    }
+
+    #[test]
+    fn a_curve_grid_refuses_a_line_without_a_label() {
+        let dir = std::env::temp_dir().join(format!("darl-plot-{}", std::process::id()));
+        let path = dir.join("grid.png");
+        let panel = |label| CurvePanel {
+            title: "hopper · gravity".into(),
+            curves: vec![Curve {
+                label,
+                points: vec![(0.0, 1.0), (1.0, 2.0)],
+                dashed: false,
+            }],
+        };
+        let draw = |panels: &[CurvePanel]| {
+            curve_grid(&path, "t", &[("darl", 0)], ("a", "b"), "x", panels, 2)
+        };
+        let err = draw(&[panel(1)]).expect_err("label 1 of 1");
+        assert!(
+            err.to_string()
+                .contains("\"hopper · gravity\" has a line of label 1 for 1 labels"),
+            "{err}"
+        );
+        assert!(draw(&[]).is_err());
+        assert!(!path.exists(), "nothing written");
+    }
+}
