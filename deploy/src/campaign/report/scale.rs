@@ -54,8 +54,9 @@ pub struct ScaleRow {
     /// Whether the longer run began as the shorter one, bit for bit: the shorter's RC
     /// windows are the longer's first ones (each run's PPO does not depend on its `B`,
     /// so one seed on one reward gives one trajectory, cut at either length). This also
-    /// pairs runs made before rewards' digests were recorded.
-    pub same_start: bool,
+    /// pairs runs made before rewards' digests were recorded. None where a run has no
+    /// window to compare.
+    pub same_start: Option<bool>,
     /// The training curves at both `B`: `(env steps, mean true return)` per RC window
     /// (the picture's; the runs' files have them).
     #[serde(skip)]
@@ -63,14 +64,12 @@ pub struct ScaleRow {
 }
 
 impl ScaleRow {
-    /// Whether the shorter of runs `a` and `b` is the start of the longer.
-    fn same_start(a: &CompareRun, b: &CompareRun) -> bool {
+    /// Whether the shorter of runs `a` and `b` is the start of the longer (None if
+    /// either has no window).
+    fn same_start(a: &CompareRun, b: &CompareRun) -> Option<bool> {
         let (a, b) = (&a.report.windows, &b.report.windows);
-        if a.len() <= b.len() {
-            b.starts_with(a)
-        } else {
-            a.starts_with(b)
-        }
+        let (short, long) = if a.len() <= b.len() { (a, b) } else { (b, a) };
+        (!short.is_empty()).then(|| long.starts_with(short))
     }
 
     /// The check of `same_reward` of runs `a` (baseline) and `b`.
@@ -239,7 +238,11 @@ impl ScaleCheck {
                     Some(false) => "**no**",
                     None => "not recorded",
                 },
-                if r.same_start { "yes" } else { "**no**" },
+                match r.same_start {
+                    Some(true) => "yes",
+                    Some(false) => "**no**",
+                    None => "–",
+                },
                 f(r.rc.0),
                 f(r.rc.1),
                 r.final_return.0,
@@ -288,9 +291,12 @@ mod tests {
         let mut short = a.clone();
         short.report.windows.truncate(a.report.windows.len() / 2);
         assert!(short.report.windows.len() > 1);
-        assert!(ScaleRow::same_start(&short, &a) && ScaleRow::same_start(&a, &short));
+        assert_eq!(ScaleRow::same_start(&short, &a), Some(true));
+        assert_eq!(ScaleRow::same_start(&a, &short), Some(true));
         let mut changed = short.clone();
         changed.report.windows[1].true_return += 1e-9;
-        assert!(!ScaleRow::same_start(&changed, &a));
+        assert_eq!(ScaleRow::same_start(&changed, &a), Some(false));
+        short.report.windows.clear();
+        assert_eq!(ScaleRow::same_start(&a, &short), None, "nothing to compare");
     }
 }
