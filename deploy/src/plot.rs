@@ -430,8 +430,9 @@ pub struct CurvePanel {
 
 /// Draws `panels` as a grid of line charts (`cols` per row) into a PNG at `path`,
 /// one colour per label (`labels`: each label and its [`palette`] slot), with a legend
-/// across the top that also says what a solid and a dashed line are (`styles`). Every
-/// panel's x axis starts at 0 and is labelled `x_desc`; its y range fits its lines.
+/// across the top that also says what a solid and a dashed line are (`styles`); at
+/// least 900 px wide. Every panel's x axis starts at 0 and is labelled `x_desc`; its
+/// y range fits its lines.
 pub fn curve_grid(
     path: &Path,
     title: &str,
@@ -461,7 +462,8 @@ pub fn curve_grid(
         }
     }
     let rows = panels.len().div_ceil(cols);
-    let w = 560 * cols as u32;
+    // Wide enough for a title of about 80 characters however few the panels.
+    let w = (560 * cols as u32).max(900);
     // The labels, then the two line styles.
     let legend = GridHead::new(w, labels.len() + 2);
     let h = 330 * rows as u32 + legend.height;

@@ -12,7 +12,7 @@ use std::path::Path;
 type TrainingCurve = Vec<(f64, f64)>;
 
 /// Windows averaged into each point of the picture's curves.
-const SMOOTH_WINDOWS: usize = 5;
+const SMOOTH_WINDOWS: usize = 10;
 
 /// This comparison's `B` against its baseline's, per run.
 #[derive(Debug, Clone, Serialize)]
