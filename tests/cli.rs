@@ -1149,26 +1149,29 @@ out = "{d}/res/scale"
     );
     assert_eq!(g["mixed_rewards"][0]["mixed"], 0, "{}", g["mixed_rewards"]);
     // The scale check pairs each method's seed-0 run at B = 6 with table1's at B = 4,
-    // on the one reward they share.
+    // on the one reward they share, and the B = 6 run began as the B = 4 one.
     let sc: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("res/scale.json")).expect("scale.json"),
     )
     .expect("JSON");
     assert_eq!(sc["transfer_rounds"], serde_json::json!([4, 6]), "{sc}");
-    let pairs: Vec<(String, bool)> = sc["rows"]
+    let pairs: Vec<(String, bool, bool)> = sc["rows"]
         .as_array()
         .expect("rows")
         .iter()
         .map(|r| {
+            let w = |i: usize| r["windows"][i].as_u64().unwrap_or(0);
+            assert!(0 < w(0) && w(0) < w(1), "more windows at B = 6: {r}");
             (
                 r["method"].as_str().unwrap_or("?").into(),
                 r["same_reward"] == true,
+                r["same_start"] == true,
             )
         })
         .collect();
     assert_eq!(
         pairs,
-        [("darl".into(), true), ("oracle".into(), true)],
+        [("darl".into(), true, true), ("oracle".into(), true, true)],
         "{sc}"
     );
 

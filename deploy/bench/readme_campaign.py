@@ -4,6 +4,8 @@ the scale check (table and picture, once it has runs) from results/transfer/tabl
 and scale.md (written by `darl campaign report results/transfer/campaign.toml`) into the
 README block between the campaign markers.
 Usage: python3 deploy/bench/readme_campaign.py"""
+import os
+
 BEGIN = "<!-- campaign-report:begin (python3 deploy/bench/readme_campaign.py) -->"
 END = "<!-- campaign-report:end -->"
 
@@ -12,7 +14,9 @@ def part(path, start, stop=None):
     """The lines of `path` from the first line starting with `start` up to (not
     including) the first later line starting with `stop`."""
     lines = open(path).read().splitlines()
-    i = next(k for k, l in enumerate(lines) if l.startswith(start))
+    i = next((k for k, l in enumerate(lines) if l.startswith(start)), None)
+    if i is None:
+        raise SystemExit(f"{path}: no line starting with {start!r} (has the report's format changed?)")
     j = next((k for k in range(i + 1, len(lines)) if stop and lines[k].startswith(stop)), len(lines))
     return "\n".join(lines[i:j]).strip()
 
@@ -20,7 +24,9 @@ def part(path, start, stop=None):
 table = part("results/transfer/table1.md", "| robot |", "The reward-learning runs")
 learning = part("results/transfer/table1.md", "| robot | expert |", "Commits")
 counts = part("results/transfer/fig3.md", "The paper's counts", "Commits")
-scale = part("results/transfer/scale.md", "| task | method |", "Report")
+# The scale check's report exists once `darl campaign report` has run with it in the file.
+scale_md = "results/transfer/scale.md"
+scale = part(scale_md, "| task | method |", "Report") if os.path.exists(scale_md) else ""
 scale_block = ""
 if len(scale.splitlines()) > 2:  # a header and its rule, then the pairs of runs
     scale_block = f"""

@@ -236,7 +236,7 @@ impl GridHead {
         let per_line = ((width as usize).saturating_sub(24) / 150).clamp(1, entries.max(1));
         GridHead {
             per_line,
-            step: (width as i32 - 24) / per_line as i32,
+            step: width.saturating_sub(24) as i32 / per_line as i32,
             height: 44 + 24 * entries.div_ceil(per_line) as u32,
         }
     }
@@ -460,6 +460,15 @@ pub fn curve_grid(
                 labels.len()
             ));
         }
+        // plotters loops forever over an axis with an infinite end.
+        let finite = |q: &(f64, f64)| q.0.is_finite() && q.1.is_finite();
+        if let Some(q) = p.curves.iter().flat_map(|c| &c.points).find(|q| !finite(q)) {
+            return Err(anyhow!(
+                "{}: panel {:?} has a point that is not finite: {q:?}",
+                path.display(),
+                p.title
+            ));
+        }
     }
     let rows = panels.len().div_ceil(cols);
     // Wide enough for a title of about 80 characters however few the panels.
@@ -493,7 +502,13 @@ pub fn curve_grid(
             let x1 = pts().map(|q| q.0).fold(1.0, f64::max);
             let (y0, y1) = pts().fold((f64::MAX, f64::MIN), |(a, b), q| (a.min(q.1), b.max(q.1)));
             let (y0, y1) = if y0 <= y1 { (y0, y1) } else { (0.0, 1.0) };
-            let pad = ((y1 - y0) * 0.05).max(1e-6);
+            // A flat panel still gets an axis its labels can tell apart.
+            let span = y1 - y0;
+            let pad = if span > 0.0 {
+                span * 0.05
+            } else {
+                (y0.abs() * 0.05).max(1.0)
+            };
             let mut chart = ChartBuilder::on(area)
                 .caption(&p.title, ("sans-serif", 16))
                 .margin(8)
@@ -512,7 +527,12 @@ pub fn curve_grid(
                 .map_err(e)?;
             for c in &p.curves {
                 let style = colors[c.label].stroke_width(2);
-                if c.dashed {
+                if let [q] = c.points[..] {
+                    // A line of one point draws nothing: a dot instead.
+                    chart
+                        .draw_series(std::iter::once(Circle::new(q, 3, style.filled())))
+                        .map_err(e)?;
+                } else if c.dashed {
                     chart
                         .draw_series(DashedLineSeries::new(c.points.iter().copied(), 6, 4, style))
                         .map_err(e)?;
@@ -563,8 +583,9 @@ mod tests {
     }
 
     #[test]
-    fn a_curve_grid_refuses_a_line_without_a_label() {
+    fn a_curve_grid_refuses_what_it_cannot_draw_and_draws_the_rest() {
         let dir = std::env::temp_dir().join(format!("darl-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
         let path = dir.join("grid.png");
         let panel = |label| CurvePanel {
             title: "hopper · gravity".into(),
@@ -583,7 +604,23 @@ mod tests {
                 .contains("\"hopper · gravity\" has a line of label 1 for 1 labels"),
             "{err}"
         );
-        assert!(draw(&[]).is_err());
+        let mut inf = panel(0);
+        inf.curves[0].points.push((2.0, f64::INFINITY));
+        let err = draw(&[inf]).expect_err("an infinite y");
+        assert!(err.to_string().contains("not finite"), "{err}");
+        let err = draw(&[]).expect_err("no panels");
+        assert!(err.to_string().contains("needs panels and labels"), "{err}");
         assert!(!path.exists(), "nothing written");
+        // One point and a flat line draw (a dot; an axis around the value).
+        let mut flat = panel(0);
+        flat.curves.push(Curve {
+            label: 0,
+            points: vec![(0.5, 1.0)],
+            dashed: true,
+        });
+        flat.curves[0].points[1].1 = 1.0;
+        draw(&[flat]).expect("a flat panel with a one-point line");
+        assert!(std::fs::read(&path).expect("png").starts_with(b"\x89PNG"));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

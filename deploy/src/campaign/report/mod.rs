@@ -32,32 +32,21 @@ pub fn write(campaign: &Campaign, command: &str) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for c in &campaign.comparisons {
         let stem = campaign.report_dir.join(&c.name);
+        let png = stem.with_extension("png");
         let (json, md) = match c.report {
             ReportKind::RcTable => {
                 let t = rc_table::rc_table(campaign, c, command)?;
-                let png = stem.with_extension("png");
-                if t.has_runs() {
-                    t.draw(&png)?;
-                    files.push(png);
-                }
+                picture(&png, t.has_runs(), |p| t.draw(p), &mut files)?;
                 (serde_json::to_value(&t)?, t.markdown())
             }
             ReportKind::ReturnGrid => {
                 let g = grid::return_grid(campaign, c, command)?;
-                let png = stem.with_extension("png");
-                if g.has_runs() {
-                    g.draw(&png)?;
-                    files.push(png);
-                }
+                picture(&png, g.has_runs(), |p| g.draw(p), &mut files)?;
                 (serde_json::to_value(&g)?, g.markdown())
             }
             ReportKind::Scale => {
                 let s = scale::scale(campaign, c, command)?;
-                let png = stem.with_extension("png");
-                if s.has_runs() {
-                    s.draw(&png)?;
-                    files.push(png);
-                }
+                picture(&png, s.has_runs(), |p| s.draw(p), &mut files)?;
                 (serde_json::to_value(&s)?, s.markdown())
             }
         };
@@ -67,6 +56,23 @@ pub fn write(campaign: &Campaign, command: &str) -> Result<Vec<PathBuf>> {
         files.extend([stem.with_extension("json"), md_path]);
     }
     Ok(files)
+}
+
+/// Draws a report's picture at `png` when it has runs (and lists it in `files`); with
+/// none, removes a picture left from before, which its markdown no longer links.
+fn picture(
+    png: &std::path::Path,
+    has_runs: bool,
+    draw: impl FnOnce(&std::path::Path) -> Result<()>,
+    files: &mut Vec<PathBuf>,
+) -> Result<()> {
+    if has_runs {
+        draw(png)?;
+        files.push(png.to_path_buf());
+    } else if png.exists() {
+        std::fs::remove_file(png).with_context(|| format!("removing {}", png.display()))?;
+    }
+    Ok(())
 }
 
 /// The summary of one robot × setting, rewritten from its per-run JSON.

@@ -6,6 +6,7 @@ use crate::compare::{CompareConfig, CompareRun, TRANSFERRED};
 use crate::plot::{Curve, CurvePanel, curve_grid};
 use anyhow::Result;
 use serde::Serialize;
+use std::collections::BTreeSet;
 use std::path::Path;
 
 /// `(env steps, mean true return)` per RC window of a run.
@@ -49,10 +50,10 @@ pub struct ScaleRow {
     /// Whether both runs were made on one reward: their digests are equal (the
     /// oracle's true reward is one), or None where a run did not record it.
     pub same_reward: Option<bool>,
-    /// RC windows of both runs.
+    /// How many RC windows each run has (the baseline's, this one's).
     pub windows: (usize, usize),
-    /// Whether the longer run began as the shorter one, bit for bit: the shorter's RC
-    /// windows are the longer's first ones (each run's PPO does not depend on its `B`,
+    /// Whether the longer run began as the shorter one: the shorter's RC windows are the
+    /// longer's first ones, value for value (each field as its file has it) (each run's PPO does not depend on its `B`,
     /// so one seed on one reward gives one trajectory, cut at either length). This also
     /// pairs runs made before rewards' digests were recorded. None where a run has no
     /// window to compare.
@@ -161,14 +162,15 @@ impl ScaleCheck {
     /// window, smoothed) at this `B`, solid, over the baseline's, dashed.
     pub(super) fn draw(&self, path: &Path) -> Result<()> {
         let mut methods: Vec<String> = Vec::new();
-        for r in &self.rows {
-            if !methods.contains(&r.method) {
-                methods.push(r.method.clone());
-            }
-        }
-        let labels = super::legend(&methods);
         let mut panels: Vec<CurvePanel> = Vec::new();
         for r in &self.rows {
+            let label = match methods.iter().position(|m| *m == r.method) {
+                Some(i) => i,
+                None => {
+                    methods.push(r.method.clone());
+                    methods.len() - 1
+                }
+            };
             let title = format!("{} · {}", r.task, r.perturb);
             let i = match panels.iter().position(|p| p.title == title) {
                 Some(i) => i,
@@ -180,7 +182,6 @@ impl ScaleCheck {
                     panels.len() - 1
                 }
             };
-            let label = methods.iter().position(|m| *m == r.method).unwrap_or(0);
             let panel = &mut panels[i];
             for (points, dashed) in [(&r.curves.1, false), (&r.curves.0, true)] {
                 panel.curves.push(Curve {
@@ -191,10 +192,24 @@ impl ScaleCheck {
             }
         }
         let (a, b) = self.transfer_rounds;
+        let seeds = self
+            .rows
+            .iter()
+            .map(|r| r.seed)
+            .collect::<BTreeSet<_>>()
+            .len();
+        // A method's seeds share its colour: with more than one, the title says so.
+        let per_seed = if seeds > 1 {
+            format!(", {seeds} seeds: a line each")
+        } else {
+            String::new()
+        };
+        let labels = super::legend(&methods);
         curve_grid(
             path,
             &format!(
-                "Fresh policies' true return in training (mean of {SMOOTH_WINDOWS} RC windows)"
+                "Fresh policies' true return in training (mean of {SMOOTH_WINDOWS} RC \
+                 windows){per_seed}"
             ),
             &labels,
             (&format!("B = {b}"), &format!("B = {a}")),
@@ -213,8 +228,9 @@ impl ScaleCheck {
              {n} samples on one learned reward per method and seed (the paper's B = 1,000 is 1e7 \
              env steps); \"same reward\" checks that both runs name its digest (`darl campaign \
              run --only <baseline>,<this> --redo-mixed` makes a pair again on one); \"same start\" checks \
-             that the longer run began as the shorter one, bit for bit (its first RC windows are \
-             the shorter's: one seed on one reward is one trajectory, cut at either B).\n\n\
+             that the longer run began as the shorter one (its first RC windows are the \
+             shorter's, value for value: one seed on one reward is one trajectory, cut at \
+             either B).\n\n\
              {}| task | method | seed | same reward | same start | RC at {a} | RC at {b} | final return at {a} | at {b} |\n\
              |---|---|---|---|---|---|---|---|---|\n",
             self.comparison,
