@@ -53,10 +53,9 @@ pub struct ScaleRow {
     /// How many RC windows each run has (the baseline's, this one's).
     pub windows: (usize, usize),
     /// Whether the longer run began as the shorter one: the shorter's RC windows are the
-    /// longer's first ones, value for value (each field as its file has it) (each run's PPO does not depend on its `B`,
-    /// so one seed on one reward gives one trajectory, cut at either length). This also
-    /// pairs runs made before rewards' digests were recorded. None where a run has no
-    /// window to compare.
+    /// longer's first ones, value for value. A run's PPO does not depend on its `B`, so
+    /// one seed on one reward gives one trajectory, cut at either length; this also pairs
+    /// runs made before rewards' digests were recorded. None where a run has no window.
     pub same_start: Option<bool>,
     /// The training curves at both `B`: `(env steps, mean true return)` per RC window
     /// (the picture's; the runs' files have them).
@@ -127,10 +126,18 @@ pub(super) fn scale(campaign: &Campaign, c: &Comparison, command: &str) -> Resul
 
 /// A run's true return per RC window against env steps.
 fn curve(r: &CompareRun) -> TrainingCurve {
-    let w = &r.report.windows;
-    w.iter()
+    let windows = r.report.windows.iter();
+    windows
         .map(|w| (w.env_steps as f64, w.true_return))
         .collect()
+}
+
+/// The index of the first item of `v` that `is` picks, pushing `new()` if none does.
+fn find_or_push<T>(v: &mut Vec<T>, is: impl Fn(&T) -> bool, new: impl FnOnce() -> T) -> usize {
+    v.iter().position(is).unwrap_or_else(|| {
+        v.push(new());
+        v.len() - 1
+    })
 }
 
 /// The trailing mean of each point's `k` last values (fewer at the start), at its x.
@@ -164,24 +171,16 @@ impl ScaleCheck {
         let mut methods: Vec<String> = Vec::new();
         let mut panels: Vec<CurvePanel> = Vec::new();
         for r in &self.rows {
-            let label = match methods.iter().position(|m| *m == r.method) {
-                Some(i) => i,
-                None => {
-                    methods.push(r.method.clone());
-                    methods.len() - 1
-                }
-            };
+            let label = find_or_push(&mut methods, |m| *m == r.method, || r.method.clone());
             let title = format!("{} · {}", r.task, r.perturb);
-            let i = match panels.iter().position(|p| p.title == title) {
-                Some(i) => i,
-                None => {
-                    panels.push(CurvePanel {
-                        title,
-                        curves: Vec::new(),
-                    });
-                    panels.len() - 1
-                }
-            };
+            let i = find_or_push(
+                &mut panels,
+                |p| p.title == title,
+                || CurvePanel {
+                    title: title.clone(),
+                    curves: Vec::new(),
+                },
+            );
             let panel = &mut panels[i];
             for (points, dashed) in [(&r.curves.1, false), (&r.curves.0, true)] {
                 panel.curves.push(Curve {
