@@ -1,4 +1,4 @@
-"""Prints the README's expert table from data/experts/<task>/{eval,demos}.json."""
+"""Prints the expert table of docs/experts.md from data/experts/<task>/{eval,demos}.json."""
 import json, pathlib
 PAPER = {"hopper": 3315.92, "walker2d": 3272.10, "halfcheetah": 3930.16, "ant": 2958.42, "humanoid": 6624}
 TARGET = {"hopper": 2500, "walker2d": 2500, "halfcheetah": 2000, "ant": 1500, "humanoid": 4000}

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Prints the README's reward-server table from results/bench/reward.jsonl."""
+"""Prints the reward-server table of docs/rewards.md from results/bench/reward.jsonl."""
 import json, sys
 path = sys.argv[1] if len(sys.argv) > 1 else "results/bench/reward.jsonl"
 rows = [json.loads(l) for l in open(path) if l.strip()]

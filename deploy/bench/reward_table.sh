@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's reward-server table: `darl bench reward` for m in {1,20,100,400,1000},
+# The reward-server table of docs/rewards.md: `darl bench reward` for m in {1,20,100,400,1000},
 # n in {128,10000}, k in {1,4} (release build). One JSON summary line per cell.
 # Usage: deploy/bench/reward_table.sh > results/bench/reward.jsonl
 #   env: TASK (default hopper), MEMBERS (default "1 20 100 400 1000"); the Humanoid rows:

@@ -1,4 +1,4 @@
-"""The README's sim table from results/bench/sim.jsonl (deploy/bench/compare_sim.sh):
+"""The sim table of docs/benchmarks.md from results/bench/sim.jsonl (deploy/bench/compare_sim.sh):
 per task, the median steps/s of each engine over the rounds and the range of the
 per-round ratios darl / Gymnasium (and darl / baseline when there is one)."""
 import collections

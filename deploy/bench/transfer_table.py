@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Prints the README's transfer tables from <dir>/*/summary.json (default
+"""Prints the transfer tables of docs/transfer.md from <dir>/*/summary.json (default
 results/transfer; the equal-steps comparisons are in results/transfer/equal-steps):
 reward consistency (the paper's Table 1 layout) and final true return.
 Usage: python3 deploy/bench/transfer_table.py [dir]"""

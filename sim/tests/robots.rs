@@ -82,7 +82,7 @@ fn zero_action_hopper_falls_and_terminates() {
     }
     let mean = lengths.iter().sum::<u32>() as f32 / lengths.len() as f32;
     // Gymnasium's Hopper-v4 falls in ~149 steps on average, ours in ~147 over 10 seeds
-    // (README) and 149 over these 5: within a fifth of it.
+    // (docs/robots.md) and 149 over these 5: within a fifth of it.
     assert!(
         (120.0..180.0).contains(&mean),
         "mean fall length {mean}: {lengths:?}"
