@@ -3,6 +3,7 @@
 
 use crate::campaign::{Campaign, Comparison};
 use crate::compare::{CompareConfig, CompareRun, TRANSFERRED};
+use crate::consistency::reward_consistency;
 use crate::plot::{Curve, CurvePanel, curve_grid};
 use anyhow::Result;
 use serde::Serialize;
@@ -45,6 +46,10 @@ pub struct ScaleRow {
     pub seed: u64,
     /// RC at the baseline's `B` and at this one's.
     pub rc: (Option<f64>, Option<f64>),
+    /// RC of the rounds the longer run adds: Eq. 12 over its windows from the one where
+    /// the shorter run ends (so RC at the longer `B` mixes the shorter's RC and this, by
+    /// their window pairs). None with fewer than two such windows.
+    pub rc_beyond: Option<f64>,
     /// Final true return at both.
     pub final_return: (f64, f64),
     /// Whether both runs were made on one reward: their digests are equal (the
@@ -64,6 +69,14 @@ pub struct ScaleRow {
 }
 
 impl ScaleRow {
+    /// Eq. 12 over the windows of the longer of runs `a` and `b` from the last window
+    /// of the shorter on.
+    fn rc_beyond(a: &CompareRun, b: &CompareRun) -> Option<f64> {
+        let (a, b) = (&a.report.windows, &b.report.windows);
+        let (short, long) = if a.len() <= b.len() { (a, b) } else { (b, a) };
+        reward_consistency(&long[short.len().saturating_sub(1)..])
+    }
+
     /// Whether the shorter of runs `a` and `b` is the start of the longer (None if
     /// either has no window).
     fn same_start(a: &CompareRun, b: &CompareRun) -> Option<bool> {
@@ -104,6 +117,7 @@ pub(super) fn scale(campaign: &Campaign, c: &Comparison, command: &str) -> Resul
                         method: m.clone(),
                         seed,
                         rc: (a.report.rc, b.report.rc),
+                        rc_beyond: ScaleRow::rc_beyond(&a, &b),
                         final_return: (a.report.final_return, b.report.final_return),
                         same_reward: ScaleRow::same(m, &a, &b),
                         windows: (a.report.windows.len(), b.report.windows.len()),
@@ -229,9 +243,10 @@ impl ScaleCheck {
              run --only <baseline>,<this> --redo-mixed` makes a pair again on one); \"same start\" checks \
              that the longer run began as the shorter one (its first RC windows are the \
              shorter's, value for value: one seed on one reward is one trajectory, cut at \
-             either B).\n\n\
-             {}| task | method | seed | same reward | same start | RC at {a} | RC at {b} | final return at {a} | at {b} |\n\
-             |---|---|---|---|---|---|---|---|---|\n",
+             either B); \"RC after {a}\" is Eq. 12 over the B = {b} run's windows from the \
+             one where the B = {a} run ends: what the rounds after {a} agree on.\n\n\
+             {}| task | method | seed | same reward | same start | RC at {a} | RC at {b} | RC after {a} | final return at {a} | at {b} |\n\
+             |---|---|---|---|---|---|---|---|---|---|\n",
             self.comparison,
             self.baseline,
             if self.has_runs() {
@@ -243,7 +258,7 @@ impl ScaleCheck {
         let f = |v: Option<f64>| v.map_or("–".into(), |v| format!("{v:.3}"));
         for r in &self.rows {
             t += &format!(
-                "| {} {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.0} |\n",
+                "| {} {} | {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.0} |\n",
                 r.task,
                 r.perturb,
                 r.method,
@@ -260,6 +275,7 @@ impl ScaleCheck {
                 },
                 f(r.rc.0),
                 f(r.rc.1),
+                f(r.rc_beyond),
                 r.final_return.0,
                 r.final_return.1
             );
@@ -311,6 +327,27 @@ mod tests {
         let mut changed = short.clone();
         changed.report.windows[1].true_return += 1e-9;
         assert_eq!(ScaleRow::same_start(&changed, &a), Some(false));
+        // The rounds the whole run adds: its windows from the short one's last on.
+        let n = short.report.windows.len();
+        let beyond = reward_consistency(&a.report.windows[n - 1..]);
+        assert!(beyond.is_some());
+        assert_eq!(ScaleRow::rc_beyond(&short, &a), beyond);
+        assert_eq!(ScaleRow::rc_beyond(&a, &short), beyond);
+        assert_eq!(ScaleRow::rc_beyond(&a, &a.clone()), None, "nothing added");
+        // By hand: the long run's last three windows move (+1, -1) in J^r and (-1, -1)
+        // in J^r̂: one pair of two agrees.
+        let w = |t: f64, l: f64| crate::consistency::Window {
+            env_steps: 0,
+            episodes: 1,
+            steps: 1,
+            true_return: t,
+            learned_return: l,
+        };
+        let mut long = a.clone();
+        long.report.windows = vec![w(0., 0.), w(1., 1.), w(2., 2.), w(3., 1.), w(2., 0.)];
+        let mut head = long.clone();
+        head.report.windows.truncate(3);
+        assert_eq!(ScaleRow::rc_beyond(&head, &long), Some(0.5));
         short.report.windows.clear();
         assert_eq!(ScaleRow::same_start(&a, &short), None, "nothing to compare");
     }
