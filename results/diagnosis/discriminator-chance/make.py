@@ -63,7 +63,7 @@ def copy_stats():
 
 
 def copy_eta_runs():
-    """Copies the HalfCheetah seed-0 runs of 20 iterations at three η (runs/diag-chance/,
+    """Copies the HalfCheetah seed-0 runs of 20 iterations at several η (runs/diag-chance/,
     made by eta.sh): reward statistics per iteration and the learner's return per round."""
     os.makedirs(os.path.join(HERE, "eta"), exist_ok=True)
     n = 0
@@ -118,7 +118,7 @@ def plot_eta(runs, path):
     bottom.set_xlabel("PPO round (5 per iteration)")
     bottom.set_ylabel("learning policy's true return (training episodes)")
     bottom.legend(fontsize=8)
-    fig.suptitle("HalfCheetah, DARL seed 0, its first 20 iterations at three η")
+    fig.suptitle(f"HalfCheetah, DARL seed 0, its first 20 iterations at {len(runs)} values of η")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
 
