@@ -1072,6 +1072,24 @@ out = "{d}/res/scale"
     ] {
         assert!(dir.join(p).exists(), "{p}");
     }
+    // A reward's record keeps the learner's statistics of each iteration.
+    let record: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("res/table1/hopper-gravity/learn/darl-s0.json"))
+            .expect("learn record"),
+    )
+    .expect("json");
+    let iterations = record["reward_iterations"]
+        .as_array()
+        .expect("reward_iterations");
+    assert_eq!(
+        Some(iterations.len() as u64),
+        record["iterations"].as_u64(),
+        "{record}"
+    );
+    assert!(
+        iterations[0]["bce"].as_f64().is_some_and(f64::is_finite),
+        "{record}"
+    );
     // The run folders were pruned: no checkpoints, no recording (audit passed).
     let darl_run = dir.join("runs/hopper-gravity-paper-b4/darl-s0");
     assert!(darl_run.join("policy.bin").exists());

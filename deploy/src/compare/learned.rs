@@ -122,7 +122,7 @@ pub(super) fn ensure_learned(
         // This comparison's record of the reward it uses (a reward learned for another
         // comparison, or one whose record a relearned reward would replace).
         let learned: serde_json::Value = read(&dir.join("learn.json"))?;
-        record_learning(cfg, algo, seed, &learned)?;
+        record_learning(cfg, algo, seed, &with_reward_iterations(&dir, learned))?;
         return Ok((dir, e.len()));
     }
     let topo = crate::learn::topology(
@@ -148,8 +148,49 @@ pub(super) fn ensure_learned(
         s.eval_true_return.unwrap_or(f64::NAN),
         s.seconds
     );
-    record_learning(cfg, algo, seed, &serde_json::to_value(&s)?)?;
+    let learned = with_reward_iterations(&dir, serde_json::to_value(&s)?);
+    record_learning(cfg, algo, seed, &learned)?;
     Ok((dir, s.members))
+}
+
+/// The reward learner's statistics that a diagnosis reads, one object per iteration
+/// of Algorithm 2.
+const REWARD_ITERATION_KEYS: [&str; 8] = [
+    "iteration",
+    "bce",
+    "mi",
+    "acc_expert",
+    "acc_learner",
+    "d_expert",
+    "d_learner",
+    "transition_mse",
+];
+
+/// `learned` (a `learn.json`) with `reward_iterations`: per iteration of Algorithm 2,
+/// [`REWARD_ITERATION_KEYS`] of the `reward` objects of the run's `metrics.jsonl`, so
+/// that the comparison's record keeps the learning's course when `runs/` is lost.
+/// Unchanged where the run has no metrics file; a line that does not parse (a run
+/// killed mid-write) is left out.
+fn with_reward_iterations(dir: &Path, mut learned: serde_json::Value) -> serde_json::Value {
+    let Ok(text) = std::fs::read_to_string(dir.join("metrics.jsonl")) else {
+        return learned;
+    };
+    let iterations: Vec<serde_json::Value> = text
+        .lines()
+        .filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok())
+        .filter_map(|round| {
+            let r = round.get("reward").filter(|r| r.is_object())?;
+            let picked = REWARD_ITERATION_KEYS
+                .iter()
+                .map(|k| (k.to_string(), r[*k].clone()))
+                .collect();
+            Some(serde_json::Value::Object(picked))
+        })
+        .collect();
+    if let Some(obj) = learned.as_object_mut() {
+        obj.insert("reward_iterations".into(), iterations.into());
+    }
+    learned
 }
 
 /// The record of a comparison's learned reward: `<out>/learn/<algo>-s<seed>.json`.
@@ -267,6 +308,34 @@ mod tests {
     use super::*;
     use crate::compare::{Budget, CompareScale};
     use darl_sim::Task;
+
+    #[test]
+    fn a_record_keeps_the_reward_learners_statistics_per_iteration() {
+        let dir = std::env::temp_dir().join(format!("darl-iterations-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let learned = serde_json::json!({"reward_digest": "0badcafe"});
+        // No metrics file: the record as it was.
+        assert_eq!(with_reward_iterations(&dir, learned.clone()), learned);
+        // Rounds without a reward update, one with, a torn last line.
+        std::fs::write(
+            dir.join("metrics.jsonl"),
+            "{\"iteration\":1,\"reward\":null}\n\
+             {\"iteration\":5,\"reward\":{\"iteration\":1,\"bce\":1.25,\"mi\":-0.5,\
+             \"acc_expert\":0.9,\"acc_learner\":1.0,\"d_expert\":0.75,\"d_learner\":0.25,\
+             \"transition_mse\":null,\"members\":1}}\n{\"iteration\":6,\"rew",
+        )
+        .expect("metrics");
+        let r = with_reward_iterations(&dir, learned);
+        assert_eq!(r["reward_digest"], "0badcafe");
+        assert_eq!(
+            r["reward_iterations"],
+            serde_json::json!([{"iteration": 1, "bce": 1.25, "mi": -0.5, "acc_expert": 0.9,
+                "acc_learner": 1.0, "d_expert": 0.75, "d_learner": 0.25,
+                "transition_mse": null}])
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn a_record_of_another_reward_is_kept_aside_and_found_for_the_runs_made_on_it() {
