@@ -32,6 +32,30 @@ CHANCE = 2 * math.log(2)
 AT_CHANCE = 1.3
 
 
+def read_run(d):
+    """The rounds of `metrics.jsonl` and the head of `learn.json` of run folder `d`, or
+    None (the reason printed) where either cannot be read."""
+    try:
+        with open(os.path.join(d, "metrics.jsonl")) as f:
+            rows = [json.loads(line) for line in f if line.strip()]
+        with open(os.path.join(d, "learn.json")) as f:
+            learn = json.load(f)
+    except (OSError, ValueError) as e:
+        print(f"skipping {d}: {e}", file=sys.stderr)
+        return None
+    head = {k: learn.get(k) for k in ("task", "algo", "commit", "reward_digest",
+                                      "eval_true_return", "iterations", "members")}
+    return rows, head
+
+
+def write_jsonl(out, head, lines):
+    """`{"learn": head}`, then one line per item of `lines`."""
+    with open(out, "w") as f:
+        f.write(json.dumps({"learn": head}) + "\n")
+        for line in lines:
+            f.write(json.dumps(line) + "\n")
+
+
 def copy_stats():
     """Copies the reward statistics of every DARL and GAIL-E learning run in runs/."""
     os.makedirs(os.path.join(HERE, "stats"), exist_ok=True)
@@ -42,22 +66,12 @@ def copy_stats():
             run = os.path.basename(d)
             if not (run.startswith("darl-") or run.startswith("gail-e-")):
                 continue
-            try:
-                with open(os.path.join(d, "metrics.jsonl")) as f:
-                    rows = [json.loads(line) for line in f if line.strip()]
-                with open(os.path.join(d, "learn.json")) as f:
-                    learn = json.load(f)
-            except (OSError, ValueError) as e:
-                print(f"skipping {d}: {e}", file=sys.stderr)
+            got = read_run(d)
+            if got is None:
                 continue
+            rows, head = got
             stats = [{k: r["reward"][k] for k in KEYS} for r in rows if r.get("reward")]
-            head = {k: learn.get(k) for k in ("task", "algo", "commit", "reward_digest",
-                                              "eval_true_return", "iterations", "members")}
-            out = os.path.join(HERE, "stats", f"{task}-{run}.jsonl")
-            with open(out, "w") as f:
-                f.write(json.dumps({"learn": head}) + "\n")
-                for s in stats:
-                    f.write(json.dumps(s) + "\n")
+            write_jsonl(os.path.join(HERE, "stats", f"{task}-{run}.jsonl"), head, stats)
             n += 1
     return n
 
@@ -68,24 +82,17 @@ def copy_eta_runs():
     os.makedirs(os.path.join(HERE, "eta"), exist_ok=True)
     n = 0
     for d in sorted(glob.glob(os.path.join(ROOT, "runs", "diag-chance", "eta*-s0"))):
-        try:
-            with open(os.path.join(d, "metrics.jsonl")) as f:
-                rows = [json.loads(line) for line in f if line.strip()]
-            with open(os.path.join(d, "learn.json")) as f:
-                learn = json.load(f)
-        except (OSError, ValueError) as e:
-            print(f"skipping {d}: {e}", file=sys.stderr)
+        got = read_run(d)
+        if got is None:
             continue
-        out = os.path.join(HERE, "eta", os.path.basename(d) + ".jsonl")
-        with open(out, "w") as f:
-            head = {k: learn.get(k) for k in ("task", "algo", "commit", "reward_digest",
-                                              "eval_true_return", "iterations", "members")}
-            f.write(json.dumps({"learn": head}) + "\n")
-            for r in rows:
-                line = {"round": r["iteration"], "train_return": r.get("train_return")}
-                if r.get("reward"):
-                    line["reward"] = {k: r["reward"][k] for k in KEYS}
-                f.write(json.dumps(line) + "\n")
+        rows, head = got
+        lines = []
+        for r in rows:
+            line = {"round": r["iteration"], "train_return": r.get("train_return")}
+            if r.get("reward"):
+                line["reward"] = {k: r["reward"][k] for k in KEYS}
+            lines.append(line)
+        write_jsonl(os.path.join(HERE, "eta", os.path.basename(d) + ".jsonl"), head, lines)
         n += 1
     return n
 

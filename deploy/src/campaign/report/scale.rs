@@ -3,7 +3,7 @@
 
 use crate::campaign::{Campaign, Comparison};
 use crate::compare::{CompareConfig, CompareRun, TRANSFERRED};
-use crate::consistency::reward_consistency;
+use crate::consistency::{Window, reward_consistency};
 use crate::plot::{Curve, CurvePanel, curve_grid};
 use anyhow::Result;
 use serde::Serialize;
@@ -69,19 +69,23 @@ pub struct ScaleRow {
 }
 
 impl ScaleRow {
+    /// The RC windows of the shorter of runs `a` and `b`, then the longer's.
+    fn short_long<'r>(a: &'r CompareRun, b: &'r CompareRun) -> (&'r [Window], &'r [Window]) {
+        let (a, b) = (&a.report.windows, &b.report.windows);
+        if a.len() <= b.len() { (a, b) } else { (b, a) }
+    }
+
     /// Eq. 12 over the windows of the longer of runs `a` and `b` from the last window
     /// of the shorter on.
     fn rc_beyond(a: &CompareRun, b: &CompareRun) -> Option<f64> {
-        let (a, b) = (&a.report.windows, &b.report.windows);
-        let (short, long) = if a.len() <= b.len() { (a, b) } else { (b, a) };
+        let (short, long) = Self::short_long(a, b);
         reward_consistency(&long[short.len().saturating_sub(1)..])
     }
 
     /// Whether the shorter of runs `a` and `b` is the start of the longer (None if
     /// either has no window).
     fn same_start(a: &CompareRun, b: &CompareRun) -> Option<bool> {
-        let (a, b) = (&a.report.windows, &b.report.windows);
-        let (short, long) = if a.len() <= b.len() { (a, b) } else { (b, a) };
+        let (short, long) = Self::short_long(a, b);
         (!short.is_empty()).then(|| long.starts_with(short))
     }
 
