@@ -464,19 +464,16 @@ mod fused {
                     }
                 }
             }
-            // ReLU on the registers; the others on the stored block (still in L1),
-            // so that no call takes the accumulators' address (which would keep
-            // them in memory through the loop above).
-            if act == Activation::Relu {
-                for row in acc.iter_mut() {
-                    for a in row.iter_mut() {
-                        *a = super::relu(*a);
-                    }
-                }
-            }
+            // ReLU as each sum is stored; the others on the stored block (still in
+            // L1), so that no call takes the accumulators' address (which would keep
+            // them in memory through the loop above). Not a separate pass over
+            // `acc` before the store: for AVX-512 LLVM vectorized that pass over the
+            // 6 × 64 and 8 × 16 blocks as gathers and scatters through the stack,
+            // which made the layer 2-8× slower (`darl bench layers`).
+            let relu = act == Activation::Relu;
             for (r, row) in acc.iter().enumerate() {
                 for (c, &a) in row.iter().enumerate() {
-                    *out.add(r * n + c) = a;
+                    *out.add(r * n + c) = if relu { super::relu(a) } else { a };
                 }
             }
             if !matches!(act, Activation::Relu | Activation::Linear) {
