@@ -178,6 +178,13 @@ def table(rows):
     return "\n".join(out)
 
 
+def paper_eta_departure(run):
+    """Whether a DARL run of a robot whose campaign η departs from the paper's (its run
+    names carry `-eta`: HalfCheetah, Ant) was learned at the paper's η instead (no `-eta`
+    in its name: `darl compare --eta 0.02`, results/transfer/table1-eta0.02)."""
+    return run["learn"]["task"] in ("halfcheetah", "ant") and "-eta" not in run["name"]
+
+
 def plot(runs, path):
     import matplotlib
     matplotlib.use("Agg")
@@ -189,8 +196,11 @@ def plot(runs, path):
             it = [s["iteration"] for s in run["stats"]]
             darl = run["learn"]["algo"] == "darl"
             seed = run["name"].rsplit("-s", 1)[1]
-            style = dict(color=f"C{seed}", ls="-" if darl else "--", lw=1.2)
-            label = f"{'DARL' if darl else 'GAIL-E'} seed {seed} ({run['learn']['eval_true_return']:.0f})"
+            paper_eta = darl and paper_eta_departure(run)
+            style = dict(color=f"C{seed}", ls="-." if paper_eta else "-" if darl else "--",
+                         lw=1.2)
+            name = "DARL η 0.02" if paper_eta else "DARL" if darl else "GAIL-E"
+            label = f"{name} seed {seed} ({run['learn']['eval_true_return']:.0f})"
             top.plot(it, [s["bce"] for s in run["stats"]], label=label, **style)
             if darl:
                 bottom.plot(it, [s["transition_mse"] for s in run["stats"]], label=label, **style)
