@@ -199,7 +199,7 @@ def plot(runs, path):
             paper_eta = darl and paper_eta_departure(run)
             style = dict(color=f"C{seed}", ls="-." if paper_eta else "-" if darl else "--",
                          lw=1.2)
-            name = "DARL η 0.02" if paper_eta else "DARL" if darl else "GAIL-E"
+            name = "DARL, paper's η" if paper_eta else "DARL" if darl else "GAIL-E"
             label = f"{name} seed {seed} ({run['learn']['eval_true_return']:.0f})"
             top.plot(it, [s["bce"] for s in run["stats"]], label=label, **style)
             if darl:
