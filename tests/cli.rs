@@ -530,6 +530,78 @@ fn learn_refuses_demos_of_another_task_and_unknown_algos_without_leaving_output(
     assert!(err.contains("unknown algo 'gial'"), "{err}");
 }
 
+/// GAIL-E's reward in a comparison is made from GAIL's run (which keeps its
+/// snapshots): no learning of its own, and the reward `darl learn --algo gail-e` of
+/// the same seed learns, to the bit.
+#[test]
+fn compare_makes_gail_e_from_gails_run_with_gail_e_s_own_reward() {
+    let tmp = TempDir::new("gail-e");
+    let dir = tmp.path().to_path_buf();
+    let (res, learn) = (dir.join("res"), dir.join("learn"));
+    let demos = shipped_demos("hopper");
+    let path = |p: &std::path::Path| p.to_str().expect("utf8").to_string();
+    let mut args: Vec<String> = "compare --task hopper --perturb gravity --algos gail-e \
+         --seeds 1 --scale tiny --learn-only --quiet"
+        .split_whitespace()
+        .map(String::from)
+        .collect();
+    for (flag, p) in [
+        ("--demos", std::path::PathBuf::from(&demos)),
+        ("--out", res.clone()),
+        ("--learn-dir", learn.clone()),
+        ("--runs-dir", dir.join("runs")),
+    ] {
+        args.extend([flag.to_string(), path(&p)]);
+    }
+    let (ok, out, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(ok, "{err}");
+    let (gail, gail_e) = (learn.join("gail-i2-s0"), learn.join("gail-e-i2-s0"));
+    assert_eq!(last_json(&out), serde_json::json!([&gail_e]));
+    assert!(
+        err.contains("learned gail seed 0") && !err.contains("learned gail-e"),
+        "GAIL is learned, GAIL-E is not: {err}"
+    );
+    let read = |p: std::path::PathBuf| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(&p).expect("file")).expect("JSON")
+    };
+    let derived = read(gail_e.join("learn.json"));
+    assert_eq!(derived["algo"], "gail-e");
+    assert_eq!(derived["derived_from"], path(&gail));
+    assert_eq!(derived["members"], 2, "H = 1 on Hopper: one per iteration");
+    assert!(gail.join("snapshots.ensemble").exists());
+    // The comparison's record keeps the (shared) run's course.
+    let record = read(res.join("learn/gail-e-s0.json"));
+    assert_eq!(
+        record["reward_iterations"].as_array().map(Vec::len),
+        Some(2)
+    );
+    // GAIL-E learned on its own: the same reward.
+    let own = dir.join("own");
+    let (ok, out, err) = darl(&[
+        "learn",
+        "--task",
+        "hopper",
+        "--algo",
+        "gail-e",
+        "--scale",
+        "tiny",
+        "--iterations",
+        "2",
+        "--seed",
+        "0",
+        "--demos",
+        &demos,
+        "--quiet",
+        "--out",
+        &path(&own),
+    ]);
+    assert!(ok, "{err}");
+    let learned = last_json(&out);
+    assert_eq!(learned["members"], 2);
+    assert_eq!(learned["reward_digest"], derived["reward_digest"]);
+    assert_eq!(learned["eval_true_return"], derived["eval_true_return"]);
+}
+
 /// `darl compare` at tiny scale: learn (darl, gail) → transfer on the served rewards,
 /// the oracle and GAIL's transferred policy; then a rerun redoes nothing and a second
 /// seed adds only seed 1. Also drives `darl dynamics-check` on the runs it left.

@@ -75,6 +75,9 @@ pub fn topology(
     t.algo = Some(algo);
     t.demos = Some(demos);
     t.reward_options = overrides;
+    // GAIL-E's reward is GAIL's snapshots exported otherwise (compare's
+    // `derive_gail_e`): one GAIL run serves both.
+    t.keep_snapshots = algo == Algo::Gail;
     // The memory buffer makes checkpoints large: take one about every 25 iterations.
     t.checkpoint_every = (25 * rc.g_steps as u32).min(rounds);
     Ok(t)

@@ -3,7 +3,7 @@
 
 use crate::algo::Algo;
 use crate::error::LearnerError;
-use darl_reward::{LearnerData, NormSpace, paper};
+use darl_reward::{LearnerData, NormSpace, RewardForm, paper};
 use darl_sim::Task;
 use serde::{Deserialize, Serialize};
 
@@ -128,6 +128,11 @@ impl RewardConfig {
             c.eta = eta;
         }
         Ok(c)
+    }
+
+    /// The form of Eq. 8-11 in which DARL and GAIL-E export their snapshots.
+    pub fn ensemble_form(&self) -> RewardForm {
+        RewardForm::normalized(self.ensemble_space, self.d_learner)
     }
 
     /// A short name for how it departs from [`RewardConfig::paper`] on `task`

@@ -30,7 +30,7 @@ use crate::reward_model::{Model, ModelCache, Rows};
 use crate::rollout::Rollout;
 use darl_nn::RunningNorm;
 use darl_reward::{
-    Anchors, DiscriminatorOptimizer, Ensemble, MeanOutput, Member, RewardForm, TransitionCache,
+    Anchors, DiscriminatorOptimizer, Ensemble, MeanOutput, Member, TransitionCache,
     TransitionConfig, TransitionNet,
 };
 use darl_sim::Task;
@@ -627,6 +627,29 @@ impl RewardLearner {
         )?))
     }
 
+    /// GAIL-E's reward from the [`snapshots`](Self::snapshots) of a GAIL run with
+    /// `keep_snapshots`: GAIL-E learns exactly as GAIL does (the same discriminator
+    /// updates, the same `−log(1 − D)` for its policy, snapshots every H iterations)
+    /// and differs only in what it exports, so this is the reward a GAIL-E run of
+    /// the same seed exports, to the bit. `config` is GAIL-E's; every line of
+    /// `provenance` is kept.
+    pub fn gail_e_from_snapshots(
+        snapshots: &Ensemble,
+        config: &RewardConfig,
+        provenance: Vec<String>,
+    ) -> Result<Ensemble, LearnerError> {
+        let want = format!("{}-snapshots", Algo::Gail);
+        if config.algo != Algo::GailE || snapshots.algo() != want {
+            return Err(LearnerError::Mismatch(format!(
+                "GAIL-E's reward comes from the snapshots of a GAIL run ({want}) with GAIL-E's \
+                 config; got {} with a {} config",
+                snapshots.algo(),
+                config.algo
+            )));
+        }
+        Ok(snapshots.exported_as(config.algo.name(), config.ensemble_form(), provenance)?)
+    }
+
     /// The learned reward as a frozen ensemble: DARL and GAIL-E export their
     /// snapshots with Eq. 8-11; the single-discriminator methods export their final
     /// discriminator as an ensemble of one with `−log(1 − D)`.
@@ -637,8 +660,7 @@ impl RewardLearner {
                     "no discriminator was snapshotted: run at least one iteration".into(),
                 ));
             }
-            let form = RewardForm::normalized(self.config.ensemble_space, self.config.d_learner);
-            (self.members.clone(), form)
+            (self.members.clone(), self.config.ensemble_form())
         } else {
             let (e, l) = self.mean_outputs()?;
             let (d_e, d_l) = (e.prob, l.prob);
@@ -667,7 +689,7 @@ impl RewardLearner {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use darl_reward::{DiscriminatorCache, LearnerData, NormSpace};
+    use darl_reward::{DiscriminatorCache, LearnerData, NormSpace, RewardForm};
     use darl_sim::Robot;
 
     fn demos() -> Demos {

@@ -18,9 +18,18 @@ fn learn(
     iterations: usize,
     seed: u64,
 ) -> (RewardLearner, Vec<darl_learner::RewardStats>) {
-    let task = Task::new(Robot::Hopper);
-    let mut rc = RewardConfig::paper(algo, task).expect("config");
+    let mut rc = RewardConfig::paper(algo, Task::new(Robot::Hopper)).expect("config");
     rc.transition_steps = 10;
+    learn_with(rc, iterations, seed)
+}
+
+/// [`learn`] with the reward config `rc` (of Hopper).
+fn learn_with(
+    rc: RewardConfig,
+    iterations: usize,
+    seed: u64,
+) -> (RewardLearner, Vec<darl_learner::RewardStats>) {
+    let (algo, task) = (rc.algo, Task::new(Robot::Hopper));
     let mut rl = RewardLearner::new(rc.clone(), task, &demos("hopper"), seed).expect("learner");
     let envs = (0..8)
         .map(|_| EnvBuilder::new(task).build())
@@ -117,6 +126,46 @@ fn same_seed_same_reward() {
     let (ea, ia, _) = rewards_on_expert_and_idle(&mut a);
     let (eb, ib, _) = rewards_on_expert_and_idle(&mut b);
     assert_eq!((ea, ia), (eb, ib));
+}
+
+#[test]
+fn gail_e_from_gail_snapshots_is_gail_e_to_the_bit() {
+    let task = Task::new(Robot::Hopper);
+    let (h, iterations) = (2, 5);
+    let config = |algo, keep_snapshots| {
+        let mut rc = RewardConfig::paper(algo, task).expect("config");
+        (rc.backup_interval, rc.keep_snapshots) = (h, keep_snapshots);
+        rc
+    };
+    let (mut gail_e, _) = learn_with(config(Algo::GailE, false), iterations, 4);
+    let (mut gail, _) = learn_with(config(Algo::Gail, true), iterations, 4);
+    let (mut plain, _) = learn_with(config(Algo::Gail, false), iterations, 4);
+    let digest = |rl: &mut RewardLearner| {
+        let e = rl.export(vec![]).expect("export");
+        (e.digest().expect("digest"), e.len())
+    };
+    // Keeping the snapshots changes nothing GAIL exports.
+    assert_eq!(digest(&mut gail), digest(&mut plain));
+    let snaps = gail.snapshots().expect("snapshots").expect("kept");
+    assert_eq!(snaps.len(), 3, "iterations 1, 3 and 5 at H = 2");
+    let derived = RewardLearner::gail_e_from_snapshots(
+        &snaps,
+        &config(Algo::GailE, false),
+        vec!["derived".into()],
+    )
+    .expect("derived");
+    let learned = gail_e.export(vec![]).expect("export");
+    assert_eq!(derived.algo(), "gail-e");
+    assert_eq!(derived.digest().expect("d"), learned.digest().expect("d"));
+    assert_eq!(derived.provenance(), ["derived"]);
+    // A plain GAIL reward, or a config of another method, is refused.
+    let one = plain.export(vec![]).expect("export");
+    let err = RewardLearner::gail_e_from_snapshots(&one, &config(Algo::GailE, false), vec![])
+        .expect_err("not snapshots");
+    assert!(err.to_string().contains("gail-snapshots"), "{err}");
+    assert!(
+        RewardLearner::gail_e_from_snapshots(&snaps, &config(Algo::Gail, false), vec![]).is_err()
+    );
 }
 
 #[test]

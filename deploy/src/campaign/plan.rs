@@ -111,6 +111,10 @@ impl History {
             }
             for f in learn_files.into_iter().filter(|f| f.exists()) {
                 let v: serde_json::Value = crate::compare::read(&f)?;
+                // GAIL-E's reward made from GAIL's run took no learning of its own.
+                if v.get("derived_from").is_some() {
+                    continue;
+                }
                 // Keyed as `of` looks it up: the run folder's name without its seed
                 // (the ensemble's folder), so that other settings stay apart.
                 let (Some(task), Some(run), Some(s)) = (

@@ -109,8 +109,11 @@ pub(super) fn ensure_learned(
             .iter()
             .find_map(|l| l.strip_prefix("reward config: "))
         {
-            let found: darl_learner::RewardConfig = serde_json::from_str(line)
+            let mut found: darl_learner::RewardConfig = serde_json::from_str(line)
                 .with_context(|| format!("{}: reading its reward config", ens.display()))?;
+            // Kept snapshots change nothing a single-discriminator method exports
+            // (GAIL keeps them for GAIL-E's reward, `derive_gail_e`).
+            found.keep_snapshots = want.keep_snapshots;
             anyhow::ensure!(
                 found == want,
                 "{} was learned with {line}, this comparison asks for {}: move it away or \
@@ -124,6 +127,11 @@ pub(super) fn ensure_learned(
         let learned: serde_json::Value = read(&dir.join("learn.json"))?;
         record_learning(cfg, algo, seed, &with_reward_iterations(&dir, learned))?;
         return Ok((dir, e.len()));
+    }
+    if algo == Algo::GailE
+        && let Some(derived) = derive_gail_e(cfg, seed, &dir, progress)?
+    {
+        return Ok(derived);
     }
     let topo = crate::learn::topology(
         cfg.task,
@@ -151,6 +159,101 @@ pub(super) fn ensure_learned(
     let learned = with_reward_iterations(&dir, serde_json::to_value(&s)?);
     record_learning(cfg, algo, seed, &learned)?;
     Ok((dir, s.members))
+}
+
+/// What a GAIL run keeps of its discriminators for GAIL-E (`darl learn` writes it
+/// for a single-discriminator method whose topology has `keep_snapshots`).
+const SNAPSHOTS: &str = "snapshots.ensemble";
+
+/// Whether GAIL-E's reward of `seed` comes from GAIL's run of that seed
+/// ([`derive_gail_e`]) rather than from a run of its own: where GAIL's run is still
+/// to learn (this binary keeps its snapshots), or kept them. A GAIL run learned
+/// before runs kept them makes GAIL-E learn on its own, as before.
+pub(super) fn gail_e_from_gail(cfg: &CompareConfig, seed: u64) -> Result<bool> {
+    let gail = cfg.learn_run(Algo::Gail, seed)?;
+    Ok(!is_learned(&gail) || gail.join(SNAPSHOTS).exists())
+}
+
+/// GAIL-E's reward of `seed`, made in `dir` from the snapshots of GAIL's run of that
+/// seed (learned first if need be) instead of from a run of its own: GAIL-E learns
+/// exactly as GAIL does and differs only in what it exports, so the reward is the
+/// one its own run would export, to the bit
+/// ([`RewardLearner::gail_e_from_snapshots`](darl_learner::RewardLearner::gail_e_from_snapshots)),
+/// at no cost. `dir` gets the reward, GAIL's policy and metrics (the same run's) and
+/// a `learn.json` with `derived_from`. None where GAIL's run has no snapshots
+/// ([`gail_e_from_gail`]).
+fn derive_gail_e(
+    cfg: &CompareConfig,
+    seed: u64,
+    dir: &Path,
+    progress: bool,
+) -> Result<Option<(PathBuf, usize)>> {
+    if !gail_e_from_gail(cfg, seed)? {
+        return Ok(None);
+    }
+    let (gail, _) = ensure_learned(cfg, Algo::Gail, seed, progress)?;
+    let snaps_path = gail.join(SNAPSHOTS);
+    if !snaps_path.exists() {
+        // Learned meanwhile by a binary that did not keep them.
+        return Ok(None);
+    }
+    let t0 = std::time::Instant::now();
+    let _lock = crate::launch::RunLock::acquire(dir)?;
+    let snaps = darl_reward::Ensemble::load(&snaps_path)
+        .with_context(|| format!("reading {}", snaps_path.display()))?;
+    let rc = cfg.reward_config(Algo::GailE)?;
+    let mut provenance = Vec::with_capacity(snaps.provenance().len() + 1);
+    for line in snaps.provenance() {
+        provenance.push(match line.strip_prefix("reward config: ") {
+            Some(_) => format!("reward config: {}", serde_json::to_string(&rc)?),
+            None => line.clone(),
+        });
+    }
+    provenance.push(format!(
+        "derived from {}: GAIL-E learns as GAIL does, only its export differs",
+        snaps_path.display()
+    ));
+    let ens = darl_learner::RewardLearner::gail_e_from_snapshots(&snaps, &rc, provenance)?;
+    // The same run's policy and course; learning_curve.png where GAIL's has one.
+    for name in ["policy.bin", "metrics.jsonl", "learning_curve.png"] {
+        let from = gail.join(name);
+        if from.exists() || name != "learning_curve.png" {
+            std::fs::copy(&from, dir.join(name))
+                .with_context(|| format!("copying {} into {}", from.display(), dir.display()))?;
+        }
+    }
+    let ens_path = dir.join("reward.ensemble");
+    ens.save(&ens_path)
+        .with_context(|| format!("writing {}", ens_path.display()))?;
+    let mut learned: serde_json::Value = read(&gail.join("learn.json"))?;
+    let obj = learned
+        .as_object_mut()
+        .with_context(|| format!("{}: not a JSON object", gail.join("learn.json").display()))?;
+    obj.remove("resumed_from");
+    for (k, v) in [
+        ("algo", Algo::GailE.name().into()),
+        ("ensemble", ens_path.display().to_string().into()),
+        ("members", ens.len().into()),
+        ("reward_digest", ens.digest()?.into()),
+        ("seconds", t0.elapsed().as_secs_f64().into()),
+        ("derived_from", gail.display().to_string().into()),
+    ] {
+        obj.insert(k.into(), v);
+    }
+    // Last: with it the folder is a finished reward-learning run (`is_learned`).
+    crate::write_json(&dir.join("learn.json"), &learned)?;
+    crate::say!(
+        "gail-e seed {seed}: {} members, the snapshots of GAIL's run {}",
+        ens.len(),
+        gail.display()
+    );
+    record_learning(
+        cfg,
+        Algo::GailE,
+        seed,
+        &with_reward_iterations(dir, learned),
+    )?;
+    Ok(Some((dir.to_path_buf(), ens.len())))
 }
 
 /// The reward learner's statistics that a diagnosis reads, one object per iteration

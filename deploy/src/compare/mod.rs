@@ -204,10 +204,11 @@ impl std::fmt::Display for Share {
 
 impl Share {
     /// Whether the run of `method` (its reward's method: GAIL's for the transferred
-    /// policy) on `task` with `seed` is this machine's.
+    /// policy and for GAIL-E, whose reward is made from GAIL's run) on `task` with
+    /// `seed` is this machine's.
     pub fn takes(&self, task: Task, method: &str, seed: u64) -> bool {
-        let method = if method == TRANSFERRED {
-            "gail"
+        let method = if method == TRANSFERRED || method == Algo::GailE.name() {
+            Algo::Gail.name()
         } else {
             method
         };
@@ -467,7 +468,20 @@ pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
                 dir: dir.to_path_buf(),
             };
             if !is_learned(&learn_dir) {
-                out.push(job(RunKind::Learn, algo.name(), &learn_dir));
+                // GAIL-E's reward is made from GAIL's run where it can be: that run
+                // is its learning (listed once, even where GAIL's results are all there).
+                let (method, dir) = if algo == Algo::GailE && learned::gail_e_from_gail(cfg, seed)?
+                {
+                    (Algo::Gail.name(), cfg.learn_run(Algo::Gail, seed)?)
+                } else {
+                    (algo.name(), learn_dir.clone())
+                };
+                let listed = out
+                    .iter()
+                    .any(|m: &Missing| m.kind == RunKind::Learn && m.dir == dir);
+                if !is_learned(&dir) && !listed {
+                    out.push(job(RunKind::Learn, method, &dir));
+                }
             }
             if needs_transfer {
                 let dir = cfg.runs_dir.join(format!("{algo}-s{seed}"));
@@ -709,10 +723,16 @@ mod tests {
                 assert_eq!(takers.len(), 1, "{m} s{seed}: exactly one machine");
                 per[takers[0]] += 1;
             }
-            // GAIL's transferred policy goes where GAIL's reward is learned.
+            // GAIL's transferred policy and GAIL-E (made from GAIL's run) go where
+            // GAIL's reward is learned.
             let gail = (0..3).find(|&i| shares[i].takes(task, "gail", seed));
-            let tp = (0..3).find(|&i| shares[i].takes(task, TRANSFERRED, seed));
-            assert_eq!(gail, tp);
+            for m in [TRANSFERRED, "gail-e"] {
+                assert_eq!(
+                    (0..3).find(|&i| shares[i].takes(task, m, seed)),
+                    gail,
+                    "{m}"
+                );
+            }
         }
         assert!(
             per.iter().all(|&n| n > 0),

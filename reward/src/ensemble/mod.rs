@@ -278,6 +278,25 @@ impl Ensemble {
         Ok(e)
     }
 
+    /// The same members exported as `algo`'s reward under `form`, with `provenance`:
+    /// what a method that learns exactly as the one that made these members, and only
+    /// exports them otherwise, would have written (GAIL-E from GAIL's snapshots).
+    pub fn exported_as(
+        &self,
+        algo: impl Into<String>,
+        form: RewardForm,
+        provenance: Vec<String>,
+    ) -> Result<Self, RewardError> {
+        Ok(Self::new(
+            self.task.clone(),
+            algo,
+            self.obs_norm.clone(),
+            self.members.clone(),
+            form,
+        )?
+        .with_provenance(provenance))
+    }
+
     /// FLOPs of one pair through every member (multiply-adds count 2).
     pub fn flops_per_pair(&self) -> usize {
         self.members
