@@ -600,6 +600,36 @@ fn compare_makes_gail_e_from_gails_run_with_gail_e_s_own_reward() {
     assert_eq!(learned["members"], 2);
     assert_eq!(learned["reward_digest"], derived["reward_digest"]);
     assert_eq!(learned["eval_true_return"], derived["eval_true_return"]);
+    // Snapshots of another GAIL run beside GAIL's reward are refused, not exported.
+    let other = dir.join("other");
+    let (ok, _, err) = darl(&[
+        "learn",
+        "--task",
+        "hopper",
+        "--algo",
+        "gail",
+        "--scale",
+        "tiny",
+        "--iterations",
+        "2",
+        "--seed",
+        "1",
+        "--demos",
+        &demos,
+        "--quiet",
+        "--out",
+        &path(&other),
+    ]);
+    assert!(ok, "{err}");
+    std::fs::copy(
+        other.join("snapshots.ensemble"),
+        gail.join("snapshots.ensemble"),
+    )
+    .expect("copy");
+    std::fs::remove_dir_all(&gail_e).expect("remove");
+    let (ok, _, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!ok && err.contains("are of different runs"), "{err}");
+    assert!(!gail_e.join("learn.json").exists());
 }
 
 /// `darl compare` at tiny scale: learn (darl, gail) → transfer on the served rewards,

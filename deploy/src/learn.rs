@@ -96,6 +96,8 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
     // Never leave a previous run's ensemble looking like this run's result.
     let _ = std::fs::remove_file(&ens_path);
     let _ = std::fs::remove_file(out.join("learn.json"));
+    // GAIL-E's reward is made from these: never from another run's.
+    let _ = std::fs::remove_file(out.join("snapshots.ensemble"));
     let resume = crate::launch::resumable(topo, out);
     let summary = crate::launch::run_locked(
         topo,

@@ -242,14 +242,9 @@ impl Redo {
     pub fn jobs(&self, cfg: &CompareConfig) -> Vec<Missing> {
         let mut v = Vec::new();
         if self.current.is_none()
-            && let Ok(dir) = cfg.learn_run(self.algo, self.seed)
+            && let Ok(Some(learn)) = crate::compare::learn_job(cfg, self.algo, self.seed)
         {
-            v.push(Missing {
-                kind: RunKind::Learn,
-                method: self.algo.name().into(),
-                seed: self.seed,
-                dir,
-            });
+            v.push(learn);
         }
         let kind = if self.method == TRANSFERRED {
             RunKind::Policy

@@ -198,10 +198,17 @@ fn derive_gail_e(
         return Ok(None);
     }
     let t0 = std::time::Instant::now();
-    let _lock = crate::launch::RunLock::acquire(dir)?;
+    // Another process deriving it (waiting on GAIL's run as this one did): use its.
+    crate::launch::RunLock::wait_free(dir)?;
+    let lock = crate::launch::RunLock::acquire(dir)?;
+    if is_learned(dir) {
+        drop(lock);
+        return ensure_learned(cfg, Algo::GailE, seed, progress).map(Some);
+    }
     let snaps = darl_reward::Ensemble::load(&snaps_path)
         .with_context(|| format!("reading {}", snaps_path.display()))?;
     let rc = cfg.reward_config(Algo::GailE)?;
+    check_snapshots(&snaps, &snaps_path, &gail, &rc)?;
     let mut provenance = Vec::with_capacity(snaps.provenance().len() + 1);
     for line in snaps.provenance() {
         provenance.push(match line.strip_prefix("reward config: ") {
@@ -214,12 +221,12 @@ fn derive_gail_e(
         snaps_path.display()
     ));
     let ens = darl_learner::RewardLearner::gail_e_from_snapshots(&snaps, &rc, provenance)?;
+    clear_folder(dir)?;
     // The same run's policy and course; learning_curve.png where GAIL's has one.
     for name in ["policy.bin", "metrics.jsonl", "learning_curve.png"] {
         let from = gail.join(name);
         if from.exists() || name != "learning_curve.png" {
-            std::fs::copy(&from, dir.join(name))
-                .with_context(|| format!("copying {} into {}", from.display(), dir.display()))?;
+            copy_into_place(&from, &dir.join(name))?;
         }
     }
     let ens_path = dir.join("reward.ensemble");
@@ -254,6 +261,72 @@ fn derive_gail_e(
         &with_reward_iterations(dir, learned),
     )?;
     Ok(Some((dir.to_path_buf(), ens.len())))
+}
+
+/// Refuses GAIL's snapshots `snaps` (at `path`) unless they come from the run whose
+/// reward is in `gail` (the learner writes both with the same provenance, and
+/// `darl learn` deletes both before a run) and were learned with GAIL-E's settings
+/// `rc` but for the method.
+fn check_snapshots(
+    snaps: &darl_reward::Ensemble,
+    path: &Path,
+    gail: &Path,
+    rc: &darl_learner::RewardConfig,
+) -> Result<()> {
+    let reward = gail.join("reward.ensemble");
+    let same_run = darl_reward::Ensemble::load(&reward)
+        .with_context(|| format!("reading {}", reward.display()))?
+        .provenance()
+        == snaps.provenance();
+    anyhow::ensure!(
+        same_run,
+        "{} and {} are of different runs: delete {} to learn GAIL's reward again",
+        path.display(),
+        reward.display(),
+        gail.display()
+    );
+    let line = snaps
+        .provenance()
+        .iter()
+        .find_map(|l| l.strip_prefix("reward config: "))
+        .with_context(|| format!("{}: no reward config in its provenance", path.display()))?;
+    let mut found: darl_learner::RewardConfig = serde_json::from_str(line)
+        .with_context(|| format!("{}: reading its reward config", path.display()))?;
+    (found.algo, found.keep_snapshots) = (rc.algo, rc.keep_snapshots);
+    anyhow::ensure!(
+        found == *rc,
+        "{} was learned with {line}, GAIL-E's reward here asks for {}",
+        path.display(),
+        serde_json::to_string(rc)?
+    );
+    Ok(())
+}
+
+/// Empties `dir` but for its `run.lock` (held by the caller): what an interrupted
+/// run of its own left (checkpoints, recording, logs) is not the derived reward's.
+fn clear_folder(dir: &Path) -> Result<()> {
+    for e in std::fs::read_dir(dir).with_context(|| format!("listing {}", dir.display()))? {
+        let path = e?.path();
+        if path.file_name().is_some_and(|n| n == "run.lock") {
+            continue;
+        }
+        let gone = if path.is_dir() {
+            std::fs::remove_dir_all(&path)
+        } else {
+            std::fs::remove_file(&path)
+        };
+        gone.with_context(|| format!("deleting {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Copies `from` to `to` through a temporary file, so that a reader of `to` never
+/// sees half a file.
+fn copy_into_place(from: &Path, to: &Path) -> Result<()> {
+    let tmp = to.with_extension("copy.tmp");
+    std::fs::copy(from, &tmp)
+        .with_context(|| format!("copying {} to {}", from.display(), tmp.display()))?;
+    std::fs::rename(&tmp, to).with_context(|| format!("writing {}", to.display()))
 }
 
 /// The reward learner's statistics that a diagnosis reads, one object per iteration

@@ -467,21 +467,12 @@ pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
                 seed,
                 dir: dir.to_path_buf(),
             };
-            if !is_learned(&learn_dir) {
-                // GAIL-E's reward is made from GAIL's run where it can be: that run
-                // is its learning (listed once, even where GAIL's results are all there).
-                let (method, dir) = if algo == Algo::GailE && learned::gail_e_from_gail(cfg, seed)?
-                {
-                    (Algo::Gail.name(), cfg.learn_run(Algo::Gail, seed)?)
-                } else {
-                    (algo.name(), learn_dir.clone())
-                };
-                let listed = out
+            if let Some(learn) = learn_job(cfg, algo, seed)?
+                && !out
                     .iter()
-                    .any(|m: &Missing| m.kind == RunKind::Learn && m.dir == dir);
-                if !is_learned(&dir) && !listed {
-                    out.push(job(RunKind::Learn, method, &dir));
-                }
+                    .any(|m: &Missing| m.kind == RunKind::Learn && m.dir == learn.dir)
+            {
+                out.push(learn);
             }
             if needs_transfer {
                 let dir = cfg.runs_dir.join(format!("{algo}-s{seed}"));
@@ -504,6 +495,27 @@ pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
         out.retain(|m| sh.takes(cfg.task, &m.method, m.seed));
     }
     Ok(out)
+}
+
+/// The reward-learning run that makes the reward of `algo` and `seed`, None where
+/// that reward is there: its own run, or for GAIL-E made from GAIL's run
+/// ([`learned::gail_e_from_gail`]), GAIL's (listed as GAIL's).
+pub fn learn_job(cfg: &CompareConfig, algo: Algo, seed: u64) -> Result<Option<Missing>> {
+    let own = cfg.learn_run(algo, seed)?;
+    if is_learned(&own) {
+        return Ok(None);
+    }
+    let (algo, dir) = if algo == Algo::GailE && learned::gail_e_from_gail(cfg, seed)? {
+        (Algo::Gail, cfg.learn_run(Algo::Gail, seed)?)
+    } else {
+        (algo, own)
+    };
+    Ok((!is_learned(&dir)).then(|| Missing {
+        kind: RunKind::Learn,
+        method: algo.name().into(),
+        seed,
+        dir,
+    }))
 }
 
 /// Learns every reward of the comparison that is not there yet, whether or not a
