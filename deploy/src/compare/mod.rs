@@ -499,7 +499,7 @@ pub fn missing(cfg: &CompareConfig) -> Result<Vec<Missing>> {
 
 /// The reward-learning run that makes the reward of `algo` and `seed`, None where
 /// that reward is there: its own run, or for GAIL-E made from GAIL's run
-/// ([`learned::gail_e_from_gail`]), GAIL's (listed as GAIL's).
+/// (`gail_e_from_gail` in `learned`), GAIL's (listed as GAIL's).
 pub fn learn_job(cfg: &CompareConfig, algo: Algo, seed: u64) -> Result<Option<Missing>> {
     let own = cfg.learn_run(algo, seed)?;
     if is_learned(&own) {
