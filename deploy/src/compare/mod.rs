@@ -646,23 +646,49 @@ fn transfer(
 
 /// `run()` of the run folder `dir`, which goes on from its checkpoints if it has
 /// any. A checkpoint that no longer loads (say, made by an older binary) must not
-/// stop a campaign: the run starts over, and says so. An interruption is not such a
-/// failure: it ends the campaign and keeps the checkpoints.
+/// stop a campaign: where the run failed without finishing a round past its newest
+/// checkpoint, it starts over, and says so. A run that failed later (a full disk, a
+/// crash) keeps its checkpoints, which are good: the error ends the campaign, and the
+/// next one goes on from them. An interruption keeps them too.
 fn afresh_on_stale_checkpoint<T>(
     dir: &Path,
     what: &str,
     mut run: impl FnMut() -> Result<T>,
 ) -> Result<T> {
+    let ckpt = dir.join("checkpoints");
+    let from = darl_learner::checkpoint::learner_rounds(&ckpt)
+        .last()
+        .copied();
+    let metrics = dir.join("metrics.jsonl");
+    let modified = || std::fs::metadata(&metrics).and_then(|m| m.modified()).ok();
+    let before = modified();
     match run() {
         Ok(r) => Ok(r),
-        Err(e) if dir.join("checkpoints").exists() && !crate::launch::Interrupted::is_in(&e) => {
+        // A resume that fails to load leaves the metrics as they were; one that went
+        // on rewrote them, and logged the rounds it made.
+        Err(e)
+            if !crate::launch::Interrupted::is_in(&e)
+                && from
+                    .is_some_and(|r| modified() == before || rounds_done(dir) <= u64::from(r)) =>
+        {
             crate::say!("{what}: could not go on from its checkpoint ({e:#}); starting it afresh");
-            std::fs::remove_dir_all(dir.join("checkpoints"))
-                .with_context(|| format!("deleting {}", dir.join("checkpoints").display()))?;
+            std::fs::remove_dir_all(&ckpt)
+                .with_context(|| format!("deleting {}", ckpt.display()))?;
             run().with_context(|| what.to_string())
         }
         Err(e) => Err(e.context(what.to_string())),
     }
+}
+
+/// The PPO rounds that the run in `dir` has logged (`iteration` of its
+/// `metrics.jsonl`; 0 without one).
+fn rounds_done(dir: &Path) -> u64 {
+    std::fs::read_to_string(dir.join("metrics.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok()?["iteration"].as_u64())
+        .max()
+        .unwrap_or(0)
 }
 
 fn transferred_policy(
@@ -722,6 +748,62 @@ pub(crate) fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_a_run_that_could_not_go_on_from_its_checkpoint_starts_afresh() {
+        let dir = std::env::temp_dir().join(format!("darl-afresh-{}", std::process::id()));
+        let ckpt = dir.join("checkpoints");
+        let log = |rounds: u64| {
+            let lines: String = (1..=rounds)
+                .map(|i| format!("{{\"iteration\":{i}}}\n"))
+                .collect();
+            std::fs::write(dir.join("metrics.jsonl"), lines).expect("metrics");
+        };
+        let setup = || {
+            std::fs::create_dir_all(&ckpt).expect("dir");
+            std::fs::write(ckpt.join("learner-000010.ckpt"), b"x").expect("ckpt");
+            log(16);
+            // Coarse file clocks: the run's rewrite must be seen as one.
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        };
+        // The first call fails after logging `logged` rounds (None: before touching
+        // the metrics, as a checkpoint that does not load), the second succeeds.
+        let failing_once = |calls: &mut u32, logged: Option<u64>| {
+            *calls += 1;
+            if *calls == 1 {
+                if let Some(n) = logged {
+                    log(n);
+                }
+                anyhow::bail!("No space left on device")
+            }
+            Ok(*calls)
+        };
+        // Went on from round 10 and failed at round 13 (a full disk): the
+        // checkpoint stays, and the error ends it.
+        setup();
+        let mut calls = 0;
+        let err = afresh_on_stale_checkpoint(&dir, "run", || failing_once(&mut calls, Some(12)))
+            .expect_err("the error ends it");
+        assert!(err.to_string().contains("run"), "{err}");
+        assert_eq!(calls, 1);
+        assert!(ckpt.join("learner-000010.ckpt").exists());
+        // Its checkpoint did not load (the metrics of the run before untouched), or
+        // it failed before a round past it: a stale checkpoint, the run starts afresh.
+        for logged in [None, Some(10)] {
+            setup();
+            let mut calls = 0;
+            let r = afresh_on_stale_checkpoint(&dir, "run", || failing_once(&mut calls, logged));
+            assert_eq!(r.expect("afresh"), 2, "{logged:?}");
+            assert!(!ckpt.exists());
+        }
+        // No checkpoint: the error, once.
+        let mut calls = 0;
+        assert!(
+            afresh_on_stale_checkpoint(&dir, "run", || failing_once(&mut calls, None)).is_err()
+        );
+        assert_eq!(calls, 1);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn shares_split_the_runs_without_overlap_and_keep_a_reward_with_its_users() {
