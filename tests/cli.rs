@@ -3,6 +3,7 @@
 mod common;
 
 use common::{TempDir, darl, last_json};
+use std::path::Path;
 use std::process::Command;
 
 #[test]
@@ -388,6 +389,27 @@ fn shipped_demos(task: &str) -> String {
     )
 }
 
+/// `darl <words>` followed by `--demos`, `--out`, `--learn-dir` and `--runs-dir`, each
+/// path a whole argument (a checkout's path may hold spaces).
+fn compare_argv(words: &str, demos: &str, out: &Path, learn: &Path, runs: &Path) -> Vec<String> {
+    let mut v: Vec<String> = words.split_whitespace().map(String::from).collect();
+    for (flag, path) in [
+        ("--demos", Path::new(demos)),
+        ("--out", out),
+        ("--learn-dir", learn),
+        ("--runs-dir", runs),
+    ] {
+        v.push(flag.into());
+        v.push(path.to_str().expect("utf8").into());
+    }
+    v
+}
+
+/// [`darl`] with owned arguments.
+fn darl_owned(args: &[String]) -> (bool, String, String) {
+    darl(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
 #[test]
 fn learn_writes_an_ensemble_that_ensemble_info_describes() {
     let tmp = TempDir::new("learn");
@@ -540,20 +562,15 @@ fn compare_makes_gail_e_from_gails_run_with_gail_e_s_own_reward() {
     let (res, learn) = (dir.join("res"), dir.join("learn"));
     let demos = shipped_demos("hopper");
     let path = |p: &std::path::Path| p.to_str().expect("utf8").to_string();
-    let mut args: Vec<String> = "compare --task hopper --perturb gravity --algos gail-e \
-         --seeds 1 --scale tiny --learn-only --quiet"
-        .split_whitespace()
-        .map(String::from)
-        .collect();
-    for (flag, p) in [
-        ("--demos", std::path::PathBuf::from(&demos)),
-        ("--out", res.clone()),
-        ("--learn-dir", learn.clone()),
-        ("--runs-dir", dir.join("runs")),
-    ] {
-        args.extend([flag.to_string(), path(&p)]);
-    }
-    let (ok, out, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let args = compare_argv(
+        "compare --task hopper --perturb gravity --algos gail-e --seeds 1 --scale tiny \
+         --learn-only --quiet",
+        &demos,
+        &res,
+        &learn,
+        &dir.join("runs"),
+    );
+    let (ok, out, err) = darl_owned(&args);
     assert!(ok, "{err}");
     let (gail, gail_e) = (learn.join("gail-i2-s0"), learn.join("gail-e-i2-s0"));
     assert_eq!(last_json(&out), serde_json::json!([&gail_e]));
@@ -627,7 +644,7 @@ fn compare_makes_gail_e_from_gails_run_with_gail_e_s_own_reward() {
     )
     .expect("copy");
     std::fs::remove_dir_all(&gail_e).expect("remove");
-    let (ok, _, err) = darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let (ok, _, err) = darl_owned(&args);
     assert!(!ok && err.contains("are of different runs"), "{err}");
     assert!(!gail_e.join("learn.json").exists());
 }
@@ -641,27 +658,18 @@ fn compare_writes_its_summary_resumes_and_feeds_the_dynamics_check() {
     let dir = tmp.path().to_path_buf();
     let (res, learn, runs) = (dir.join("res"), dir.join("learn"), dir.join("runs"));
     let demos = shipped_demos("hopper");
-    // Paths as whole arguments: a checkout's path may hold spaces.
-    let compare_args = |seeds: &str, budget: &str| -> Vec<String> {
-        let mut v: Vec<String> = format!(
-            "compare --budget {budget} --task hopper --perturb gravity --algos darl,gail \
-             --seeds {seeds} --scale tiny --keep-run-files --quiet"
+    let compare_args = |seeds: &str, budget: &str| {
+        compare_argv(
+            &format!(
+                "compare --budget {budget} --task hopper --perturb gravity --algos darl,gail \
+                 --seeds {seeds} --scale tiny --keep-run-files --quiet"
+            ),
+            &demos,
+            &res,
+            &learn,
+            &runs,
         )
-        .split_whitespace()
-        .map(String::from)
-        .collect();
-        for (flag, path) in [
-            ("--demos", std::path::Path::new(&demos)),
-            ("--out", res.as_path()),
-            ("--learn-dir", learn.as_path()),
-            ("--runs-dir", runs.as_path()),
-        ] {
-            v.push(flag.into());
-            v.push(path.to_str().expect("utf8").into());
-        }
-        v
     };
-    let darl_owned = |args: &[String]| darl(&args.iter().map(String::as_str).collect::<Vec<_>>());
     let compare_with = |seeds: &str, budget: &str| darl_owned(&compare_args(seeds, budget));
     let compare = |seeds: &str| compare_with(seeds, "paper");
     let (ok, out, err) = compare("1");
