@@ -410,25 +410,23 @@ fn a_fresh_policy_trains_on_a_served_reward_through_darl_run() {
         ),
     )
     .expect("topology");
+    let run = |out: &Path, payloads: &str| -> serde_json::Value {
+        let res = Command::new(env!("CARGO_BIN_EXE_darl"))
+            .args(["run", topo.to_str().expect("utf8"), "--out"])
+            .arg(out)
+            .args(["--quiet", "--payloads", payloads])
+            .output()
+            .expect("darl run");
+        assert!(
+            res.status.success(),
+            "{}",
+            String::from_utf8_lossy(&res.stderr)
+        );
+        let text = String::from_utf8_lossy(&res.stdout);
+        serde_json::from_str(text.lines().last().expect("summary")).expect("JSON")
+    };
     let out = bus.root.join("run");
-    let res = Command::new(env!("CARGO_BIN_EXE_darl"))
-        .args([
-            "run",
-            topo.to_str().expect("utf8"),
-            "--out",
-            out.to_str().expect("utf8"),
-            "--quiet",
-        ])
-        .output()
-        .expect("darl run");
-    assert!(
-        res.status.success(),
-        "{}",
-        String::from_utf8_lossy(&res.stderr)
-    );
-    let text = String::from_utf8_lossy(&res.stdout);
-    let summary: serde_json::Value =
-        serde_json::from_str(text.lines().last().expect("summary")).expect("JSON");
+    let summary = run(&out, "full");
     assert_eq!(summary["rounds"], 3);
     assert_eq!(summary["audit"]["ok"], true, "{summary}");
     // Every round queried the server once: a request and a response each, recorded.
@@ -445,6 +443,49 @@ fn a_fresh_policy_trains_on_a_served_reward_through_darl_run() {
         // The synthetic ensemble's Eq. 8-11 reward lies in [0, ln 2].
         assert!((0.0..=std::f64::consts::LN_2 + 1e-6).contains(&r), "{r}");
     }
+
+    // The same run recording digests: the same messages pass the audit, the
+    // trajectories and reward pairs take a few hundred bytes each, and the learning
+    // is the same to the bit.
+    let digest_out = bus.root.join("run-digest");
+    let digest = run(&digest_out, "digest");
+    assert_eq!(digest["audit"]["ok"], true, "{digest}");
+    let topics = &digest["audit"]["topics"];
+    assert_eq!(topics["/darl/reward/audit/digest"], 6, "{digest}");
+    assert_eq!(topics["/darl/trajectory/digest"], 6, "{digest}");
+    assert!(topics.get("/darl/trajectory").is_none(), "{digest}");
+    assert_eq!(
+        summary["audit"]["topics"]["/darl/trajectory"], 6,
+        "{summary}"
+    );
+    assert_eq!(
+        topics["/darl/policy"],
+        summary["audit"]["topics"]["/darl/policy"]
+    );
+    let size = |d: &Path| {
+        std::fs::metadata(d.join("run.mcap"))
+            .expect("recording")
+            .len()
+    };
+    // Policies are recorded whole either way (here the larger part: Hopper's policy
+    // of about 36,000 parameters, once a round, against a round's 1,000 samples).
+    assert!(
+        size(&digest_out) * 4 < size(&out) * 3,
+        "{} vs {} bytes",
+        size(&digest_out),
+        size(&out)
+    );
+    let learning = |d: &Path| -> Vec<(serde_json::Value, serde_json::Value)> {
+        std::fs::read_to_string(d.join("metrics.jsonl"))
+            .expect("metrics")
+            .lines()
+            .map(|l| {
+                let m: serde_json::Value = serde_json::from_str(l).expect("JSON");
+                (m["learned_reward"].clone(), m["returns"].clone())
+            })
+            .collect()
+    };
+    assert_eq!(learning(&digest_out), learning(&out));
 }
 
 #[test]

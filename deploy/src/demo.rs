@@ -16,6 +16,7 @@ use crate::policy::PolicySpec;
 use crate::transfer::{self, RewardSource, TransferConfig};
 use crate::{bench, render, rollout};
 use anyhow::{Context, Result, anyhow};
+use darl_protocol::record::Payloads;
 use darl_sim::{Perturb, Task, TransferTask};
 use plotters::prelude::*;
 use serde::Serialize;
@@ -156,7 +157,7 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
         3,
         "learning a DARL reward from the shipped demonstrations (recorder, learner, 2 actors on the bus)",
     );
-    let learned = crate::learn::run(&learn_topo, &learn_dir, false)?;
+    let learned = crate::learn::run(&learn_topo, &learn_dir, false, Payloads::Full)?;
     push(learn_dir.join("learning_curve.png"));
     let tiny = |reward| {
         let mut c = TransferConfig::new(task, "gravity", reward, 12, seed);
@@ -172,12 +173,18 @@ pub fn run(task: Task, seed: u64, out: &Path) -> Result<DemoSummary> {
             learned.members
         ),
     );
-    let darl = transfer::run(&tiny(ens), &out.join("transfer-darl"), false)?;
+    let darl = transfer::run(
+        &tiny(ens),
+        &out.join("transfer-darl"),
+        false,
+        Payloads::Full,
+    )?;
     stage(5, "the same fresh policy on the true reward (the oracle)");
     let oracle = transfer::run(
         &tiny(RewardSource::True),
         &out.join("transfer-oracle"),
         false,
+        Payloads::Full,
     )?;
     push(out.join("transfer-darl/learning_curve.png"));
     push(out.join("transfer-darl/transfer.json"));

@@ -6,6 +6,7 @@ use crate::launch::{RunOptions, Topology};
 use crate::plot::{Series, lines};
 use anyhow::{Context, Result};
 use darl_learner::{Algo, RewardConfig};
+use darl_protocol::record::Payloads;
 use darl_sim::Task;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -88,8 +89,13 @@ pub fn topology(
 /// same topology goes on from its newest complete checkpoint (the learner's file
 /// holds the reward learner: discriminator, encoders, transition net, memory buffer,
 /// members so far and its random state), with the same result as a run never
-/// interrupted.
-pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> {
+/// interrupted. `payloads`: what its recording keeps of the trajectories.
+pub fn run(
+    topo: &Topology,
+    out: &Path,
+    progress: bool,
+    payloads: Payloads,
+) -> Result<LearnSummary> {
     let t0 = std::time::Instant::now();
     let _lock = crate::launch::RunLock::acquire(out)?;
     let ens_path = out.join("reward.ensemble");
@@ -105,6 +111,7 @@ pub fn run(topo: &Topology, out: &Path, progress: bool) -> Result<LearnSummary> 
         RunOptions {
             progress,
             resume,
+            payloads,
             ..RunOptions::default()
         },
     )?;

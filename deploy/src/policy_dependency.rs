@@ -21,6 +21,7 @@ use crate::plot::{Series, heat_map, lines};
 use crate::recorded::Batches;
 use anyhow::{Context, Result};
 use darl_learner::Algo;
+use darl_protocol::record::Payloads;
 use darl_reward::Ensemble;
 use darl_sim::Task;
 use serde::Serialize;
@@ -139,7 +140,7 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
         toml::to_string(&gail)?.replace('\n', "; ")
     ));
     if !done(&gail_dir, "snapshots.ensemble", rounds) {
-        crate::learn::run(&gail, &gail_dir, progress)?;
+        crate::learn::run(&gail, &gail_dir, progress, Payloads::Full)?;
     }
     let darl_dir = cfg.out.join("darl");
     let darl = crate::learn::topology(
@@ -156,7 +157,7 @@ pub fn run(cfg: &Config, progress: bool) -> Result<Report> {
         toml::to_string(&darl)?.replace('\n', "; ")
     ));
     if !done(&darl_dir, "reward.ensemble", rounds) {
-        crate::learn::run(&darl, &darl_dir, progress)?;
+        crate::learn::run(&darl, &darl_dir, progress, Payloads::Full)?;
     }
     // 3. The data at the end of every DARL iteration (every g_darl-th round).
     let versions: Vec<u64> = (1..=cfg.iterations).map(|t| (t * g_darl) as u64).collect();

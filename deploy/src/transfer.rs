@@ -10,6 +10,7 @@ use crate::launch::{RunOptions, Topology};
 use crate::plot::{Series, lines};
 use anyhow::{Context, Result};
 use darl_learner::{Agent, EpisodeStats, RoundReturns};
+use darl_protocol::record::Payloads;
 use darl_sim::{Perturb, Task, TransferTask};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -205,8 +206,14 @@ pub fn round_returns(out: &Path) -> Result<Vec<(u64, RoundReturns)>> {
 }
 
 /// Runs it into `out`; an interrupted run of the same topology resumes from its last
-/// checkpoint. Writes `transfer.json` and `learning_curve.png`.
-pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferReport> {
+/// checkpoint. Writes `transfer.json` and `learning_curve.png`. `payloads`: what its
+/// recording keeps of the trajectories and reward queries.
+pub fn run(
+    cfg: &TransferConfig,
+    out: &Path,
+    progress: bool,
+    payloads: Payloads,
+) -> Result<TransferReport> {
     let t0 = std::time::Instant::now();
     let topo = cfg.topology()?;
     let _lock = crate::launch::RunLock::acquire(out)?;
@@ -225,6 +232,7 @@ pub fn run(cfg: &TransferConfig, out: &Path, progress: bool) -> Result<TransferR
         RunOptions {
             progress,
             resume,
+            payloads,
             ..RunOptions::default()
         },
     )?;

@@ -15,6 +15,8 @@ pub mod topic {
     pub const POLICY: &str = "/darl/policy";
     /// Trajectory chunks.
     pub const TRAJECTORY: &str = "/darl/trajectory";
+    /// Trajectory chunks recorded as digests ([`Payloads::Digest`](super::Payloads)).
+    pub const TRAJECTORY_DIGEST: &str = "/darl/trajectory/digest";
     /// Control commands.
     pub const CONTROL: &str = "/darl/control";
     /// Heartbeats.
@@ -23,6 +25,82 @@ pub mod topic {
     pub const METRICS: &str = "/darl/metrics";
     /// Reward-server request/response pairs.
     pub const REWARD_AUDIT: &str = "/darl/reward/audit";
+    /// Reward-server request/response pairs recorded as digests.
+    pub const REWARD_AUDIT_DIGEST: &str = "/darl/reward/audit/digest";
+}
+
+/// What the recorder keeps of the large float arrays (trajectory chunks and the
+/// reward-audit pairs; policies are always recorded whole).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Payloads {
+    /// Every float, so that a recording can be read back for analyses.
+    #[default]
+    Full,
+    /// The message's header fields and a [`Digest`] of its floats: everything the
+    /// audit checks, at a few hundred bytes a message instead of a round's samples
+    /// (the Humanoid's 21 MB a round), for recordings that are deleted once audited.
+    Digest,
+}
+
+impl Payloads {
+    /// Its name on command lines: `full` or `digest`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Payloads::Full => "full",
+            Payloads::Digest => "digest",
+        }
+    }
+}
+
+impl std::str::FromStr for Payloads {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "full" => Ok(Payloads::Full),
+            "digest" => Ok(Payloads::Digest),
+            _ => Err(format!("unknown payload recording {s:?} (full or digest)")),
+        }
+    }
+}
+
+impl std::fmt::Display for Payloads {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// What a digest message holds in place of a payload's arrays.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Digest {
+    /// Floats the payload held.
+    pub floats: u64,
+    /// Non-finite floats among them.
+    pub non_finite: u64,
+    /// CRC-32 (IEEE) of the payload as the bus carried it, each float little-endian:
+    /// it can be checked against a copy of the data kept elsewhere.
+    pub crc32: u32,
+}
+
+impl Digest {
+    /// The digest of a payload.
+    pub fn of(payload: &[f32]) -> Self {
+        let mut crc = crc32fast::Hasher::new();
+        let mut non_finite = 0u64;
+        // Blocks of floats as bytes: one hasher call per block, not per float.
+        let mut bytes = [0u8; 4096];
+        for block in payload.chunks(bytes.len() / 4) {
+            for (b, x) in bytes.chunks_exact_mut(4).zip(block) {
+                b.copy_from_slice(&x.to_le_bytes());
+                non_finite += u64::from(!x.is_finite());
+            }
+            crc.update(&bytes[..block.len() * 4]);
+        }
+        Self {
+            floats: payload.len() as u64,
+            non_finite,
+            crc32: crc.finalize(),
+        }
+    }
 }
 
 /// `ros2msg` schema name of policy messages.
@@ -73,6 +151,26 @@ float32[] truncated
 float32[] next_obs
 ";
 
+/// The fields of a digest message after its header's: floats, non-finite floats
+/// and the CRC-32 of the payload ([`Digest`]).
+const DIGEST_FIELDS: &str = "\
+uint64 payload_floats
+uint64 payload_non_finite
+uint32 payload_crc32
+";
+
+/// `ros2msg` schema name of trajectory digests.
+pub const TRAJECTORY_DIGEST_SCHEMA_NAME: &str = "darl_msgs/msg/TrajectoryChunkDigest";
+
+/// `ros2msg` text of trajectory digests: a chunk's header fields and its [`Digest`].
+pub fn trajectory_digest_schema() -> String {
+    let header = TRAJECTORY_SCHEMA
+        .lines()
+        .take_while(|l| !l.starts_with("float32[]"))
+        .fold(String::new(), |s, l| s + l + "\n");
+    header + DIGEST_FIELDS
+}
+
 /// `ros2msg` schema name of reward-audit messages.
 pub const REWARD_AUDIT_SCHEMA_NAME: &str = "darl_msgs/msg/RewardAudit";
 /// `ros2msg` text of reward-audit messages (kind 1: request, data = obs | act;
@@ -91,6 +189,14 @@ uint64 request_id
 uint64 ensemble_hash
 float32[] data
 ";
+
+/// `ros2msg` schema name of reward-audit digests.
+pub const REWARD_AUDIT_DIGEST_SCHEMA_NAME: &str = "darl_msgs/msg/RewardAuditDigest";
+
+/// `ros2msg` text of reward-audit digests: the header fields and a [`Digest`] of `data`.
+pub fn reward_audit_digest_schema() -> String {
+    REWARD_AUDIT_SCHEMA.replace("float32[] data\n", DIGEST_FIELDS)
+}
 
 /// JSON schema of control messages.
 pub const CONTROL_JSON_SCHEMA: &str = r#"{"type":"object","properties":{"wire_version":{"type":"integer"},"command":{"type":"string"}},"required":["wire_version","command"]}"#;
@@ -128,6 +234,11 @@ impl CdrWriter {
         for x in v {
             self.buf.extend_from_slice(&x.to_le_bytes());
         }
+    }
+    fn digest(&mut self, d: Digest) {
+        self.u64(d.floats);
+        self.u64(d.non_finite);
+        self.u32(d.crc32);
     }
 }
 
@@ -189,6 +300,13 @@ impl<'a> CdrReader<'a> {
         let mut a = [0u8; 8];
         a.copy_from_slice(b);
         Ok(u64::from_le_bytes(a))
+    }
+    fn digest(&mut self) -> Result<Digest, CdrError> {
+        Ok(Digest {
+            floats: self.u64()?,
+            non_finite: self.u64()?,
+            crc32: self.u32()?,
+        })
     }
     /// Element count of a `float32[]` and its raw bytes.
     fn f32s(&mut self) -> Result<&'a [u8], CdrError> {
@@ -282,6 +400,20 @@ pub fn decode_policy_payload(data: &[u8]) -> Result<(PolicyHeader, Vec<f32>), Cd
 /// CDR bytes of a reward-audit message.
 pub fn encode_reward_audit(h: &RewardAuditHeader, payload: &[f32]) -> Vec<u8> {
     let mut w = CdrWriter::new(64 + payload.len() * 4);
+    write_reward_audit_header(&mut w, h);
+    w.f32s(payload);
+    w.buf
+}
+
+/// CDR bytes of a reward-audit digest: the header fields and the payload's [`Digest`].
+pub fn encode_reward_audit_digest(h: &RewardAuditHeader, payload: &[f32]) -> Vec<u8> {
+    let mut w = CdrWriter::new(96);
+    write_reward_audit_header(&mut w, h);
+    w.digest(Digest::of(payload));
+    w.buf
+}
+
+fn write_reward_audit_header(w: &mut CdrWriter, h: &RewardAuditHeader) {
     for v in [
         h.wire_version,
         h.kind,
@@ -297,15 +429,29 @@ pub fn encode_reward_audit(h: &RewardAuditHeader, payload: &[f32]) -> Vec<u8> {
     w.u64(h.seq);
     w.u64(h.request_id);
     w.u64(h.ensemble_hash);
-    w.f32s(payload);
-    w.buf
 }
 
 /// A recorded reward-audit message: its header and payload length in floats.
 pub fn decode_reward_audit(data: &[u8]) -> Result<(RewardAuditHeader, usize), CdrError> {
     let mut r = CdrReader::new(data)?;
+    let h = read_reward_audit_header(&mut r)?;
+    let n = r.f32s()?.len() / 4;
+    r.done()?;
+    Ok((h, n))
+}
+
+/// A recorded reward-audit digest: its header and the payload's [`Digest`].
+pub fn decode_reward_audit_digest(data: &[u8]) -> Result<(RewardAuditHeader, Digest), CdrError> {
+    let mut r = CdrReader::new(data)?;
+    let h = read_reward_audit_header(&mut r)?;
+    let d = r.digest()?;
+    r.done()?;
+    Ok((h, d))
+}
+
+fn read_reward_audit_header(r: &mut CdrReader<'_>) -> Result<RewardAuditHeader, CdrError> {
     let v = r.u32s::<8>()?;
-    let h = RewardAuditHeader {
+    Ok(RewardAuditHeader {
         wire_version: v[0],
         kind: v[1],
         obs_dim: v[2],
@@ -317,15 +463,30 @@ pub fn decode_reward_audit(data: &[u8]) -> Result<(RewardAuditHeader, usize), Cd
         seq: r.u64()?,
         request_id: r.u64()?,
         ensemble_hash: r.u64()?,
-    };
-    let n = r.f32s()?.len() / 4;
-    r.done()?;
-    Ok((h, n))
+    })
 }
 
 /// CDR bytes of a trajectory chunk: header fields, then the payload's arrays.
 pub fn encode_trajectory(h: &TrajectoryHeader, payload: &[f32]) -> Vec<u8> {
     let mut w = CdrWriter::new(64 + payload.len() * 4 + 32);
+    write_trajectory_header(&mut w, h);
+    for (_, range) in TrajectoryLayout::new(h).arrays() {
+        let (a, b) = (range.start.min(payload.len()), range.end.min(payload.len()));
+        w.f32s(&payload[a..b]);
+    }
+    w.buf
+}
+
+/// CDR bytes of a trajectory digest: the chunk's header fields and its payload's
+/// [`Digest`] (the floats as the bus carried them, [`TrajectoryLayout`] order).
+pub fn encode_trajectory_digest(h: &TrajectoryHeader, payload: &[f32]) -> Vec<u8> {
+    let mut w = CdrWriter::new(128);
+    write_trajectory_header(&mut w, h);
+    w.digest(Digest::of(payload));
+    w.buf
+}
+
+fn write_trajectory_header(w: &mut CdrWriter, h: &TrajectoryHeader) {
     for v in [
         h.wire_version,
         h.actor_id,
@@ -346,11 +507,6 @@ pub fn encode_trajectory(h: &TrajectoryHeader, payload: &[f32]) -> Vec<u8> {
     w.u64(h.finished_episodes);
     w.u64(h.finished_return_sum.to_bits());
     w.u64(h.finished_length_sum);
-    for (_, range) in TrajectoryLayout::new(h).arrays() {
-        let (a, b) = (range.start.min(payload.len()), range.end.min(payload.len()));
-        w.f32s(&payload[a..b]);
-    }
-    w.buf
 }
 
 /// A recorded trajectory chunk: its header and, for checks, the true rewards.
@@ -371,29 +527,31 @@ pub fn decode_trajectory(data: &[u8]) -> Result<RecordedChunk, CdrError> {
     })
 }
 
+/// Decodes a recorded trajectory digest and checks its float count against the
+/// header, as [`decode_trajectory`] checks the arrays.
+pub fn decode_trajectory_digest(data: &[u8]) -> Result<RecordedChunk, CdrError> {
+    let mut r = CdrReader::new(data)?;
+    let header = read_trajectory_header(&mut r)?;
+    let d = r.digest()?;
+    r.done()?;
+    let want = TrajectoryLayout::new(&header).len;
+    if usize::try_from(d.floats).ok() != Some(want) {
+        return Err(CdrError(format!(
+            "chunk actor {} seq {}: its payload had {} floats, header says {want}",
+            header.actor_id, header.seq, d.floats
+        )));
+    }
+    Ok(RecordedChunk {
+        header,
+        non_finite: usize::try_from(d.non_finite).unwrap_or(usize::MAX),
+    })
+}
+
 /// Decodes a recorded trajectory chunk into its header and the payload as the bus
 /// carried it (arrays in [`TrajectoryLayout`] order), checking every array's length.
 pub fn decode_trajectory_payload(data: &[u8]) -> Result<(TrajectoryHeader, Vec<f32>), CdrError> {
     let mut r = CdrReader::new(data)?;
-    let v = r.u32s::<8>()?;
-    let header = TrajectoryHeader {
-        wire_version: v[0],
-        actor_id: v[1],
-        env_begin: v[2],
-        env_count: v[3],
-        steps: v[4],
-        obs_dim: v[5],
-        act_dim: v[6],
-        params_dim: v[7],
-        policy_version: r.u64()?,
-        seq: r.u64()?,
-        sent_unix_ns: r.u64()?,
-        pack_ns: r.u64()?,
-        policy_bus_ns: r.u64()?,
-        finished_episodes: r.u64()?,
-        finished_return_sum: f64::from_bits(r.u64()?),
-        finished_length_sum: r.u64()?,
-    };
+    let header = read_trajectory_header(&mut r)?;
     let l = TrajectoryLayout::new(&header);
     if l.len > data.len() {
         return Err(CdrError(format!(
@@ -422,6 +580,28 @@ pub fn decode_trajectory_payload(data: &[u8]) -> Result<(TrajectoryHeader, Vec<f
     }
     r.done()?;
     Ok((header, payload))
+}
+
+fn read_trajectory_header(r: &mut CdrReader<'_>) -> Result<TrajectoryHeader, CdrError> {
+    let v = r.u32s::<8>()?;
+    Ok(TrajectoryHeader {
+        wire_version: v[0],
+        actor_id: v[1],
+        env_begin: v[2],
+        env_count: v[3],
+        steps: v[4],
+        obs_dim: v[5],
+        act_dim: v[6],
+        params_dim: v[7],
+        policy_version: r.u64()?,
+        seq: r.u64()?,
+        sent_unix_ns: r.u64()?,
+        pack_ns: r.u64()?,
+        policy_bus_ns: r.u64()?,
+        finished_episodes: r.u64()?,
+        finished_return_sum: f64::from_bits(r.u64()?),
+        finished_length_sum: r.u64()?,
+    })
 }
 
 #[cfg(test)]
@@ -464,6 +644,90 @@ mod tests {
         assert_eq!((h2, p2), (h, payload.clone()));
         // A cut message is refused, not misread.
         assert!(decode_trajectory(&bytes[..bytes.len() - 8]).is_err());
+    }
+
+    #[test]
+    fn a_digest_keeps_the_header_and_checks_the_count() {
+        let h = TrajectoryHeader {
+            wire_version: 1,
+            actor_id: 2,
+            env_count: 2,
+            steps: 3,
+            obs_dim: 4,
+            act_dim: 1,
+            params_dim: 5,
+            policy_version: 7,
+            seq: 9,
+            finished_return_sum: -3.25,
+            ..Default::default()
+        };
+        let l = TrajectoryLayout::new(&h);
+        let mut payload: Vec<f32> = (0..l.len).map(|i| i as f32 * 0.5).collect();
+        let bytes = encode_trajectory_digest(&h, &payload);
+        // Header (4 + 32 + 64) and the digest (8 + 8 + 4): no floats.
+        assert_eq!(bytes.len(), 4 + 32 + 64 + 20);
+        let c = decode_trajectory_digest(&bytes).expect("decodes");
+        assert_eq!((c.header, c.non_finite), (h, 0));
+        // The CRC is of the floats' little-endian bytes, whatever their number
+        // (more than one of `Digest::of`'s blocks here).
+        let long: Vec<f32> = (0..2500).map(|i| (i as f32).sin()).collect();
+        let le: Vec<u8> = long.iter().flat_map(|x| x.to_le_bytes()).collect();
+        assert_eq!(Digest::of(&long).crc32, crc32fast::hash(&le));
+        assert_eq!(Digest::of(&long).floats, 2500);
+        // Non-finite floats are counted; a payload short of its header is refused.
+        payload[3] = f32::NAN;
+        payload[5] = f32::INFINITY;
+        let c = decode_trajectory_digest(&encode_trajectory_digest(&h, &payload)).expect("decodes");
+        assert_eq!(c.non_finite, 2);
+        let short = encode_trajectory_digest(&h, &payload[1..]);
+        let e = decode_trajectory_digest(&short).expect_err("must refuse");
+        assert!(
+            e.to_string()
+                .contains(&format!("had {} floats, header says {}", l.len - 1, l.len)),
+            "{e}"
+        );
+        // A full chunk is not a digest, nor the other way round.
+        assert!(decode_trajectory_digest(&encode_trajectory(&h, &payload)).is_err());
+        assert!(decode_trajectory(&bytes).is_err());
+        // The schemas name the header's fields and the digest's, no arrays.
+        let schema = trajectory_digest_schema();
+        assert!(schema.starts_with("uint32 wire_version\n"), "{schema}");
+        assert!(schema.contains("uint64 finished_length_sum\nuint64 payload_floats\n"));
+        assert!(!schema.contains("float32[]"), "{schema}");
+        let schema = reward_audit_digest_schema();
+        assert!(
+            schema.ends_with(&format!("uint64 ensemble_hash\n{DIGEST_FIELDS}")),
+            "{schema}"
+        );
+        assert!(!schema.contains("float32[]"), "{schema}");
+    }
+
+    #[test]
+    fn a_reward_audit_digest_round_trips() {
+        let h = RewardAuditHeader {
+            wire_version: 1,
+            kind: 2,
+            count: 3,
+            seq: 11,
+            ensemble_hash: 0xfeed,
+            ..Default::default()
+        };
+        let data = [1.0f32, 2.0, 3.0];
+        let (h2, d) =
+            decode_reward_audit_digest(&encode_reward_audit_digest(&h, &data)).expect("decodes");
+        assert_eq!((h2, d), (h, Digest::of(&data)));
+        assert_eq!(
+            decode_reward_audit(&encode_reward_audit(&h, &data)).expect("decodes"),
+            (h, 3)
+        );
+    }
+
+    #[test]
+    fn payloads_parse_by_name() {
+        for p in [Payloads::Full, Payloads::Digest] {
+            assert_eq!(p.name().parse::<Payloads>(), Ok(p));
+        }
+        assert!("some".parse::<Payloads>().is_err());
     }
 
     #[test]

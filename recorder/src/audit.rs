@@ -42,6 +42,9 @@ pub struct AuditReport {
     pub reward_requests: u64,
     /// Reward-server responses recorded (answered or refused).
     pub reward_responses: u64,
+    /// Trajectory chunks and reward-audit messages recorded as digests (their
+    /// header fields and float counts, no floats: `--payloads digest`).
+    pub digests: u64,
     /// Metadata records, by name.
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
     /// Everything that failed a check (at most the first 50).
@@ -137,8 +140,18 @@ pub fn audit(path: &Path) -> Result<AuditReport, RecorderError> {
                 };
                 rep.messages += 1;
                 *rep.topics.entry(t.clone()).or_default() += 1;
-                if t == topic::REWARD_AUDIT {
-                    check_reward_audit(&mut rep, &data, &mut open_requests);
+                if t == topic::REWARD_AUDIT || t == topic::REWARD_AUDIT_DIGEST {
+                    let decoded = if t == topic::REWARD_AUDIT {
+                        record::decode_reward_audit(&data)
+                    } else {
+                        rep.digests += 1;
+                        record::decode_reward_audit_digest(&data)
+                            .map(|(h, d)| (h, usize::try_from(d.floats).unwrap_or(usize::MAX)))
+                    };
+                    match decoded {
+                        Ok((h, n)) => check_reward_audit(&mut rep, &h, n, &mut open_requests),
+                        Err(e) => rep.violation(format!("reward audit: {e}")),
+                    }
                     return Ok(());
                 }
                 check_message(
@@ -192,13 +205,15 @@ pub fn audit(path: &Path) -> Result<AuditReport, RecorderError> {
     Ok(rep)
 }
 
-/// Pairs reward-audit requests with their responses by sequence number.
-fn check_reward_audit(rep: &mut AuditReport, data: &[u8], open: &mut HashMap<u64, u32>) {
+/// Pairs reward-audit requests with their responses by sequence number (`n`: the
+/// floats of the message's data).
+fn check_reward_audit(
+    rep: &mut AuditReport,
+    h: &darl_protocol::bus::RewardAuditHeader,
+    n: usize,
+    open: &mut HashMap<u64, u32>,
+) {
     use darl_protocol::bus::{RewardStatus, audit_kind};
-    let (h, n) = match record::decode_reward_audit(data) {
-        Ok(v) => v,
-        Err(e) => return rep.violation(format!("reward audit: {e}")),
-    };
     match h.kind {
         audit_kind::REQUEST => {
             rep.reward_requests += 1;
@@ -258,7 +273,12 @@ fn check_message(
             }
             Err(e) => rep.violation(format!("policy #{at}: {e}")),
         },
-        topic::TRAJECTORY => match record::decode_trajectory(data) {
+        topic::TRAJECTORY | topic::TRAJECTORY_DIGEST => match if t == topic::TRAJECTORY {
+            record::decode_trajectory(data)
+        } else {
+            rep.digests += 1;
+            record::decode_trajectory_digest(data)
+        } {
             Ok(c) => {
                 let ch = c.header;
                 *rep.chunks_per_actor.entry(ch.actor_id).or_default() += 1;
@@ -323,6 +343,15 @@ pub fn for_each_chunk(
         .with_validate_chunk_crcs(true);
     let err = walk(path, opts, |r| {
         match r {
+            Record::Channel(c) if c.topic == topic::TRAJECTORY_DIGEST => {
+                return Err(RecorderError::Usage(format!(
+                    "{} holds digests of its trajectory chunks, not their floats (it was \
+                     recorded with `--payloads digest`, as `darl compare` and `darl campaign` \
+                     record the runs whose recordings they delete once audited); run it again \
+                     without pruning for a recording to read back",
+                    path.display()
+                )));
+            }
             Record::Channel(c) => {
                 channels.insert(c.id, c.topic.clone());
             }
@@ -428,6 +457,7 @@ mod tests {
     use super::*;
     use crate::recorder::{Mcap, RecorderConfig};
     use darl_protocol::bus::{PolicyHeader, TrajectoryHeader, TrajectoryLayout};
+    use darl_protocol::record::Payloads;
     use std::path::PathBuf;
     use std::time::Duration;
 
@@ -452,6 +482,11 @@ mod tests {
     }
 
     fn chunk(actor: u32, v: u64, fill: f32) -> Vec<u8> {
+        let (h, payload) = chunk_parts(actor, v, fill);
+        record::encode_trajectory(&h, &payload)
+    }
+
+    fn chunk_parts(actor: u32, v: u64, fill: f32) -> (TrajectoryHeader, Vec<f32>) {
         let h = TrajectoryHeader {
             wire_version: WIRE_VERSION,
             actor_id: actor,
@@ -468,11 +503,22 @@ mod tests {
         let payload: Vec<f32> = (0..TrajectoryLayout::new(&h).len)
             .map(|i| fill + (i as f32).sin())
             .collect();
-        record::encode_trajectory(&h, &payload)
+        (h, payload)
     }
 
     /// Writes a run: `rounds` policies, 2 actors per round, metrics; `extra` last.
     fn write_run(path: &Path, rounds: u64, extra: &[(&'static str, Vec<u8>)], finish: bool) {
+        write_run_as(path, rounds, extra, finish, Payloads::Full);
+    }
+
+    /// [`write_run`] with its chunks recorded as `payloads` says.
+    fn write_run_as(
+        path: &Path,
+        rounds: u64,
+        extra: &[(&'static str, Vec<u8>)],
+        finish: bool,
+        payloads: Payloads,
+    ) {
         let cfg = RecorderConfig {
             isolation: None,
             out: path.to_path_buf(),
@@ -481,13 +527,23 @@ mod tests {
             flush_every: Duration::from_secs(1),
             linger: Duration::ZERO,
             reward_services: Vec::new(),
+            payloads,
         };
         let mut m = Mcap::create(&cfg).expect("create");
         for v in 1..=rounds {
             m.write(topic::POLICY, &policy(v)).expect("write");
             for a in 0..2 {
-                m.write(topic::TRAJECTORY, &chunk(a, v, v as f32))
-                    .expect("write");
+                let (t, bytes) = match payloads {
+                    Payloads::Full => (topic::TRAJECTORY, chunk(a, v, v as f32)),
+                    Payloads::Digest => {
+                        let (h, p) = chunk_parts(a, v, v as f32);
+                        (
+                            topic::TRAJECTORY_DIGEST,
+                            record::encode_trajectory_digest(&h, &p),
+                        )
+                    }
+                };
+                m.write(t, &bytes).expect("write");
             }
             let line = format!("{{\"iteration\":{v},\"env_steps\":{}}}", v * 200);
             m.write(topic::METRICS, line.as_bytes()).expect("write");
@@ -519,6 +575,62 @@ mod tests {
         assert_eq!(r.chunks_per_actor[&1], 4);
         assert_eq!(r.policy_versions, Some((1, 4)));
         assert_eq!(r.metadata["config"]["text"], "task = \"hopper\"");
+    }
+
+    #[test]
+    fn a_digest_recording_passes_the_same_checks_and_cannot_be_read_back() {
+        let (full, digest) = (tmp("as-full.mcap"), tmp("as-digest.mcap"));
+        write_run(&full, 4, &[], true);
+        // A digest of a chunk holding a NaN, and one whose payload fell short of
+        // its header, are the same violations a full recording shows.
+        let (h, mut p) = chunk_parts(0, 4, 0.0);
+        p[7] = f32::NAN;
+        let nan = record::encode_trajectory_digest(&TrajectoryHeader { seq: 40, ..h }, &p);
+        let short =
+            record::encode_trajectory_digest(&TrajectoryHeader { actor_id: 1, ..h }, &p[1..]);
+        write_run_as(
+            &digest,
+            4,
+            &[
+                (topic::TRAJECTORY_DIGEST, nan),
+                (topic::TRAJECTORY_DIGEST, short),
+            ],
+            true,
+            Payloads::Digest,
+        );
+        let (a, b) = (audit(&full).expect("audit"), audit(&digest).expect("audit"));
+        assert!(a.ok && a.digests == 0, "{:?}", a.violations);
+        assert_eq!(b.messages, a.messages + 2);
+        assert_eq!(b.topics[topic::TRAJECTORY_DIGEST], 10);
+        assert!(!b.topics.contains_key(topic::TRAJECTORY));
+        assert_eq!(b.digests, 10);
+        assert_eq!(b.chunks_per_actor[&0], 5);
+        assert_eq!(b.policy_versions, a.policy_versions);
+        assert_eq!(b.violations.len(), 2, "{:?}", b.violations);
+        assert!(
+            b.violations[0].contains("holds 1 non-finite floats"),
+            "{:?}",
+            b.violations
+        );
+        assert!(
+            b.violations[1].contains("had 907 floats, header says 908"),
+            "{:?}",
+            b.violations
+        );
+        // A 908-float chunk is about 120 bytes as a digest.
+        let size = |p: &Path| std::fs::metadata(p).expect("size").len();
+        assert!(
+            size(&digest) < size(&full) / 3,
+            "{} vs {}",
+            size(&digest),
+            size(&full)
+        );
+        // Analyses that read the floats back say why they cannot.
+        let mut seen = 0;
+        assert_eq!(for_each_chunk(&full, |_, _| seen += 1).expect("reads"), 8);
+        let e = for_each_chunk(&digest, |_, _| seen += 1).expect_err("no floats");
+        assert!(e.to_string().contains("--payloads digest"), "{e}");
+        assert_eq!(seen, 8);
     }
 
     #[test]

@@ -4,6 +4,7 @@ use crate::{RecorderConfig, audit, repair, run};
 use anyhow::{Context, Result};
 use clap::Parser;
 use darl_protocol::Argv;
+use darl_protocol::record::Payloads;
 use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -35,6 +36,11 @@ pub struct RecorderArgs {
     /// Also record the audit topic of this reward service (repeatable).
     #[arg(long)]
     pub reward_service: Vec<String>,
+    /// What to keep of trajectory chunks and reward-audit pairs: `full` (every
+    /// float) or `digest` (headers, float counts, non-finite counts and CRC-32s:
+    /// what the audit checks, for a recording deleted once audited).
+    #[arg(long, default_value = "full")]
+    pub payloads: Payloads,
 }
 
 impl RecorderArgs {
@@ -48,6 +54,9 @@ impl RecorderArgs {
             .opt_path("ready-file", self.ready_file.as_deref());
         for s in &self.reward_service {
             v.flag("reward-service", s);
+        }
+        if self.payloads != Payloads::Full {
+            v.flag("payloads", self.payloads);
         }
         v
     }
@@ -79,6 +88,7 @@ fn run_main(a: RecorderArgs) -> Result<()> {
         flush_every: Duration::from_secs(1),
         linger: Duration::from_millis(300),
         reward_services: a.reward_service,
+        payloads: a.payloads,
     };
     let stats = run(&cfg).context("recording")?;
     Ok(darl_protocol::print_line(serde_json::to_string(&stats)?)?)
@@ -169,6 +179,7 @@ mod argv_tests {
             config: Some("/tmp/topology.toml".into()),
             ready_file: Some("/tmp/ready".into()),
             reward_service: vec!["darl/reward".into(), "darl/other".into()],
+            payloads: Payloads::Digest,
         };
         assert_eq!(
             RecorderArgs::try_parse_from(a.argv().with_program("x")).expect("parses"),

@@ -5,7 +5,7 @@
 
 use crate::error::RecorderError;
 use darl_protocol::bus::{self, Command, role, service};
-use darl_protocol::record::{self, topic};
+use darl_protocol::record::{self, Payloads, topic};
 use iceoryx2::node::NodeWaitFailure;
 use mcap::records::{MessageHeader, Metadata};
 use serde::Serialize;
@@ -33,6 +33,8 @@ pub struct RecorderConfig {
     pub linger: Duration,
     /// Reward services whose audit topics to record.
     pub reward_services: Vec<String>,
+    /// Trajectory chunks and reward-audit pairs whole, or as digests.
+    pub payloads: Payloads,
 }
 
 /// Messages written per topic, returned when the recorder stops.
@@ -75,24 +77,38 @@ impl Mcap {
             .profile("darl")
             .create(BufWriter::new(file))?;
         let mut channels = BTreeMap::new();
-        let arrays = [
-            (
-                topic::POLICY,
-                record::POLICY_SCHEMA_NAME,
-                record::POLICY_SCHEMA,
+        let (trajectory, reward_audit) = match cfg.payloads {
+            Payloads::Full => (
+                (
+                    topic::TRAJECTORY,
+                    record::TRAJECTORY_SCHEMA_NAME,
+                    record::TRAJECTORY_SCHEMA.to_string(),
+                ),
+                (
+                    topic::REWARD_AUDIT,
+                    record::REWARD_AUDIT_SCHEMA_NAME,
+                    record::REWARD_AUDIT_SCHEMA.to_string(),
+                ),
             ),
-            (
-                topic::TRAJECTORY,
-                record::TRAJECTORY_SCHEMA_NAME,
-                record::TRAJECTORY_SCHEMA,
+            Payloads::Digest => (
+                (
+                    topic::TRAJECTORY_DIGEST,
+                    record::TRAJECTORY_DIGEST_SCHEMA_NAME,
+                    record::trajectory_digest_schema(),
+                ),
+                (
+                    topic::REWARD_AUDIT_DIGEST,
+                    record::REWARD_AUDIT_DIGEST_SCHEMA_NAME,
+                    record::reward_audit_digest_schema(),
+                ),
             ),
-            (
-                topic::REWARD_AUDIT,
-                record::REWARD_AUDIT_SCHEMA_NAME,
-                record::REWARD_AUDIT_SCHEMA,
-            ),
-        ];
-        for (t, name, text) in arrays {
+        };
+        let policy = (
+            topic::POLICY,
+            record::POLICY_SCHEMA_NAME,
+            record::POLICY_SCHEMA.to_string(),
+        );
+        for (t, name, text) in [policy, trajectory, reward_audit] {
             let schema = w.add_schema(name, "ros2msg", text.as_bytes())?;
             let id = w.add_channel(schema, t, "cdr", &BTreeMap::new())?;
             channels.insert(t, Channel { id, seq: 0 });
@@ -230,10 +246,16 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
             if last_policy.is_none_or(|v| s.user_header().policy_version > v) {
                 drain_policies(&mut mcap, &mut last_policy)?;
             }
-            mcap.write(
-                topic::TRAJECTORY,
-                &record::encode_trajectory(s.user_header(), s.payload()),
-            )?;
+            match cfg.payloads {
+                Payloads::Full => mcap.write(
+                    topic::TRAJECTORY,
+                    &record::encode_trajectory(s.user_header(), s.payload()),
+                )?,
+                Payloads::Digest => mcap.write(
+                    topic::TRAJECTORY_DIGEST,
+                    &record::encode_trajectory_digest(s.user_header(), s.payload()),
+                )?,
+            }
         }
         while let Some(s) = heartbeat.receive().map_err(bus::ipc("heartbeat receive"))? {
             any = true;
@@ -249,10 +271,16 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
         for sub in &audits {
             while let Some(s) = sub.receive().map_err(bus::ipc("reward audit receive"))? {
                 any = true;
-                mcap.write(
-                    topic::REWARD_AUDIT,
-                    &record::encode_reward_audit(s.user_header(), s.payload()),
-                )?;
+                match cfg.payloads {
+                    Payloads::Full => mcap.write(
+                        topic::REWARD_AUDIT,
+                        &record::encode_reward_audit(s.user_header(), s.payload()),
+                    )?,
+                    Payloads::Digest => mcap.write(
+                        topic::REWARD_AUDIT_DIGEST,
+                        &record::encode_reward_audit_digest(s.user_header(), s.payload()),
+                    )?,
+                }
             }
         }
         while let Some(s) = metrics.receive().map_err(bus::ipc("metrics receive"))? {

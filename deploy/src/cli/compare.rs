@@ -54,9 +54,10 @@ pub struct CompareArgs {
     /// Transfer runs (default runs/compare/<task>-<perturb>-<budget>-b<B>).
     #[arg(long)]
     pub runs_dir: Option<PathBuf>,
-    /// Keep each finished run's checkpoints and run.mcap (by default deleted once
-    /// the run is done and its audit passed; `darl dynamics-check` and `darl
-    /// ensemble members --run` need them).
+    /// Keep each finished run's checkpoints and a whole run.mcap (by default the
+    /// runs record digests of their trajectories, which are deleted with the
+    /// checkpoints once the run is done and its audit passed; `darl dynamics-check`
+    /// and `darl ensemble members --run` need the whole files).
     #[arg(long)]
     pub keep_run_files: bool,
     /// List the runs still missing and their estimated time, run nothing.

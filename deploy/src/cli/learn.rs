@@ -44,6 +44,11 @@ pub struct LearnArgs {
     /// how much of a discriminator's verdict is the learner's exploration noise).
     #[arg(long, allow_negative_numbers = true)]
     pub init_log_std: Option<f32>,
+    /// What the recording keeps of trajectory chunks and reward-audit pairs: full
+    /// (every float, to read back) or digest (headers, float counts, CRC-32s: what
+    /// the audit checks, a few hundred bytes a message).
+    #[arg(long, default_value = "full")]
+    pub payloads: darl_protocol::record::Payloads,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -64,6 +69,7 @@ impl LearnArgs {
             ppo_minibatches,
             ppo_epochs,
             init_log_std,
+            payloads,
             quiet,
         } = self;
         let demos = demos.unwrap_or_else(|| crate::demos::shipped(task));
@@ -75,6 +81,6 @@ impl LearnArgs {
         topo.ppo_epochs = ppo_epochs;
         topo.init_log_std = init_log_std;
         topo.validate()?;
-        print_json(&crate::learn::run(&topo, &out, !quiet)?)
+        print_json(&crate::learn::run(&topo, &out, !quiet, payloads)?)
     }
 }

@@ -27,6 +27,11 @@ pub struct RunArgs {
     /// its roles. Every host runs the same topology file.
     #[arg(long)]
     pub host: Option<String>,
+    /// What the recording keeps of trajectory chunks and reward-audit pairs: full
+    /// (every float, to read back) or digest (headers, float counts, CRC-32s: what
+    /// the audit checks, a few hundred bytes a message).
+    #[arg(long, default_value = "full")]
+    pub payloads: darl_protocol::record::Payloads,
 }
 
 impl RunArgs {
@@ -39,6 +44,7 @@ impl RunArgs {
             resume,
             resume_round,
             host,
+            payloads,
         } = self;
         let topo = crate::launch::Topology::load(&topology)?;
         let name = topology
@@ -49,6 +55,7 @@ impl RunArgs {
             progress: !quiet,
             resume: resume || resume_round.is_some(),
             resume_round,
+            payloads,
         };
         match host {
             Some(h) => print_json(&crate::launch::run_host(&topo, &out, opts, &h)?),

@@ -29,6 +29,11 @@ pub struct TransferArgs {
     /// Run folder (default runs/transfer-<task>-<perturb>-s<seed>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// What the recording keeps of trajectory chunks and reward-audit pairs: full
+    /// (every float, to read back) or digest (headers, float counts, CRC-32s: what
+    /// the audit checks, a few hundred bytes a message).
+    #[arg(long, default_value = "full")]
+    pub payloads: darl_protocol::record::Payloads,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -45,12 +50,13 @@ impl TransferArgs {
             seed,
             window_steps,
             out,
+            payloads,
             quiet,
         } = self;
         let out =
             out.unwrap_or_else(|| PathBuf::from(format!("runs/transfer-{task}-{perturb}-s{seed}")));
         let mut cfg = crate::transfer::TransferConfig::new(task, &perturb, reward, iters, seed);
         cfg.window_steps = window_steps;
-        print_json(&crate::transfer::run(&cfg, &out, !quiet)?)
+        print_json(&crate::transfer::run(&cfg, &out, !quiet, payloads)?)
     }
 }

@@ -145,7 +145,7 @@ pub(super) fn ensure_learned(
     let s = afresh_on_stale_checkpoint(
         &dir,
         &format!("learning the {algo} reward, seed {seed}"),
-        || crate::learn::run(&topo, &dir, progress),
+        || crate::learn::run(&topo, &dir, progress, cfg.payloads()),
     )?;
     if cfg.prune {
         prune_run_files(&dir, s.audit_ok)?;

@@ -24,6 +24,7 @@ use crate::transfer::{
 };
 use anyhow::{Context, Result};
 use darl_learner::Algo;
+use darl_protocol::record::Payloads;
 use darl_sim::Task;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -160,8 +161,10 @@ pub struct CompareConfig {
     /// The command line, stored in the summary.
     pub command: String,
     /// Delete a finished run's checkpoints, and its run.mcap once its audit passed:
-    /// a campaign then keeps megabytes per run instead of up to 2 GB. Off, the run
-    /// folders stay whole (`darl dynamics-check` and `darl ensemble members` read them).
+    /// a campaign then keeps megabytes per run instead of up to 2 GB (the Humanoid's
+    /// reward learning: 60). Off, the run folders stay whole (`darl dynamics-check`
+    /// and `darl ensemble members` read them). On, the runs record digests of their
+    /// trajectories ([`Payloads::Digest`]), all that the audit before the deletion reads.
     pub prune: bool,
     /// Only this machine's share of the runs (a campaign spread over machines).
     pub share: Option<Share>,
@@ -256,6 +259,15 @@ pub const ORACLE: &str = "oracle";
 pub const TRANSFERRED: &str = "transferred_policy";
 
 impl CompareConfig {
+    /// What the runs' recordings keep: digests of the large payloads where the
+    /// recordings are deleted once audited ([`prune`](Self::prune)), else every float.
+    pub fn payloads(&self) -> Payloads {
+        if self.prune {
+            Payloads::Digest
+        } else {
+            Payloads::Full
+        }
+    }
     /// The per-run JSON of `method` and `seed` in the result folder.
     pub fn run_json(&self, method: &str, seed: u64) -> PathBuf {
         self.out.join("runs").join(format!("{method}-s{seed}.json"))
@@ -631,7 +643,7 @@ fn transfer(
     let dir = cfg.runs_dir.join(format!("{method}-s{seed}"));
     let report =
         afresh_on_stale_checkpoint(&dir, &format!("transfer run {method}, seed {seed}"), || {
-            crate::transfer::run(&tc, &dir, progress)
+            crate::transfer::run(&tc, &dir, progress, cfg.payloads())
         })?;
     if cfg.prune {
         prune_run_files(&dir, report.audit_ok)?;

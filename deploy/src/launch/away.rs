@@ -49,6 +49,8 @@ pub(super) async fn supervise_away(
         bus: &bus,
         resume,
         exe: &exe,
+        // No recorder here: the learner's host records the run.
+        payloads: Default::default(),
     };
     let mut watch = Watch::new(&bus)?;
     bus.restrict();

@@ -29,6 +29,7 @@ pub use supervise::read_progress;
 pub use topology::{ActorGroup, Host, Placement, Topology};
 
 use anyhow::{Context, Result};
+use darl_protocol::record::Payloads;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -41,6 +42,9 @@ pub struct RunOptions {
     pub resume: bool,
     /// With `resume`: from this checkpoint round instead of the newest.
     pub resume_round: Option<u32>,
+    /// What the recording keeps of trajectory chunks and reward-audit pairs: every
+    /// float, or digests where the recording is deleted once audited.
+    pub payloads: Payloads,
 }
 
 /// A run stopped by a signal (Ctrl-C, SIGTERM). Callers that retry a failed run

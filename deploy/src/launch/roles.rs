@@ -6,6 +6,7 @@ use super::bus_dir::BusDir;
 use anyhow::{Context, Result};
 use darl_actor::cli::{ActorArgs, DEFAULT_SEND_TIMEOUT_S};
 use darl_learner::cli::LearnerArgs;
+use darl_protocol::record::Payloads;
 use darl_protocol::{Argv, bus};
 use darl_recorder::cli::RecorderArgs;
 use darl_reward_server::cli::ServeArgs;
@@ -22,6 +23,8 @@ pub(super) struct Roles<'a> {
     pub resume: Option<u32>,
     /// The binary every role is a subcommand of (this `darl`).
     pub exe: &'a Path,
+    /// What the recorder keeps of the large payloads.
+    pub payloads: Payloads,
 }
 
 impl Roles<'_> {
@@ -107,6 +110,7 @@ impl Roles<'_> {
                 .iter()
                 .map(|_| bus::service::REWARD.into())
                 .collect(),
+            payloads: self.payloads,
         };
         subcommand("recorder", args.argv())
     }
@@ -182,6 +186,7 @@ mod tests {
             bus: &bus,
             resume: Some(4),
             exe: Path::new("darl"),
+            payloads: Payloads::Digest,
         });
     }
 
@@ -217,6 +222,7 @@ mod tests {
                 "recorder",
             );
             assert!(c.reward_service.is_empty());
+            assert_eq!(c.payloads, Payloads::Digest);
         });
     }
 }

@@ -177,6 +177,7 @@ pub(super) async fn supervise(
         bus: &bus,
         resume,
         exe: &exe,
+        payloads: opts.payloads,
     };
     let mut watch = Watch::new(&bus)?;
     bus.restrict();
