@@ -12,6 +12,10 @@ from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
 path = sys.argv[1]
 chunks = [m.ros_msg for m in read_ros2_messages(path, topics=["/darl/trajectory"])]
+if not chunks:
+    digests = sum(1 for _ in read_ros2_messages(path, topics=["/darl/trajectory/digest"]))
+    sys.exit(f"{path}: no trajectory chunks with floats" + (
+        f" ({digests} digests: recorded with --payloads digest)" if digests else ""))
 policies = [m.ros_msg.policy_version for m in read_ros2_messages(path, topics=["/darl/policy"])]
 with open(path, "rb") as f:
     r = make_reader(f)

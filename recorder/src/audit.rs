@@ -331,7 +331,8 @@ fn check_message(
 }
 
 /// Calls `f` with every trajectory chunk of a recording, in file order: its header
-/// and its payload in `TrajectoryLayout` order (for analyses of recorded data).
+/// and its payload in `TrajectoryLayout` order (for analyses of recorded data). A
+/// recording of digests (`--payloads digest`) holds no payloads: refused, with why.
 pub fn for_each_chunk(
     path: &Path,
     mut f: impl FnMut(&darl_protocol::bus::TrajectoryHeader, &[f32]),
@@ -347,8 +348,8 @@ pub fn for_each_chunk(
                 return Err(RecorderError::Usage(format!(
                     "{} holds digests of its trajectory chunks, not their floats (it was \
                      recorded with `--payloads digest`, as `darl compare` and `darl campaign` \
-                     record the runs whose recordings they delete once audited); run it again \
-                     without pruning for a recording to read back",
+                     record the runs whose recordings they delete once audited); record the \
+                     run with `--payloads full` (`darl compare --keep-run-files`) to read it back",
                     path.display()
                 )));
             }

@@ -161,10 +161,11 @@ pub struct CompareConfig {
     /// The command line, stored in the summary.
     pub command: String,
     /// Delete a finished run's checkpoints, and its run.mcap once its audit passed:
-    /// a campaign then keeps megabytes per run instead of up to 2 GB (the Humanoid's
-    /// reward learning: 60). Off, the run folders stay whole (`darl dynamics-check`
-    /// and `darl ensemble members` read them). On, the runs record digests of their
-    /// trajectories ([`Payloads::Digest`]), all that the audit before the deletion reads.
+    /// a campaign then keeps megabytes per run instead of up to 2 GB (a Humanoid
+    /// reward-learning run's whole recording: 42 GB). Off, the run folders stay whole
+    /// (`darl dynamics-check` and `darl ensemble members` read them). On, the runs
+    /// record digests of their trajectories ([`Payloads::Digest`]), all that the
+    /// audit before the deletion reads (a run that fails it keeps its digests).
     pub prune: bool,
     /// Only this machine's share of the runs (a campaign spread over machines).
     pub share: Option<Share>,
