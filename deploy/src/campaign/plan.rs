@@ -4,8 +4,10 @@
 //! Estimates: a reward-learning run takes the mean time of the finished runs of the
 //! same robot and method; a transfer run the mean time per PPO round of the same
 //! robot and method, times its `B`. Where the robot has no such run yet, the same
-//! method on the other robots stands in (counted as `rough`); where no robot has
-//! one, the run is counted as `unestimated`. Times are those of the machine that
+//! method on the other robots stands in, and for a reward-learning run that no robot
+//! has made, the robot's learning runs of other methods of the same iterations and
+//! settings (both counted as `rough`); where none of these exists, the run is counted
+//! as `unestimated`. Times are those of the machine that
 //! made the runs, at `nice`, beside whatever else ran.
 
 use crate::compare::{CompareConfig, CompareRun, Missing, RunKind};
@@ -29,7 +31,7 @@ pub struct Plan {
     pub missing_runs: usize,
     /// Their estimated seconds.
     pub estimate_s: f64,
-    /// Runs estimated from other robots only.
+    /// Runs estimated from other robots, or from other methods of the same robot.
     pub rough: usize,
     /// Runs with no estimate.
     pub unestimated: usize,
@@ -89,6 +91,9 @@ struct History {
     /// (task, run name without its seed, e.g. `darl-i100`) → seconds of each finished
     /// reward-learning run: runs of other settings (iterations, η) are apart.
     learn: BTreeMap<(String, String), Vec<f64>>,
+    /// (task, run name without its method and seed, e.g. `-i200`) → the same seconds:
+    /// every method's learning of those iterations and settings on the robot.
+    learn_by_shape: BTreeMap<(String, String), Vec<f64>>,
     /// (task, method) → seconds per PPO round of each finished transfer run.
     transfer: BTreeMap<(String, String), Vec<f64>>,
 }
@@ -134,6 +139,12 @@ impl History {
                 };
                 // The same run is in its folder and copied into the result folder.
                 if seen_learn.insert((v["ensemble"].to_string(), s.to_bits())) {
+                    if let Some(shape) = v["algo"].as_str().and_then(|a| run.strip_prefix(a)) {
+                        h.learn_by_shape
+                            .entry((task.into(), shape.into()))
+                            .or_default()
+                            .push(s);
+                    }
                     h.learn.entry((task.into(), run)).or_default().push(s);
                 }
             }
@@ -208,7 +219,21 @@ impl History {
                     .file_name()
                     .and_then(|n| n.to_str())
                     .map_or_else(|| job.method.clone(), learn_key);
-                Self::estimate(&self.learn, task, &run, 1.0)
+                match Self::estimate(&self.learn, task, &run, 1.0) {
+                    // A method the robot has not learned with yet: its other methods'
+                    // runs of the same rounds and samples (the sim and PPO are most of
+                    // a learning run's time; the discriminators differ less).
+                    Estimate::None => run
+                        .strip_prefix(job.method.as_str())
+                        .and_then(|shape| {
+                            self.learn_by_shape
+                                .get(&(task.to_string(), shape.to_string()))
+                        })
+                        .map_or(Estimate::None, |v| {
+                            Estimate::Rough(v.iter().sum::<f64>() / v.len() as f64)
+                        }),
+                    e => e,
+                }
             }
             RunKind::Transfer => Self::estimate(
                 &self.transfer,
@@ -405,7 +430,7 @@ impl Plan {
             self.missing_runs,
             hours(self.estimate_s),
             if self.rough > 0 {
-                format!(" ({} estimated from other robots)", self.rough)
+                format!(" ({} estimated from other robots or methods)", self.rough)
             } else {
                 String::new()
             },
@@ -651,6 +676,25 @@ mod tests {
             h.of(&cfg, &job("runs/compare/hopper-learn/gail-i100-gp10-s1")),
             Estimate::None
         );
+        // A method not learned on any robot: the other methods' runs of its
+        // iterations and settings on this one, as a rough estimate.
+        let Estimate::Same(gail) = h.of(&cfg, &job("runs/compare/hopper-learn/gail-i100-s1"))
+        else {
+            panic!("{h:?}")
+        };
+        let gail_b = Missing {
+            method: "gail-b".into(),
+            ..job("runs/compare/hopper-learn/gail-b-i100-s1")
+        };
+        let shape = &h.learn_by_shape[&("hopper".to_string(), "-i100".to_string())];
+        let mean = shape.iter().sum::<f64>() / shape.len() as f64;
+        assert!(shape.len() > 1 && mean != gail, "{shape:?}");
+        assert_eq!(h.of(&cfg, &gail_b), Estimate::Rough(mean));
+        let gail_b_other = Missing {
+            method: "gail-b".into(),
+            ..job("runs/compare/hopper-learn/gail-b-i7-s1")
+        };
+        assert_eq!(h.of(&cfg, &gail_b_other), Estimate::None);
     }
 
     #[test]
