@@ -145,13 +145,16 @@ fn run_main(a: LearnerArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let metrics_path = a.out.join("metrics.jsonl");
     let ckpt_dir = crate::checkpoint::dir(&a.out);
-    let resume = match a.resume_round {
+    let mut resume = match a.resume_round {
         Some(r) => Some(
             crate::checkpoint::LearnerCheckpoint::load(&ckpt_dir, r)
                 .with_context(|| format!("loading the round-{r} checkpoint"))?,
         ),
         None => None,
     };
+    // Moved out, not cloned: the checkpoint lives as long as the run, and a copy of
+    // the reward learner's memory buffer (the Humanoid's 7.9 GB) with it.
+    let resumed_reward = resume.as_mut().map(|c| c.reward.take());
     // A resumed run keeps the metrics of the rounds up to its checkpoint.
     let kept = match a.resume_round {
         Some(r) => keep_rounds_up_to(&metrics_path, r)?,
@@ -176,22 +179,21 @@ fn run_main(a: LearnerArgs) -> Result<()> {
         resume,
         reward_service: a.reward_service.clone(),
     };
-    let mut reward =
-        match (&a.algo, &cfg.resume) {
-            (None, _) => None,
-            (Some(_), Some(c)) => Some(c.reward.clone().context(
-                "the checkpoint has no reward learner: it is from a run without --algo",
-            )?),
-            (Some(algo), None) => {
-                let path = a.demos.as_ref().context("--algo needs --demos")?;
-                let demos = crate::expert::Demos::load(path)
-                    .with_context(|| format!("loading demos {}", path.display()))?;
-                let mut rc = crate::RewardConfig::defaults(*algo, a.task)?;
-                rc.keep_snapshots = a.keep_snapshots;
-                a.overrides.apply(&mut rc)?;
-                Some(crate::RewardLearner::new(rc, a.task, &demos, a.seed)?)
-            }
-        };
+    let mut reward = match (&a.algo, resumed_reward) {
+        (None, _) => None,
+        (Some(_), Some(r)) => Some(
+            r.context("the checkpoint has no reward learner: it is from a run without --algo")?,
+        ),
+        (Some(algo), None) => {
+            let path = a.demos.as_ref().context("--algo needs --demos")?;
+            let demos = crate::expert::Demos::load(path)
+                .with_context(|| format!("loading demos {}", path.display()))?;
+            let mut rc = crate::RewardConfig::defaults(*algo, a.task)?;
+            rc.keep_snapshots = a.keep_snapshots;
+            a.overrides.apply(&mut rc)?;
+            Some(crate::RewardLearner::new(rc, a.task, &demos, a.seed)?)
+        }
+    };
     let mut err = None;
     let ppo = run(&cfg, reward.as_mut(), |log| {
         let line = serde_json::to_string(log)

@@ -46,7 +46,9 @@ pub struct WorkerConfig {
     pub keep_checkpoints: u32,
     /// Where checkpoints go.
     pub checkpoint_dir: PathBuf,
-    /// Continue from this checkpoint instead of starting fresh.
+    /// Continue from this checkpoint instead of starting fresh. Its reward learner is
+    /// the caller's to move into [`run`]'s `reward` (cloning it would hold the memory
+    /// buffer twice); `run` checks it against the task there.
     pub resume: Option<LearnerCheckpoint>,
     /// Train on the rewards of this reward-server service (on the run's bus) instead
     /// of the true reward: a fresh policy on a learned reward.
@@ -138,7 +140,8 @@ pub fn run(
             // The file's checksum holds; its contents must fit this run too.
             c.ppo.check(od, ad)?;
             c.returns.check(n_envs)?;
-            if let Some(r) = &c.reward {
+            // The checkpoint's reward learner, moved out of it by the caller.
+            if let Some(r) = reward.as_deref() {
                 r.check(cfg.task)?;
             }
             tracing::info!(round = c.round, "resuming from checkpoint");
