@@ -365,6 +365,9 @@ pub fn run(
         };
         heartbeat.beat(env_steps, version);
         bus::publish_json(&metrics_pub, role::LEARNER, &log)?;
+        // The round's metrics before its checkpoint: a run stopped as the checkpoint
+        // is written must not resume from it with the round's line missing.
+        on_round(&log);
         if cfg.checkpoint_every > 0 && round % cfg.checkpoint_every == 0 {
             let c = LearnerCheckpointRef {
                 task: task.name(),
@@ -381,7 +384,6 @@ pub fn run(
             crate::checkpoint::prune_learner(&cfg.checkpoint_dir, cfg.keep_checkpoints)?;
             tracing::info!(round, path = %p.display(), "checkpoint written");
         }
-        on_round(&log);
     }
     // Tell the actors we are done.
     bus::send_stop(&control_pub)?;
