@@ -50,6 +50,28 @@ impl Payloads {
             Payloads::Digest => "digest",
         }
     }
+
+    /// The topic a trajectory chunk is recorded on, and its recorded bytes.
+    pub fn trajectory(self, h: &TrajectoryHeader, payload: &[f32]) -> (&'static str, Vec<u8>) {
+        match self {
+            Payloads::Full => (topic::TRAJECTORY, encode_trajectory(h, payload)),
+            Payloads::Digest => (
+                topic::TRAJECTORY_DIGEST,
+                encode_trajectory_digest(h, payload),
+            ),
+        }
+    }
+
+    /// The topic a reward-audit message is recorded on, and its recorded bytes.
+    pub fn reward_audit(self, h: &RewardAuditHeader, payload: &[f32]) -> (&'static str, Vec<u8>) {
+        match self {
+            Payloads::Full => (topic::REWARD_AUDIT, encode_reward_audit(h, payload)),
+            Payloads::Digest => (
+                topic::REWARD_AUDIT_DIGEST,
+                encode_reward_audit_digest(h, payload),
+            ),
+        }
+    }
 }
 
 impl std::str::FromStr for Payloads {

@@ -534,16 +534,8 @@ mod tests {
         for v in 1..=rounds {
             m.write(topic::POLICY, &policy(v)).expect("write");
             for a in 0..2 {
-                let (t, bytes) = match payloads {
-                    Payloads::Full => (topic::TRAJECTORY, chunk(a, v, v as f32)),
-                    Payloads::Digest => {
-                        let (h, p) = chunk_parts(a, v, v as f32);
-                        (
-                            topic::TRAJECTORY_DIGEST,
-                            record::encode_trajectory_digest(&h, &p),
-                        )
-                    }
-                };
+                let (h, p) = chunk_parts(a, v, v as f32);
+                let (t, bytes) = payloads.trajectory(&h, &p);
                 m.write(t, &bytes).expect("write");
             }
             let line = format!("{{\"iteration\":{v},\"env_steps\":{}}}", v * 200);

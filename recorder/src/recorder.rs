@@ -246,16 +246,8 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
             if last_policy.is_none_or(|v| s.user_header().policy_version > v) {
                 drain_policies(&mut mcap, &mut last_policy)?;
             }
-            match cfg.payloads {
-                Payloads::Full => mcap.write(
-                    topic::TRAJECTORY,
-                    &record::encode_trajectory(s.user_header(), s.payload()),
-                )?,
-                Payloads::Digest => mcap.write(
-                    topic::TRAJECTORY_DIGEST,
-                    &record::encode_trajectory_digest(s.user_header(), s.payload()),
-                )?,
-            }
+            let (t, bytes) = cfg.payloads.trajectory(s.user_header(), s.payload());
+            mcap.write(t, &bytes)?;
         }
         while let Some(s) = heartbeat.receive().map_err(bus::ipc("heartbeat receive"))? {
             any = true;
@@ -271,16 +263,8 @@ pub fn run(cfg: &RecorderConfig) -> Result<RecordStats, RecorderError> {
         for sub in &audits {
             while let Some(s) = sub.receive().map_err(bus::ipc("reward audit receive"))? {
                 any = true;
-                match cfg.payloads {
-                    Payloads::Full => mcap.write(
-                        topic::REWARD_AUDIT,
-                        &record::encode_reward_audit(s.user_header(), s.payload()),
-                    )?,
-                    Payloads::Digest => mcap.write(
-                        topic::REWARD_AUDIT_DIGEST,
-                        &record::encode_reward_audit_digest(s.user_header(), s.payload()),
-                    )?,
-                }
+                let (t, bytes) = cfg.payloads.reward_audit(s.user_header(), s.payload());
+                mcap.write(t, &bytes)?;
             }
         }
         while let Some(s) = metrics.receive().map_err(bus::ipc("metrics receive"))? {
