@@ -359,6 +359,33 @@ fn expert_in_process_at_tiny_scale_trains_without_a_bus() {
         !run.join("run.mcap").exists(),
         "in-process runs record nothing"
     );
+    // `darl ppo-health` reads the learner's metrics as the learner writes them.
+    let health = dir.join("health");
+    let (ok, out, err) = darl(&[
+        "ppo-health",
+        &format!("hopper={}", run.display()),
+        "--window",
+        "2",
+        "--out",
+        health.to_str().expect("utf8"),
+    ]);
+    assert!(ok, "{err}");
+    let h = &last_json(&out)["runs"][0];
+    assert_eq!(
+        (h["label"].as_str(), h["rounds"].as_u64()),
+        (Some("hopper"), Some(3))
+    );
+    let kl = h["median_kl_first"].as_f64().expect("a KL");
+    assert!(kl.is_finite() && kl >= 0.0, "{h}");
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(health.join("ppo-health.json")).expect("ppo-health.json"),
+    )
+    .expect("json");
+    assert_eq!(json["runs"][0]["windows"].as_array().map(Vec::len), Some(2));
+    assert!(health.join("ppo-health.png").exists());
+    // A folder with no learner's metrics is refused by name.
+    let (ok, _, err) = darl(&["ppo-health", health.to_str().expect("utf8")]);
+    assert!(!ok && err.contains("metrics.jsonl"), "{err}");
 }
 
 #[test]

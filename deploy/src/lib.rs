@@ -37,6 +37,7 @@ pub mod npz;
 pub mod plot;
 pub mod policy;
 pub mod policy_dependency;
+pub mod ppo_health;
 pub mod recorded;
 pub mod render;
 pub mod rollout;

@@ -48,6 +48,10 @@ enum Command {
     /// reward (served by a reward server) or on the true reward; logs J^r and J^r_hat
     /// and prints the reward consistency (Eq. 12) and the final true return as JSON.
     Transfer(transfer::TransferArgs),
+    /// How PPO's updates went over learning runs (return, episode length, entropy,
+    /// approx-KL, clip fraction, explained variance per window of rounds), from their
+    /// metrics.jsonl; JSON and PNG in --out.
+    PpoHealth(ppo_health::PpoHealthArgs),
     /// Learn + transfer for every method and seed, plus the oracle and the transferred
     /// policy; summary.json, summary.md, curves and per-run JSON in --out. Resumes.
     Compare(compare::CompareArgs),
@@ -108,6 +112,7 @@ fn main() -> ExitCode {
         Command::Learn(a) => a.run(&command_line),
         Command::PolicyDependency(a) => a.run(&command_line),
         Command::Transfer(a) => a.run(&command_line),
+        Command::PpoHealth(a) => a.run(&command_line),
         Command::Compare(a) => a.run(&command_line),
         Command::Campaign(c) => c.run(&command_line),
         Command::DynamicsCheck(a) => a.run(&command_line),

@@ -17,6 +17,7 @@ pub mod eval_policy;
 pub mod expert;
 pub mod learn;
 pub mod policy_dependency;
+pub mod ppo_health;
 pub mod render;
 pub mod rollout;
 pub mod run;
