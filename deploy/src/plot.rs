@@ -231,9 +231,13 @@ struct GridHead {
 }
 
 impl GridHead {
-    /// The head of a figure `width` pixels wide with `entries` legend entries.
-    fn new(width: u32, entries: usize) -> Self {
-        let per_line = ((width as usize).saturating_sub(24) / 150).clamp(1, entries.max(1));
+    /// The head of a figure `width` pixels wide with a legend entry per name in `names`:
+    /// at least 150 px each, wider where the longest name needs it.
+    fn new(width: u32, names: &[&str]) -> Self {
+        let entries = names.len();
+        let widest = names.iter().map(|n| entry_width(n)).max().unwrap_or(0);
+        let per_line = ((width as usize).saturating_sub(24) / widest.max(150) as usize)
+            .clamp(1, entries.max(1));
         GridHead {
             per_line,
             step: width.saturating_sub(24) as i32 / per_line as i32,
@@ -266,6 +270,18 @@ impl GridHead {
         }
         Ok(())
     }
+}
+
+/// Pixels a legend entry takes: its mark (a square, or a line of 24 px), the gap to its
+/// name, the name in 15 px sans-serif and a gap to the next entry.
+fn entry_width(name: &str) -> u32 {
+    // Measured in the bundled font; if it cannot be, 9 px a character, wider than
+    // DejaVu Sans's widest lower-case letters at this size.
+    let text = crate::fonts::register()
+        .ok()
+        .and_then(|()| ("sans-serif", 15).into_font().box_size(name).ok())
+        .map_or(9 * name.chars().count() as u32, |(w, _)| w);
+    30 + text + 20
 }
 
 /// One panel of a bar grid: a title and one `(value, error)` per bar (None: no bar).
@@ -317,7 +333,8 @@ pub fn bar_grid(
     }
     let rows = panels.len().div_ceil(cols);
     let w = 330 * cols as u32;
-    let legend = GridHead::new(w, labels.len());
+    let names: Vec<&str> = labels.iter().map(|&(l, _)| l).collect();
+    let legend = GridHead::new(w, &names);
     let h = 250 * rows as u32 + legend.height;
     let colors: Vec<RGBColor> = labels.iter().map(|&(_, slot)| palette(slot)).collect();
     crate::plot::png(path, (w, h), |root| {
@@ -474,7 +491,12 @@ pub fn curve_grid(
     // Wide enough for a title of about 80 characters however few the panels.
     let w = (560 * cols as u32).max(900);
     // The labels, then the two line styles.
-    let legend = GridHead::new(w, labels.len() + 2);
+    let names: Vec<&str> = labels
+        .iter()
+        .map(|&(l, _)| l)
+        .chain([styles.0, styles.1])
+        .collect();
+    let legend = GridHead::new(w, &names);
     let h = 330 * rows as u32 + legend.height;
     let colors: Vec<RGBColor> = labels.iter().map(|&(_, slot)| palette(slot)).collect();
     crate::plot::png(path, (w, h), |root| {
@@ -573,13 +595,32 @@ mod tests {
     #[test]
     fn a_legend_wraps_its_entries_at_150_px() {
         // 660 px: 4 entries a line, 159 px apart; 9 entries take 3 lines.
-        let h = GridHead::new(660, 9);
+        let h = GridHead::new(660, &["darl"; 9]);
         assert_eq!((h.per_line, h.step, h.height), (4, 159, 44 + 24 * 3));
         assert_eq!(h.at(0), (12, 44));
         assert_eq!(h.at(5), (12 + 159, 44 + 24));
         // Fewer entries than fit: spread over the width, one line.
-        let h = GridHead::new(1120, 2);
+        let h = GridHead::new(1120, &["darl", "gail"]);
         assert_eq!((h.per_line, h.step, h.height), (2, 548, 68));
+    }
+
+    #[test]
+    fn a_legend_of_long_names_spaces_them_by_the_longest() {
+        // `darl ppo-health`'s nine runs and two line styles on its 1,680 px: at 150 px
+        // all eleven would fit a line, and the names ran into each other.
+        let long = "window median / mean";
+        let w = entry_width(long);
+        assert!(w > 150 && w < 300, "{long:?}: {w} px");
+        assert!(entry_width("humanoid airl-so s0") > entry_width("gail"));
+        let names = [long; 11];
+        let h = GridHead::new(1680, &names);
+        assert!(
+            h.step >= w as i32,
+            "step {} for entries {w} px wide",
+            h.step
+        );
+        assert_eq!(h.per_line, 1656 / w as usize);
+        assert_eq!(h.height, 44 + 24 * 11u32.div_ceil(h.per_line as u32));
     }
 
     #[test]
