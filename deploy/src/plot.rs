@@ -275,8 +275,8 @@ impl GridHead {
 /// Pixels a legend entry takes: its mark (a square, or a line of 24 px), the gap to its
 /// name, the name in 15 px sans-serif and a gap to the next entry.
 fn entry_width(name: &str) -> u32 {
-    // Measured in the bundled font; if it cannot be, 9 px a character, wider than
-    // DejaVu Sans's widest lower-case letters at this size.
+    // Measured in the bundled font; if it cannot be, 9 px a character, above DejaVu
+    // Sans's average width at this size (about 8 px).
     let text = crate::fonts::register()
         .ok()
         .and_then(|()| ("sans-serif", 15).into_font().box_size(name).ok())
