@@ -75,12 +75,27 @@ fn picture(
     Ok(())
 }
 
-/// The summary of one robot × setting, rewritten from its per-run JSON.
+/// The summary of one robot × setting, rewritten from its per-run JSON. It keeps the
+/// command its summary names already: that is the run that made the results, and a
+/// report only reads them.
 fn summary(cfg: &CompareConfig) -> Result<Summary> {
     if !cfg.out.join("runs").exists() {
         return Ok(Summary::empty(cfg));
     }
-    crate::compare::write_summary(cfg, &cfg.methods())
+    let made_by = crate::compare::read::<Summary>(&cfg.out.join("summary.json"))
+        .ok()
+        .map(|s| s.command)
+        .filter(|c| !c.is_empty());
+    match made_by {
+        Some(command) => {
+            let cfg = CompareConfig {
+                command,
+                ..cfg.clone()
+            };
+            crate::compare::write_summary(&cfg, &cfg.methods())
+        }
+        None => crate::compare::write_summary(cfg, &cfg.methods()),
+    }
 }
 
 /// The commits behind the runs of `cfg` (`unrecorded` for runs made before the
@@ -256,6 +271,48 @@ mod tests {
             legend(&humanoid),
             [("darl", 0), ("gail-e", 3), ("transferred_policy", 7)]
         );
+    }
+
+    #[test]
+    fn a_report_keeps_the_command_that_made_the_runs() {
+        let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+        let made = root.join("results/transfer/table1/hopper-gravity/runs/darl-s0.json");
+        let tmp = std::env::temp_dir().join(format!("darl-report-cmd-{}", std::process::id()));
+        std::fs::create_dir_all(tmp.join("runs")).expect("tmp");
+        std::fs::copy(&made, tmp.join("runs/darl-s0.json")).expect("copy");
+        let cfg = CompareConfig {
+            task: darl_sim::Task::new(darl_sim::Robot::Hopper),
+            perturb: "gravity".into(),
+            algos: vec![darl_learner::Algo::Darl],
+            seeds: 1,
+            scale: crate::compare::CompareScale::Paper,
+            budget: crate::compare::Budget::Paper,
+            transfer_rounds: 200,
+            overrides: darl_learner::RewardOverrides::default(),
+            demos: PathBuf::from("demos.bin"),
+            out: tmp.clone(),
+            learn_dir: tmp.join("learn"),
+            runs_dir: tmp.join("transfer"),
+            command: "darl campaign report c.toml".into(),
+            prune: false,
+            share: None,
+        };
+        // No summary yet: the report's own command is all there is.
+        assert_eq!(
+            summary(&cfg).expect("first").command,
+            "darl campaign report c.toml"
+        );
+        let run = CompareConfig {
+            command: "darl campaign run c.toml".into(),
+            ..cfg.clone()
+        };
+        crate::compare::write_summary(&run, &run.methods()).expect("the run's summary");
+        let s = summary(&cfg).expect("report");
+        assert_eq!(s.command, "darl campaign run c.toml");
+        assert_eq!(s.methods["darl"].seeds, [0]);
+        let on_disk: Summary = crate::compare::read(&tmp.join("summary.json")).expect("json");
+        assert_eq!(on_disk.command, "darl campaign run c.toml");
+        let _ = std::fs::remove_dir_all(&tmp);
     }
 
     #[test]
