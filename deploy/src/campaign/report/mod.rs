@@ -82,20 +82,15 @@ fn summary(cfg: &CompareConfig) -> Result<Summary> {
     if !cfg.out.join("runs").exists() {
         return Ok(Summary::empty(cfg));
     }
-    let made_by = crate::compare::read::<Summary>(&cfg.out.join("summary.json"))
+    let mut cfg = cfg.clone();
+    if let Some(made_by) = crate::compare::read::<Summary>(&cfg.out.join("summary.json"))
         .ok()
         .map(|s| s.command)
-        .filter(|c| !c.is_empty());
-    match made_by {
-        Some(command) => {
-            let cfg = CompareConfig {
-                command,
-                ..cfg.clone()
-            };
-            crate::compare::write_summary(&cfg, &cfg.methods())
-        }
-        None => crate::compare::write_summary(cfg, &cfg.methods()),
+        .filter(|c| !c.is_empty())
+    {
+        cfg.command = made_by;
     }
+    crate::compare::write_summary(&cfg, &cfg.methods())
 }
 
 /// The commits behind the runs of `cfg` (`unrecorded` for runs made before the
