@@ -644,21 +644,12 @@ mod tests {
         // The committed records of results/transfer/hopper-gravity/learn.
         let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
         let cfg = CompareConfig {
-            task: darl_sim::Task::new(darl_sim::Robot::Hopper),
-            perturb: "gravity".into(),
             algos: vec![darl_learner::Algo::Gail],
             seeds: 3,
-            scale: crate::compare::CompareScale::Paper,
-            budget: crate::compare::Budget::Paper,
             transfer_rounds: 100,
-            overrides: darl_learner::RewardOverrides::default(),
-            demos: PathBuf::from("demos.bin"),
-            out: root.join("results/transfer/hopper-gravity"),
             learn_dir: root.join("no-such-learn-dir"),
             runs_dir: root.join("no-such-runs-dir"),
-            command: String::new(),
-            prune: false,
-            share: None,
+            ..CompareConfig::hopper_gravity_for_test(&root.join("results/transfer/hopper-gravity"))
         };
         let h = History::gather(&[("fig3".into(), cfg.clone())]).expect("gather");
         let job = |dir: &str| Missing {

@@ -482,8 +482,6 @@ fn keep_if_replaced(file: &Path, new: &serde_json::Value) -> Result<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::compare::{Budget, CompareScale};
-    use darl_sim::Task;
 
     #[test]
     fn a_record_keeps_the_reward_learners_statistics_per_iteration() {
@@ -518,21 +516,9 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("darl-replaced-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let cfg = CompareConfig {
-            task: Task::new(darl_sim::Robot::Hopper),
-            perturb: "gravity".into(),
             algos: vec![Algo::Gail],
-            seeds: 1,
-            scale: CompareScale::Paper,
-            budget: Budget::Paper,
             transfer_rounds: 100,
-            overrides: darl_learner::RewardOverrides::default(),
-            demos: PathBuf::from("demos.bin"),
-            out: dir.clone(),
-            learn_dir: dir.join("learn-runs"),
-            runs_dir: dir.join("transfer"),
-            command: String::new(),
-            prune: false,
-            share: None,
+            ..CompareConfig::hopper_gravity_for_test(&dir)
         };
         let file = learn_record(&cfg, Algo::Gail, 0);
         let new = serde_json::json!({

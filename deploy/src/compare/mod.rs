@@ -259,6 +259,31 @@ pub const ORACLE: &str = "oracle";
 /// The transferred-policy baseline's method name.
 pub const TRANSFERRED: &str = "transferred_policy";
 
+#[cfg(test)]
+impl CompareConfig {
+    /// Hopper under gravity: DARL, one seed, the paper's settings, B = 200, results in
+    /// `out` and the runs below it. The base that tests vary, each setting what it tests.
+    pub(crate) fn hopper_gravity_for_test(out: &Path) -> Self {
+        Self {
+            task: Task::new(darl_sim::Robot::Hopper),
+            perturb: "gravity".into(),
+            algos: vec![Algo::Darl],
+            seeds: 1,
+            scale: CompareScale::Paper,
+            budget: Budget::Paper,
+            transfer_rounds: 200,
+            overrides: darl_learner::RewardOverrides::default(),
+            demos: PathBuf::from("demos.bin"),
+            out: out.to_path_buf(),
+            learn_dir: out.join("learn"),
+            runs_dir: out.join("transfer"),
+            command: String::new(),
+            prune: false,
+            share: None,
+        }
+    }
+}
+
 impl CompareConfig {
     /// What the runs' recordings keep: digests of the large payloads where the
     /// recordings are deleted once audited ([`prune`](Self::prune)), else every float.
@@ -858,24 +883,7 @@ mod tests {
         let tmp = std::env::temp_dir().join(format!("darl-have-run-{}", std::process::id()));
         std::fs::create_dir_all(tmp.join("runs")).expect("tmp");
         std::fs::copy(&made, tmp.join("runs/darl-s0.json")).expect("copy");
-        let task = Task::new(darl_sim::Robot::Hopper);
-        let mut cfg = CompareConfig {
-            task,
-            perturb: "gravity".into(),
-            algos: vec![Algo::Darl],
-            seeds: 1,
-            scale: CompareScale::Paper,
-            budget: Budget::Paper,
-            transfer_rounds: 200,
-            overrides: darl_learner::RewardOverrides::default(),
-            demos: PathBuf::from("demos.bin"),
-            out: tmp.clone(),
-            learn_dir: tmp.join("learn"),
-            runs_dir: tmp.join("transfer"),
-            command: String::new(),
-            prune: false,
-            share: None,
-        };
+        let mut cfg = CompareConfig::hopper_gravity_for_test(&tmp);
         // The committed run: DARL, the default η, 100 iterations, B = 200.
         assert!(cfg.have_run("darl", 0).expect("the same settings"));
         cfg.overrides.eta = Some(0.005);

@@ -276,21 +276,8 @@ mod tests {
         std::fs::create_dir_all(tmp.join("runs")).expect("tmp");
         std::fs::copy(&made, tmp.join("runs/darl-s0.json")).expect("copy");
         let cfg = CompareConfig {
-            task: darl_sim::Task::new(darl_sim::Robot::Hopper),
-            perturb: "gravity".into(),
-            algos: vec![darl_learner::Algo::Darl],
-            seeds: 1,
-            scale: crate::compare::CompareScale::Paper,
-            budget: crate::compare::Budget::Paper,
-            transfer_rounds: 200,
-            overrides: darl_learner::RewardOverrides::default(),
-            demos: PathBuf::from("demos.bin"),
-            out: tmp.clone(),
-            learn_dir: tmp.join("learn"),
-            runs_dir: tmp.join("transfer"),
             command: "darl campaign report c.toml".into(),
-            prune: false,
-            share: None,
+            ..CompareConfig::hopper_gravity_for_test(&tmp)
         };
         // No summary yet: the report's own command is all there is.
         assert_eq!(
