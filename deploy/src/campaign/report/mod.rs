@@ -273,6 +273,8 @@ mod tests {
         let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
         let made = root.join("results/transfer/table1/hopper-gravity/runs/darl-s0.json");
         let tmp = std::env::temp_dir().join(format!("darl-report-cmd-{}", std::process::id()));
+        // A folder left by an earlier run with the same pid would hold a summary already.
+        let _ = std::fs::remove_dir_all(&tmp);
         std::fs::create_dir_all(tmp.join("runs")).expect("tmp");
         std::fs::copy(&made, tmp.join("runs/darl-s0.json")).expect("copy");
         let cfg = CompareConfig {
